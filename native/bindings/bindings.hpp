@@ -12,5 +12,6 @@ void init_io(pybind11::module_& m);
 void init_corpus(pybind11::module_& m);
 void init_model(pybind11::module_& m);
 void init_metrics(pybind11::module_& m);
+void init_evaluation(pybind11::module_& m);
 
 }  // namespace flowmotion::bindings

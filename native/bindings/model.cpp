@@ -10,6 +10,7 @@
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "numpy.hpp"
+#include "train_progress.hpp"
 
 namespace py = pybind11;
 
@@ -60,17 +61,6 @@ TrainOptions train_options(const py::dict& given) {
     else throw std::invalid_argument("unknown training option '" + name + "'");
   }
   return o;
-}
-
-py::dict progress_dict(const TrainProgress& p) {
-  py::dict d;
-  d["phase"] = p.phase;
-  d["step"] = p.step;
-  d["steps"] = p.steps;
-  d["loss"] = p.loss;
-  d["samples_per_second"] = p.samples_per_second;
-  d["eta_seconds"] = p.eta_seconds;
-  return d;
 }
 
 }  // namespace

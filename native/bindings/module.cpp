@@ -9,4 +9,5 @@ PYBIND11_MODULE(_native, m) {
   flowmotion::bindings::init_corpus(m);
   flowmotion::bindings::init_model(m);
   flowmotion::bindings::init_metrics(m);
+  flowmotion::bindings::init_evaluation(m);
 }

@@ -12,6 +12,7 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,7 @@ struct DatasetOptions {
 struct Caption {
   std::string text;
   std::vector<std::string> words;  // the tagged tokens' words, POS tags removed
+  std::vector<std::string> tags;   // their POS tags (universal tags, e.g. VERB; "" where none)
 };
 
 // One trainable segment: a clip, or a captioned time window of it.
@@ -63,6 +65,8 @@ struct Batch {
   std::vector<int64_t> lengths;      // B frame counts (F = the largest)
   std::vector<std::string> captions;  // B captions, one drawn per sample
   std::vector<std::string> ids;
+  std::vector<size_t> items;           // B indices of the items drawn
+  std::vector<size_t> caption_indices;  // B: which caption of its item each sample drew
 };
 
 class MotionDataset {
@@ -90,7 +94,16 @@ class MotionDataset {
   // of (seed, step, batch_size), so resuming at a step reproduces the data order.
   Batch batch(uint64_t seed, int64_t step, int64_t batch_size) const;
 
+  // The given items in the given order, each with a random caption and window as batch() draws
+  // them; item i's draws depend only on (seed, i), so every grouping of the items into calls gives
+  // the same samples (the evaluation protocol's one pass over a split).
+  Batch gather(const std::vector<size_t>& items, uint64_t seed) const;
+
  private:
+  // The samples of `chosen`, each drawing its window offset and then its caption with
+  // draw(b, n), uniform in [0, n).
+  Batch assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw) const;
+
   DatasetFormat format_;
   FloatArray mean_, std_;
   std::vector<std::vector<float>> clips_;  // clip c: [F_c * D], normalised

@@ -17,7 +17,7 @@ namespace {
 
 // Streams are seeded from (seed, purpose, index) so that permutations and per-batch draws never share
 // a sequence.
-enum class Stream : uint64_t { epoch_order = 1, batch_draws = 2 };
+enum class Stream : uint64_t { epoch_order = 1, batch_draws = 2, item_draws = 3 };
 
 std::mt19937_64 seeded(uint64_t seed, Stream stream, uint64_t index) {
   std::seed_seq sequence{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
@@ -98,7 +98,11 @@ std::vector<TimedCaption> read_captions(const fs::path& path) {
     if (timed.caption.text.empty())
       throw FormatError(path.string() + ":" + std::to_string(n + 1) + ": empty caption");
     std::stringstream tokens(fields[1]);
-    for (std::string token; tokens >> token;) timed.caption.words.push_back(token.substr(0, token.find('/')));
+    for (std::string token; tokens >> token;) {
+      const size_t slash = token.find('/');
+      timed.caption.words.push_back(token.substr(0, slash));
+      timed.caption.tags.push_back(slash == std::string::npos ? "" : token.substr(slash + 1));
+    }
     timed.start = parse_seconds(fields[2], path, n + 1);
     timed.end = parse_seconds(fields[3], path, n + 1);
     captions.push_back(std::move(timed));
@@ -214,16 +218,11 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) cons
   if (step < 0) throw std::invalid_argument("batch step must be non-negative, got " + std::to_string(step));
   if (items_.empty()) throw std::invalid_argument("the dataset holds no item to batch");
   const auto n = static_cast<uint64_t>(items_.size());
-  const int64_t D = format_.features;
 
   // Positions step*B .. step*B + B - 1 of the endless sequence of epoch permutations.
   const uint64_t first = static_cast<uint64_t>(step) * static_cast<uint64_t>(batch_size);
   uint64_t cached_epoch = first / n;
   std::vector<size_t> order = epoch_permutation(seed, cached_epoch, items_.size());
-  auto rng = seeded(seed, Stream::batch_draws, static_cast<uint64_t>(step));
-
-  Batch batch;
-  std::vector<int64_t> starts;
   std::vector<size_t> chosen;
   for (int64_t b = 0; b < batch_size; ++b) {
     const uint64_t position = first + static_cast<uint64_t>(b);
@@ -231,16 +230,41 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) cons
       cached_epoch = position / n;
       order = epoch_permutation(seed, cached_epoch, items_.size());
     }
-    const size_t index = order[position % n];
-    const DatasetItem& item = items_[index];
+    chosen.push_back(order[position % n]);
+  }
+  auto rng = seeded(seed, Stream::batch_draws, static_cast<uint64_t>(step));
+  return assemble(chosen, [&](size_t, uint64_t range) { return below(rng, range); });
+}
+
+Batch MotionDataset::gather(const std::vector<size_t>& items, uint64_t seed) const {
+  if (items.empty()) throw std::invalid_argument("gather needs at least one item");
+  std::vector<std::mt19937_64> rngs;
+  for (size_t index : items) {
+    if (index >= items_.size())
+      throw std::invalid_argument("item " + std::to_string(index) + " is out of range (the dataset holds " +
+                                  std::to_string(items_.size()) + ")");
+    rngs.push_back(seeded(seed, Stream::item_draws, index));
+  }
+  return assemble(items, [&](size_t b, uint64_t range) { return below(rngs[b], range); });
+}
+
+Batch MotionDataset::assemble(const std::vector<size_t>& chosen,
+                              const std::function<uint64_t(size_t, uint64_t)>& draw) const {
+  const int64_t D = format_.features;
+  const auto batch_size = static_cast<int64_t>(chosen.size());
+  Batch batch;
+  std::vector<int64_t> starts;
+  for (size_t b = 0; b < chosen.size(); ++b) {
+    const DatasetItem& item = items_[chosen[b]];
     const int64_t length = std::min(item.frames, format_.crop_frames) / kLengthUnit * kLengthUnit;
-    const int64_t offset = static_cast<int64_t>(below(rng, static_cast<uint64_t>(item.frames - length + 1)));
-    const auto& caption = item.captions[below(rng, item.captions.size())];
-    chosen.push_back(index);
+    const auto offset = static_cast<int64_t>(draw(b, static_cast<uint64_t>(item.frames - length + 1)));
+    const size_t caption = draw(b, item.captions.size());
     starts.push_back(item.start + offset);
     batch.lengths.push_back(length);
-    batch.captions.push_back(caption.text);
+    batch.captions.push_back(item.captions[caption].text);
     batch.ids.push_back(item.id);
+    batch.items.push_back(chosen[b]);
+    batch.caption_indices.push_back(caption);
   }
 
   const int64_t frames = *std::max_element(batch.lengths.begin(), batch.lengths.end());

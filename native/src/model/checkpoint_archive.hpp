@@ -1,0 +1,62 @@
+// Checkpoint files of the model library (the generator's and the evaluator's): a LibTorch pickle
+// archive (torch::pickle_save) of a string-keyed dictionary, which Python's torch.load also reads.
+// Private to native/src/model.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+namespace flowmotion::archive {
+
+using Dict = c10::impl::GenericDict;
+
+Dict new_dict();
+// The module's parameters by name, detached copies.
+Dict weights_dict(const torch::nn::Module& module);
+c10::List<at::Tensor> tensor_list(const std::vector<torch::Tensor>& tensors);
+c10::List<std::string> string_list(const std::vector<std::string>& strings);
+std::string shape_of(const torch::Tensor& tensor);  // "[2, 3]"
+
+// Writes atomically (a temporary file, then a rename), so an interrupted save leaves the previous
+// file intact. Throws IoError naming the path.
+void write(const std::string& path, const Dict& root);
+
+// Reads the archive at `path` and checks its "format" entry is `format` and its "version" entry is
+// `version`. Throws IoError when the file cannot be opened, FormatError "PATH: not a DESCRIPTION"
+// when it is not such an archive, and a FormatError naming both versions when they differ.
+Dict read(const std::string& path, const std::string& format, int64_t version, const std::string& description);
+
+// Reads fields of a stored dictionary, naming the file and the field in every error (FormatError).
+class Reader {
+ public:
+  Reader(std::string path, std::string where, Dict dict);
+
+  const c10::IValue& at(const std::string& key) const;
+  bool has(const std::string& key) const;
+  int64_t integer(const std::string& key) const;
+  double real(const std::string& key) const;
+  std::string text(const std::string& key) const;
+  torch::Tensor tensor(const std::string& key) const;
+  Reader dict(const std::string& key) const;
+  std::vector<torch::Tensor> tensors(const std::string& key) const;
+  std::vector<int64_t> integers(const std::string& key) const;
+  std::vector<std::string> strings(const std::string& key) const;
+  const Dict& raw() const { return dict_; }
+  const std::string& path() const { return path_; }
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const;
+
+ private:
+  std::string path_, where_;
+  Dict dict_;
+};
+
+// Copies the stored weights into `module`, requiring the same names and shapes; a FormatError lists
+// every difference ("PATH: WHAT weights do not match the stored configuration: ...").
+void assign_weights(torch::nn::Module& module, const Reader& stored, const std::string& what);
+
+// A stored [D] vector named `key` of length `features`; FormatError naming both shapes otherwise.
+torch::Tensor feature_vector(const Reader& root, const std::string& key, int64_t features);
+
+}  // namespace flowmotion::archive
