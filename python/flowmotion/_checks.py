@@ -61,3 +61,21 @@ def positive_number(value, name: str) -> float:
     if not math.isfinite(value) or value <= 0:
         raise ValueError(f"{name} must be a positive number, got {value}")
     return float(value)
+
+
+def typed_options(options: dict, int_names: Sequence[str], float_names: Sequence[str], function: str) -> dict:
+    """Keyword options checked by name: ints stay ints, numbers become floats; TypeError naming the
+    option for a wrong type, and for a name that is neither (as Python says it for `function`)."""
+    checked = {}
+    for name, value in options.items():
+        if name in int_names:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise TypeError(f"{name} must be an int, got {type(value).__name__}")
+        elif name in float_names:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
+            value = float(value)
+        else:
+            raise TypeError(f"{function}() got an unexpected keyword argument {name!r}")
+        checked[name] = value
+    return checked

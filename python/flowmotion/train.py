@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from typing import Callable, Optional
 
+from . import _checks
 from ._native_loader import load_native
 
 _native = load_native()
@@ -59,16 +60,6 @@ def train(
         given["resume"] = os.fspath(resume)
     if log is not None:
         given["log"] = os.fspath(log)
-    for name, value in options.items():
-        if name in _INT_OPTIONS:
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise TypeError(f"{name} must be an int, got {type(value).__name__}")
-        elif name in _FLOAT_OPTIONS:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise TypeError(f"{name} must be a number, got {type(value).__name__}")
-            value = float(value)
-        else:
-            raise TypeError(f"train() got an unexpected keyword argument {name!r}")
-        given[name] = value
+    given.update(_checks.typed_options(options, _INT_OPTIONS, _FLOAT_OPTIONS, "train"))
     return dict(_native.model.train(given, progress, cancel))
 

@@ -1,0 +1,153 @@
+"""train_evaluator, the evaluation protocol and the train-evaluator / eval / sweep commands, end to end
+on a small synthesized corpus with a tiny generator trained for a few steps."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import flowmotion
+from flowmotion import cli, evaluate
+
+TINY_GENERATOR = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
+                      text_feedforward=32, text_embedding=8, text_max_tokens=8, text_steps=2, text_batch_size=4,
+                      threads=1)
+TINY_EVALUATOR = dict(word_embedding=8, text_hidden=16, movement_width=16, motion_hidden=16, embedding=16,
+                      max_words=12, threads=1)
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory):
+    """A synthesized corpus whose clips are cut to a multiple of 4 frames, so that every draw of an
+    item gives the same window (the loader rounds lengths down to 4 and picks a random offset)."""
+    root = tmp_path_factory.mktemp("evaluation") / "corpus"
+    summary = flowmotion.corpus.synthesize(root, clips=240, seed=5, threads=2)
+    assert summary["test"] >= 32
+    for path in (root / "new_joint_vecs").glob("*.npy"):
+        clip = np.load(path)
+        np.save(path, clip[:min(len(clip), 196) // 4 * 4])
+    return root
+
+
+@pytest.fixture(scope="module")
+def models(corpus, tmp_path_factory):
+    root = tmp_path_factory.mktemp("models")
+    seen = []
+    result = flowmotion.train_evaluator(corpus, root / "eval.pt", steps=4, batch_size=16, progress=seen.append,
+                                        **TINY_EVALUATOR)
+    assert result["step"] == 4 and not result["cancelled"]
+    assert [p["step"] for p in seen] == [1, 2, 3, 4] and seen[0]["phase"] == "evaluator"
+    flowmotion.train(corpus, root / "gen.pt", steps=2, batch_size=4, **TINY_GENERATOR)
+    return root / "eval.pt", root / "gen.pt"
+
+
+def test_train_evaluator_validates_and_reloads(models, corpus):
+    evaluator = flowmotion.Evaluator.load(models[0])
+    assert evaluator.features == 263
+    assert evaluator.config["embedding"] == 16
+    texts = evaluator.embed_texts([["a", "person", "walk"]], [["DET", "NOUN", "VERB"]])
+    motions = evaluator.embed_motions([np.load(next((corpus / "new_joint_vecs").glob("*.npy")))])
+    assert texts.shape == motions.shape == (1, 16)
+    np.testing.assert_allclose(np.linalg.norm(motions, axis=1), 1.0, rtol=1e-5)
+    with pytest.raises(TypeError, match="unexpected keyword"):
+        flowmotion.train_evaluator(corpus, models[0].parent / "x.pt", hidden=3)
+    with pytest.raises(FileNotFoundError, match="data directory"):
+        flowmotion.train_evaluator(corpus / "absent", models[0].parent / "x.pt")
+
+
+def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, corpus, tmp_path, capsys):
+    evaluator, generator = models
+    out = tmp_path / "eval"
+    code = cli.main(["eval", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
+                     "--samples", "1000", "--steps", "2", "--out", str(out), str(generator)])
+    assert code == cli.EXIT_OK
+    printed = capsys.readouterr()
+    assert "QUICK" in printed.out and "ETA" in printed.err
+    result = json.loads((out / "table.json").read_text())
+    assert result["mode"] == "QUICK" and result["quick"]
+    real, model = result["rows"]
+    assert real["label"] == evaluate.REAL_ROW and model["checkpoint"] == str(generator)
+    # Every test item is drawn with the same window as in the reference set: identical sets.
+    assert result["texts_per_replication"] == result["split_items"]
+    assert abs(real["metrics"]["fid"]["mean"]) < 1e-4
+    assert model["metrics"]["fid"]["mean"] > 1e-3
+    for row in (real, model):
+        assert len(row["metrics"]["r_precision_top1"]["values"]) == 2
+        top = [row["metrics"][f"r_precision_top{k}"]["mean"] for k in (1, 2, 3)]
+        assert 0 <= top[0] <= top[1] <= top[2] <= 1
+        assert row["metrics"]["label_accuracy"] is not None
+    assert model["multimodality"] > 0 and model["parameters"] > 0
+    assert model["metrics"]["seconds_per_sample"]["mean"] > 0
+    # The corpus's own motion does what its labels say far more often than a 2-step generator.
+    assert real["metrics"]["label_accuracy"]["mean"] > 0.8
+    assert model["fid_j"] is None and any("FID-J" in note for note in result["notes"])  # two rows only
+    markdown = (out / "table.md").read_text()
+    assert markdown.startswith("# QUICK Evaluation") and "| Real motion |" in markdown
+    assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
+
+
+def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
+    evaluator, generator = models
+    out = tmp_path / "sweep"
+    code = cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
+                     "--samples", "32", "--out", str(out), str(generator), "--steps-list", "1,2",
+                     "--guidance-list", "0.5,3"])
+    assert code == cli.EXIT_OK
+    steps = json.loads((out / "sweep_steps.json").read_text())
+    assert [row["label"] for row in steps["rows"]] == [evaluate.REAL_ROW, "steps=1", "steps=2"]
+    assert [row["steps"] for row in steps["rows"][1:]] == [1, 2]
+    # Five rows give FID-J; the real row is the reference point itself.
+    assert steps["rows"][0]["fid_j"] == pytest.approx(0.0, abs=1e-12)
+    guidance = json.loads((out / "sweep_guidance.json").read_text())
+    assert [row["guidance"] for row in guidance["rows"][1:]] == [0.5, 3.0]
+    for name in ("sweep_steps.png", "sweep_guidance.png", "sweep_steps_fid_jitter.png"):
+        assert (out / name).read_bytes().startswith(PNG_MAGIC)
+    assert "QUICK" in (out / "sweep_guidance.md").read_text()
+
+
+def test_train_evaluator_command(corpus, tmp_path, capsys):
+    out = tmp_path / "cli_eval.pt"
+    assert cli.main(["train-evaluator", str(corpus), "--out", str(out), "--steps", "1", "--batch-size", "4",
+                     "--threads", "1", "--json"]) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out)["step"] == 1
+    assert flowmotion.Evaluator.load(out).features == 263
+
+
+def _eval_error(args, capsys):
+    code = cli.main(["eval", "--quick", *args])
+    return code, capsys.readouterr().err
+
+
+def test_bad_inputs_give_clear_errors(models, corpus, tmp_path, capsys):
+    evaluator, generator = models
+    common = ["--data", str(corpus), "--out", str(tmp_path / "x"), str(generator)]
+
+    code, err = _eval_error(["--evaluator", str(tmp_path / "absent.pt"), *common], capsys)
+    assert code == cli.EXIT_FAILURE and "evaluator checkpoint not found" in err
+
+    code, err = _eval_error(["--evaluator", str(generator), *common], capsys)
+    assert code == cli.EXIT_BAD_INPUT and "not a FlowMotion evaluator checkpoint" in err
+
+    (corpus / "empty.txt").write_text("")
+    code, err = _eval_error(["--evaluator", str(evaluator), "--split", "empty", *common], capsys)
+    assert code == cli.EXIT_BAD_INPUT and "holds 0 usable items" in err
+
+    kit = tmp_path / "kit"
+    (kit / "new_joint_vecs").mkdir(parents=True)
+    (kit / "texts").mkdir()
+    np.save(kit / "Mean.npy", np.zeros(251, np.float32))
+    np.save(kit / "Std.npy", np.ones(251, np.float32))
+    for clip in range(4):
+        np.save(kit / "new_joint_vecs" / f"k{clip}.npy", np.random.default_rng(clip).normal(size=(48, 251)))
+        (kit / "texts" / f"k{clip}.txt").write_text("a person walks#a/DET person/NOUN walk/VERB#0.0#0.0\n")
+    (kit / "train.txt").write_text("".join(f"k{clip}\n" for clip in range(4)))
+    flowmotion.train_evaluator(kit, tmp_path / "kit_eval.pt", steps=1, batch_size=4, **TINY_EVALUATOR)
+    code, err = _eval_error(["--evaluator", str(tmp_path / "kit_eval.pt"), *common], capsys)
+    assert code == cli.EXIT_BAD_INPUT and "embeds motions of 251 features" in err
+
+    assert cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), str(generator)]) == \
+        cli.EXIT_BAD_INPUT
+    assert "--steps-list" in capsys.readouterr().err
