@@ -31,7 +31,9 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "out") o.out = value.cast<std::string>();
     else if (name == "resume") o.resume = value.cast<std::string>();
     else if (name == "log") o.log = value.cast<std::string>();
+    else if (name == "text_encoder_from") o.text_encoder_from = value.cast<std::string>();
     else if (name == "objective") o.objective = parse_objective(value.cast<std::string>());
+    else if (name == "precision") o.precision = parse_precision(value.cast<std::string>());
     else if (name == "sigma_min") o.sigma_min = value.cast<double>();
     else if (name == "width") o.network.width = value.cast<int64_t>();
     else if (name == "layers") o.network.layers = value.cast<int64_t>();

@@ -18,6 +18,9 @@ EXIT_BAD_INPUT = 2
 
 Runner = Callable[[argparse.Namespace], int]
 
+# Commands whose large tensors make glibc's malloc slow: they re-execute under tcmalloc (allocator.py).
+ALLOCATION_HEAVY_COMMANDS = frozenset({"train", "train-evaluator", "eval", "sweep"})
+
 
 def _add_info(subparsers) -> Runner:
     subparsers.add_parser("info", help="print what the native core has loaded (BLAS, threads)")
@@ -52,7 +55,11 @@ def _add_train(subparsers) -> Runner:
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--learning-rate", type=float, default=1e-4)
     p.add_argument("--ema-decay", type=float, default=0.0)
+    p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
+                   help="arithmetic of the network's passes (bfloat16: float32 master weights)")
     p.add_argument("--text-steps", type=int, default=2000, help="text-encoder pre-training steps")
+    p.add_argument("--text-batch-size", type=int, default=64, help="text-encoder pre-training batch size")
+    p.add_argument("--text-encoder-from", help="reuse the frozen text encoder of this checkpoint (no pre-training)")
     p.add_argument("--checkpoint-every", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0 = all cores)")
@@ -71,8 +78,9 @@ def _run_train(args: argparse.Namespace) -> int:
         _progress_bar(p["phase"], p["step"], p["steps"], eta)
 
     result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
-                   batch_size=args.batch_size, resume=args.resume, learning_rate=args.learning_rate,
-                   ema_decay=args.ema_decay, text_steps=args.text_steps, checkpoint_every=args.checkpoint_every,
+                   batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
+                   ema_decay=args.ema_decay, text_steps=args.text_steps, text_batch_size=args.text_batch_size,
+                   text_encoder_from=args.text_encoder_from, checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, progress=None if args.json else progress)
     if args.json:
         print(json.dumps(result))
@@ -300,6 +308,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_BAD_INPUT
+    if argv is None and args.command in ALLOCATION_HEAVY_COMMANDS:  # a real command line, not a caller's list
+        from .allocator import reexec_with_tcmalloc
+
+        reexec_with_tcmalloc()
     try:
         return runners[args.command](args)
     except (ValueError, TypeError) as error:

@@ -11,6 +11,7 @@ _native = load_native()
 
 PRESETS = ("paper", "big", "cpu")
 OBJECTIVES = ("target", "velocity")
+PRECISIONS = ("float32", "bfloat16")
 
 CancelToken = _native.model.CancelToken
 
@@ -29,8 +30,10 @@ def train(
     objective: str = "target",
     steps: int = 10000,
     batch_size: int = 64,
+    precision: str = "float32",
     resume: str | os.PathLike | None = None,
     log: str | os.PathLike | None = None,
+    text_encoder_from: str | os.PathLike | None = None,
     progress: Optional[Callable[[dict], None]] = None,
     cancel: Optional[CancelToken] = None,
     **options,
@@ -38,9 +41,12 @@ def train(
     """Trains a generator on a dataset in HumanML3D's layout and writes the checkpoint `out`.
 
     Defaults follow the paper: AdamW, learning rate 1e-4, 10% condition dropout, target-predictive
-    objective. `progress` receives a dict (phase, step, steps, loss, samples_per_second,
+    objective. `precision="bfloat16"` runs the network's passes in bfloat16 on float32 master weights
+    (2.7 times faster here on AVX-512-BF16). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
     eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
-    after the current step, leaving a valid checkpoint. Further keyword options: the names in _INT_OPTIONS and
+    after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
+    encoder of another checkpoint instead of pre-training one (models to be compared should share
+    it). Further keyword options: the names in _INT_OPTIONS and
     _FLOAT_OPTIONS (network and text-encoder sizes, optimiser, EMA, checkpoint interval, seed, threads).
     Returns a dict with step, cancelled, last_loss and checkpoint.
     """
@@ -48,17 +54,23 @@ def train(
         raise ValueError(f"preset must be one of {', '.join(PRESETS)}; got {preset!r}")
     if objective not in OBJECTIVES:
         raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}; got {objective!r}")
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
     for name, value in (("steps", steps), ("batch_size", batch_size)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ValueError(f"{name} must be a positive int, got {value!r}")
     if not os.path.isdir(data_dir):
         raise FileNotFoundError(f"data directory not found: {data_dir}")
     given = {"data_dir": os.fspath(data_dir), "out": os.fspath(out), "preset": preset, "objective": objective,
-             "steps": steps, "batch_size": batch_size}
+             "steps": steps, "batch_size": batch_size, "precision": precision}
     if resume is not None:
         given["resume"] = os.fspath(resume)
     if log is not None:
         given["log"] = os.fspath(log)
+    if text_encoder_from is not None:
+        if not os.path.isfile(text_encoder_from):
+            raise FileNotFoundError(f"text encoder checkpoint not found: {text_encoder_from}")
+        given["text_encoder_from"] = os.fspath(text_encoder_from)
     for name, value in options.items():
         if name in _INT_OPTIONS:
             if isinstance(value, bool) or not isinstance(value, int):

@@ -140,6 +140,10 @@ def test_train_rejects_bad_options(tmp_path):
         flowmotion.train(data, tmp_path / "m.pt", colour=3)
     with pytest.raises(FileNotFoundError):
         flowmotion.train(tmp_path / "absent", tmp_path / "m.pt")
+    with pytest.raises(ValueError, match="precision"):
+        flowmotion.train(data, tmp_path / "m.pt", precision="float16")
+    with pytest.raises(FileNotFoundError, match="text encoder"):
+        flowmotion.train(data, tmp_path / "m.pt", text_encoder_from=tmp_path / "absent.pt")
 
 
 def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):

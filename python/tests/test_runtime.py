@@ -47,3 +47,33 @@ def test_reference_blas_warning(monkeypatch):
 
 def test_version_is_exposed():
     assert flowmotion.__version__.count(".") == 2
+
+
+def _run_python(code: str, **environment) -> str:
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_WAIT_POLICY", "LD_PRELOAD", "FLOWMOTION_NO_TCMALLOC")}
+    env.update(environment)
+    env["PYTHONPATH"] = os.path.dirname(os.path.dirname(flowmotion.__file__))
+    return subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def test_openmp_threads_wait_passively_unless_the_user_says_otherwise():
+    read = "import os, flowmotion; print(os.environ['OMP_WAIT_POLICY'])"
+    assert _run_python(read) == "PASSIVE"
+    assert _run_python(read, OMP_WAIT_POLICY="ACTIVE") == "ACTIVE"
+
+
+def test_heavy_commands_reexecute_under_tcmalloc():
+    from flowmotion import allocator
+
+    if allocator.tcmalloc_library() is None:
+        pytest.fail("libtcmalloc-minimal4 is not installed: scripts/setup.sh installs it")
+    code = ("from flowmotion import allocator; print(allocator.tcmalloc_loaded(), flush=True); "
+            "allocator.reexec_with_tcmalloc(); print('after', allocator.tcmalloc_loaded())")
+    # The first process reports False, re-executes, and its replacement reports True twice.
+    assert _run_python(code).split("\n") == ["False", "True", "after True"]
+    assert _run_python(code, FLOWMOTION_NO_TCMALLOC="1").split("\n") == ["False", "after False"]

@@ -35,6 +35,11 @@ struct DatasetFormat {
 
 // Lengths drawn for training are multiples of this (the literature's unit length).
 constexpr int64_t kLengthUnit = 4;
+// Each epoch's shuffled order is cut into chunks of this many batches, and each chunk is sorted by
+// length before it is cut into batches (whose order is then shuffled), so that a batch pads its
+// samples to a length close to their own: on the procedural corpus (mean 115 frames, crop 196) this
+// roughly halves the frames a training step computes.
+constexpr int64_t kBucketBatches = 16;
 
 enum class BrokenFilePolicy { skip, fail };
 
@@ -85,12 +90,16 @@ class MotionDataset {
   std::vector<std::string> captions() const;
 
   // Batch number `step` of the stream for `seed`: the items of successive seeded permutations
-  // (one per epoch), batch_size at a time, each with a random caption and, where longer than
+  // (one per epoch, length-bucketed as kBucketBatches says), batch_size at a time, each with a random
+  // caption and, where longer than
   // crop_frames, a random window; lengths rounded down to a multiple of kLengthUnit. A pure function
   // of (seed, step, batch_size), so resuming at a step reproduces the data order.
   Batch batch(uint64_t seed, int64_t step, int64_t batch_size) const;
 
  private:
+  int64_t drawn_length(size_t index) const;  // the item's length as batches draw it
+  std::vector<size_t> epoch_order(uint64_t seed, uint64_t epoch, int64_t batch_size) const;
+
   DatasetFormat format_;
   FloatArray mean_, std_;
   std::vector<std::vector<float>> clips_;  // clip c: [F_c * D], normalised

@@ -40,7 +40,8 @@ struct MotionTransformerImpl : torch::nn::Module {
   explicit MotionTransformerImpl(const NetworkConfig& config);
 
   // x: [B, F, D] noisy motion; t: [B] times in [0, 1]; text: [B, E] (zeros = empty condition);
-  // valid: [B, F] bool, true for real frames -> [B, F, D].
+  // valid: [B, F] bool, true for real frames -> [B, F, D], in the weights' floating type (inputs are
+  // converted to it).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
                         const torch::Tensor& valid);
 

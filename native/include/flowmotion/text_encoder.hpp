@@ -69,9 +69,9 @@ struct TextTransformerImpl : torch::nn::Module {
 };
 TORCH_MODULE(TextTransformer);
 
-// The pre-training partner. motion: [B, F, D], valid: [B, F] -> [B, E].
+// The pre-training partner, over 4-frame units. motion: [B, F, D], valid: [B, F] -> [B, E].
 struct MotionEncoderImpl : torch::nn::Module {
-  MotionEncoderImpl(int64_t motion_features, const TextEncoderConfig& config, int64_t max_frames);
+  MotionEncoderImpl(int64_t motion_features, const TextEncoderConfig& config, int64_t max_units);
   torch::Tensor forward(const torch::Tensor& motion, const torch::Tensor& valid);
 
  private:

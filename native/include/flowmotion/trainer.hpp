@@ -14,11 +14,22 @@
 
 namespace flowmotion {
 
+// The arithmetic of the forward and backward passes. bfloat16 keeps float32 master weights, optimiser
+// state and loss, and runs the network on a bfloat16 copy of the weights refreshed every step: on this
+// AVX-512-BF16 CPU its matrix products run about 3.5 times faster (a training step of the cpu preset
+// 2.7 times faster), and the weights' updates keep float32 precision. LibTorch 1.13 cannot mask
+// padding in bfloat16 attention, so each bfloat16 batch is cut to its shortest sample's length.
+enum class Precision { float32, bfloat16 };
+Precision parse_precision(const std::string& name);  // "float32" or "bfloat16"
+
 struct TrainOptions {
   std::string data_dir;
   std::string out;     // checkpoint path
   std::string resume;  // checkpoint to continue from ("" = fresh start); its configuration wins
   std::string log;     // JSON-lines loss log ("" = out + ".log.jsonl")
+  // A checkpoint whose frozen text encoder (and vocabulary) to reuse instead of pre-training one, so
+  // that models compared with each other share their text encoder ("" = pre-train a new one).
+  std::string text_encoder_from;
   NetworkConfig network = NetworkConfig::preset("cpu");  // text_features is set from the text encoder
   Objective objective = Objective::target;
   double sigma_min = 0.0;
@@ -31,6 +42,7 @@ struct TrainOptions {
   double clip_norm = 1.0;      // <= 0: no clipping
   double ema_decay = 0.0;      // 0: no EMA
   double condition_dropout = 0.1;
+  Precision precision = Precision::float32;
   int64_t checkpoint_every = 1000;
   int64_t log_every = 10;
   uint64_t seed = 0;

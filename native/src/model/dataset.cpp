@@ -17,7 +17,7 @@ namespace {
 
 // Streams are seeded from (seed, purpose, index) so that permutations and per-batch draws never share
 // a sequence.
-enum class Stream : uint64_t { epoch_order = 1, batch_draws = 2 };
+enum class Stream : uint64_t { epoch_order = 1, batch_draws = 2, bucket_order = 3 };
 
 std::mt19937_64 seeded(uint64_t seed, Stream stream, uint64_t index) {
   std::seed_seq sequence{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
@@ -30,12 +30,9 @@ std::mt19937_64 seeded(uint64_t seed, Stream stream, uint64_t index) {
 // std::uniform_int_distribution the result is the same with every standard library.
 uint64_t below(std::mt19937_64& rng, uint64_t n) { return rng() % n; }
 
-std::vector<size_t> epoch_permutation(uint64_t seed, uint64_t epoch, size_t n) {
-  std::vector<size_t> order(n);
-  for (size_t i = 0; i < n; ++i) order[i] = i;
-  auto rng = seeded(seed, Stream::epoch_order, epoch);
-  for (size_t i = n; i > 1; --i) std::swap(order[i - 1], order[below(rng, i)]);  // Fisher-Yates
-  return order;
+template <typename T>
+void shuffle(std::vector<T>& values, std::mt19937_64& rng) {
+  for (size_t i = values.size(); i > 1; --i) std::swap(values[i - 1], values[below(rng, i)]);  // Fisher-Yates
 }
 
 std::vector<std::string> read_lines(const fs::path& path) {
@@ -209,6 +206,33 @@ std::vector<std::string> MotionDataset::captions() const {
   return all;
 }
 
+int64_t MotionDataset::drawn_length(size_t index) const {
+  return std::min(items_[index].frames, format_.crop_frames) / kLengthUnit * kLengthUnit;
+}
+
+std::vector<size_t> MotionDataset::epoch_order(uint64_t seed, uint64_t epoch, int64_t batch_size) const {
+  std::vector<size_t> order(items_.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  auto rng = seeded(seed, Stream::epoch_order, epoch);
+  shuffle(order, rng);
+  auto bucket_rng = seeded(seed, Stream::bucket_order, epoch);
+  const auto B = static_cast<size_t>(batch_size);
+  const size_t chunk = B * static_cast<size_t>(kBucketBatches);
+  for (size_t begin = 0; begin < order.size(); begin += chunk) {
+    const auto first = order.begin() + static_cast<std::ptrdiff_t>(begin);
+    const auto last = order.begin() + static_cast<std::ptrdiff_t>(std::min(begin + chunk, order.size()));
+    std::stable_sort(first, last, [&](size_t a, size_t b) { return drawn_length(a) < drawn_length(b); });
+    // Shuffle whole batches of the sorted chunk, so that lengths do not rise step by step.
+    std::vector<std::vector<size_t>> batches;
+    for (auto at = first; at < last; at += std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(B), last - at))
+      batches.emplace_back(at, at + std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(B), last - at));
+    shuffle(batches, bucket_rng);
+    auto out = first;
+    for (const auto& members : batches) out = std::copy(members.begin(), members.end(), out);
+  }
+  return order;
+}
+
 Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) const {
   if (batch_size < 1) throw std::invalid_argument("batch size must be positive, got " + std::to_string(batch_size));
   if (step < 0) throw std::invalid_argument("batch step must be non-negative, got " + std::to_string(step));
@@ -216,10 +240,10 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) cons
   const auto n = static_cast<uint64_t>(items_.size());
   const int64_t D = format_.features;
 
-  // Positions step*B .. step*B + B - 1 of the endless sequence of epoch permutations.
+  // Positions step*B .. step*B + B - 1 of the endless sequence of epoch orders.
   const uint64_t first = static_cast<uint64_t>(step) * static_cast<uint64_t>(batch_size);
   uint64_t cached_epoch = first / n;
-  std::vector<size_t> order = epoch_permutation(seed, cached_epoch, items_.size());
+  std::vector<size_t> order = epoch_order(seed, cached_epoch, batch_size);
   auto rng = seeded(seed, Stream::batch_draws, static_cast<uint64_t>(step));
 
   Batch batch;
@@ -229,11 +253,11 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) cons
     const uint64_t position = first + static_cast<uint64_t>(b);
     if (position / n != cached_epoch) {
       cached_epoch = position / n;
-      order = epoch_permutation(seed, cached_epoch, items_.size());
+      order = epoch_order(seed, cached_epoch, batch_size);
     }
     const size_t index = order[position % n];
     const DatasetItem& item = items_[index];
-    const int64_t length = std::min(item.frames, format_.crop_frames) / kLengthUnit * kLengthUnit;
+    const int64_t length = drawn_length(index);
     const int64_t offset = static_cast<int64_t>(below(rng, static_cast<uint64_t>(item.frames - length + 1)));
     const auto& caption = item.captions[below(rng, item.captions.size())];
     chosen.push_back(index);

@@ -88,7 +88,9 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
 }
 
 torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
-  return time_mlp->forward(sinusoidal_encoding(t * kTimeScale, config_.width));
+  // The sinusoid of t * 1000 in float32 (bfloat16 would round t to 1/256), then the weights' type.
+  return time_mlp->forward(sinusoidal_encoding(t.to(torch::kFloat32) * kTimeScale, config_.width)
+                               .to(input_projection->weight.scalar_type()));
 }
 
 torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t,
@@ -107,12 +109,19 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
   if (valid.dim() != 2 || valid.size(0) != batch || valid.size(1) != frames)
     throw std::invalid_argument("network mask must be [B, F]");
 
-  const torch::Tensor condition = text_projection->forward(text) + embed_time(t);  // [B, d]
-  torch::Tensor tokens = torch::cat({condition.unsqueeze(1), input_projection->forward(x)}, 1);  // [B, F+1, d]
+  // Inputs follow the weights' type, so a bfloat16 copy of the network computes in bfloat16.
+  const auto dtype = input_projection->weight.scalar_type();
+  const torch::Tensor condition = text_projection->forward(text.to(dtype)) + embed_time(t);  // [B, d]
+  torch::Tensor tokens = torch::cat({condition.unsqueeze(1), input_projection->forward(x.to(dtype))}, 1);  // [B, F+1, d]
   tokens = input_dropout->forward(tokens + positions_.slice(0, 0, frames + 1).unsqueeze(0));
-  // The condition token is always attended to; padded frames never are.
-  const torch::Tensor ignored =
-      torch::cat({torch::zeros({batch, 1}, valid.options().dtype(torch::kBool)), valid.logical_not()}, 1);
+  // The condition token is always attended to; padded frames never are. Without padding no mask is
+  // passed: LibTorch 1.13's key-padding mask (a masked_fill) is not implemented for bfloat16.
+  torch::Tensor ignored;
+  if (!valid.all().item<bool>()) {
+    if (dtype == torch::kBFloat16)
+      throw std::invalid_argument("a bfloat16 network takes only unpadded batches (every frame valid)");
+    ignored = torch::cat({torch::zeros({batch, 1}, valid.options().dtype(torch::kBool)), valid.logical_not()}, 1);
+  }
   // LibTorch's encoder is sequence-first: [F+1, B, d].
   const torch::Tensor encoded = encoder->forward(tokens.transpose(0, 1), {}, ignored);
   return output_projection->forward(encoded.slice(0, 1).transpose(0, 1));  // [B, F, D]

@@ -30,8 +30,10 @@ torch::Tensor symmetric_info_nce(const torch::Tensor& a, const torch::Tensor& b,
                 torch::nn::functional::cross_entropy(logits.t(), labels));
 }
 
-// The longest motion the pre-training motion encoder sees (the loader's crop, rounded up).
-constexpr int64_t kMotionEncoderFrames = 200;
+// The pre-training motion encoder reads units of this many frames (Guo et al. 2022's unit length).
+constexpr int64_t kMotionUnit = 4;
+// The longest motion the pre-training motion encoder sees (the loader's crop, rounded up), in units.
+constexpr int64_t kMotionEncoderUnits = 200 / kMotionUnit;
 
 }  // namespace
 
@@ -84,13 +86,22 @@ torch::Tensor TextTransformerImpl::forward(const torch::Tensor& ids, const torch
   return encoder->forward(embedding->forward(ids), valid);
 }
 
-MotionEncoderImpl::MotionEncoderImpl(int64_t motion_features, const TextEncoderConfig& config, int64_t max_frames) {
+MotionEncoderImpl::MotionEncoderImpl(int64_t motion_features, const TextEncoderConfig& config, int64_t max_units) {
   input = register_module("input", torch::nn::Linear(motion_features, config.width));
-  encoder = register_module("encoder", SequenceEncoder(config, max_frames));
+  encoder = register_module("encoder", SequenceEncoder(config, max_units));
 }
 
 torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& motion, const torch::Tensor& valid) {
-  return encoder->forward(input->forward(motion), valid);
+  // Mean of each kMotionUnit-frame unit: a quarter of the tokens, a sixteenth of the attention work.
+  const int64_t B = motion.size(0), F = motion.size(1), D = motion.size(2);
+  const int64_t units = (F + kMotionUnit - 1) / kMotionUnit, padding = units * kMotionUnit - F;
+  namespace fn = torch::nn::functional;
+  const torch::Tensor weights = fn::pad(valid.to(motion.dtype()), fn::PadFuncOptions({0, padding}))
+                                    .view({B, units, kMotionUnit, 1});                        // [B, U, 4, 1]
+  const torch::Tensor frames = fn::pad(motion, fn::PadFuncOptions({0, 0, 0, padding})).view({B, units, kMotionUnit, D});
+  const torch::Tensor counts = weights.sum(2);                                                 // [B, U, 1]
+  const torch::Tensor unit_means = (frames * weights).sum(2) / counts.clamp_min(1.0);          // [B, U, D]
+  return encoder->forward(input->forward(unit_means), counts.squeeze(2) > 0);
 }
 
 BuiltinTextEncoder::BuiltinTextEncoder(Vocabulary vocabulary, const TextEncoderConfig& config)
@@ -139,7 +150,7 @@ std::vector<double> pretrain_text_encoder(BuiltinTextEncoder& text_encoder, cons
     throw std::invalid_argument("text pre-training needs steps >= 0 and a batch of at least 2");
   torch::manual_seed(options.seed);
   TextTransformer& text = text_encoder.module();
-  MotionEncoder motion(dataset.format().features, text_encoder.config(), kMotionEncoderFrames);
+  MotionEncoder motion(dataset.format().features, text_encoder.config(), kMotionEncoderUnits);
   for (auto& parameter : text->parameters()) parameter.set_requires_grad(true);
   std::vector<torch::Tensor> parameters = text->parameters();
   for (const auto& parameter : motion->parameters()) parameters.push_back(parameter);

@@ -1,5 +1,6 @@
 #include "flowmotion/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -106,7 +107,22 @@ std::vector<torch::Tensor> detached_copies(const std::vector<torch::Tensor>& ten
   return out;
 }
 
+// Cuts every sample of the batch to the batch's shortest length (its first frames), so that no
+// frame is padding. Length-bucketed batches lose few frames this way (the loader's kBucketBatches).
+void crop_to_shortest(Batch& batch) {
+  const int64_t shortest = *std::min_element(batch.lengths.begin(), batch.lengths.end());
+  batch.motion = batch.motion.slice(1, 0, shortest);
+  batch.valid = batch.valid.slice(1, 0, shortest);
+  std::fill(batch.lengths.begin(), batch.lengths.end(), shortest);
+}
+
 }  // namespace
+
+Precision parse_precision(const std::string& name) {
+  if (name == "float32") return Precision::float32;
+  if (name == "bfloat16") return Precision::bfloat16;
+  throw std::invalid_argument("precision must be float32 or bfloat16, got '" + name + "'");
+}
 
 void TrainOptions::validate() const {
   require(!data_dir.empty(), "training needs a data directory");
@@ -145,6 +161,10 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
                                   std::to_string(model.config.network.motion_features) + " features), the data in " +
                                   options.data_dir + " is " + format.name + " (" + std::to_string(format.features) +
                                   " features)");
+    if (!torch::allclose(model.mean, torch::tensor(dataset.mean().data)) ||
+        !torch::allclose(model.std_dev, torch::tensor(dataset.std_dev().data)))
+      throw std::invalid_argument("checkpoint " + options.resume + " was trained on data with another Mean/Std than " +
+                                  options.data_dir + ": resume on the same dataset");
   } else {
     state.seed = options.seed;
     torch::manual_seed(options.seed);
@@ -158,17 +178,24 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     model.config.fps = format.fps;
     model.mean = torch::tensor(dataset.mean().data);
     model.std_dev = torch::tensor(dataset.std_dev().data);
-    model.text_encoder = std::make_shared<BuiltinTextEncoder>(Vocabulary::build(dataset.captions()), options.text);
-    PretrainOptions pretrain = options.text_pretrain;
-    pretrain.seed = options.seed;
-    Throughput text_speed(pretrain.batch_size);
-    pretrain_text_encoder(*model.text_encoder, dataset, pretrain, [&](const PretrainProgress& p) {
-      TrainProgress report{"text", p.step, p.steps, p.loss, 0, 0};
-      text_speed.fill(report, p.step);
-      if (p.step % options.log_every == 0 || p.step == p.steps) log.write(report);
-      if (control.progress) control.progress(report);
-      return !cancelled();
-    });
+    if (options.text_encoder_from.empty()) {
+      model.text_encoder = std::make_shared<BuiltinTextEncoder>(Vocabulary::build(dataset.captions()), options.text);
+      PretrainOptions pretrain = options.text_pretrain;
+      pretrain.seed = options.seed;
+      Throughput text_speed(pretrain.batch_size);
+      pretrain_text_encoder(*model.text_encoder, dataset, pretrain, [&](const PretrainProgress& p) {
+        TrainProgress report{"text", p.step, p.steps, p.loss, 0, 0};
+        text_speed.fill(report, p.step);
+        if (p.step % options.log_every == 0 || p.step == p.steps) log.write(report);
+        if (control.progress) control.progress(report);
+        return !cancelled();
+      });
+    } else {
+      const FlowModel donor = load_checkpoint(options.text_encoder_from);
+      model.text_encoder = donor.text_encoder;
+      model.config.text = donor.config.text;
+      model.config.network.text_features = donor.config.text.embedding;
+    }
     model.network = MotionTransformer(model.config.network);
   }
   const FlowModelConfig& config = model.config;
@@ -183,6 +210,14 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   trained->train();
   const std::vector<torch::Tensor> parameters = trained->parameters();
   const std::vector<torch::Tensor> ema = model.network->parameters();
+  // What the forward and backward passes run on: `trained` itself, or its bfloat16 copy.
+  MotionTransformer compute = trained;
+  if (options.precision == Precision::bfloat16) {
+    compute = MotionTransformer(config.network);
+    compute->to(torch::kBFloat16);
+    compute->train();
+  }
+  const std::vector<torch::Tensor> compute_parameters = compute->parameters();
   torch::optim::AdamW optimizer(parameters, torch::optim::AdamWOptions(options.learning_rate)
                                                 .betas({0.9, 0.999})
                                                 .weight_decay(options.weight_decay));
@@ -214,7 +249,8 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   int64_t step = first_step;
   while (step < options.steps) {
     torch::manual_seed(step_seed(state.seed, step));
-    const Batch batch = dataset.batch(state.seed, step, options.batch_size);
+    Batch batch = dataset.batch(state.seed, step, options.batch_size);
+    if (options.precision == Precision::bfloat16) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
     const torch::Tensor text = embed(batch.captions) * keep.unsqueeze(1);  // dropped rows: the empty condition
@@ -224,10 +260,16 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     const torch::Tensor xt = flow::interpolate(x0, x1, t, config.sigma_min);
     const torch::Tensor wanted =
         config.objective == Objective::target ? x1 : flow::velocity_target(x0, x1, config.sigma_min);
-    const torch::Tensor loss = flow::masked_squared_error(trained->forward(xt, t, text, batch.valid), wanted, batch.valid);
+    if (compute.get() != trained.get()) copy_parameters(parameters, compute_parameters);
+    const torch::Tensor prediction = compute->forward(xt, t, text, batch.valid).to(torch::kFloat32);
+    const torch::Tensor loss = flow::masked_squared_error(prediction, wanted, batch.valid);
 
     optimizer.zero_grad();
+    compute->zero_grad();
     loss.backward();
+    if (compute.get() != trained.get())
+      for (size_t i = 0; i < parameters.size(); ++i)
+        parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
     if (options.clip_norm > 0) torch::nn::utils::clip_grad_norm_(parameters, options.clip_norm);
     optimizer.step();
     if (keep_ema) {

@@ -105,15 +105,49 @@ TEST(Dataset, BatchStreamIsDeterministicAndCoversEachEpoch) {
   EXPECT_EQ(first.captions, again.captions);
   EXPECT_TRUE(torch::equal(first.motion, again.motion));
   // With the batch as large as the dataset, each batch is one whole epoch: every item once.
-  std::set<std::vector<std::string>> orders;
   for (int64_t step = 0; step < 6; ++step) {
     const auto batch = dataset.batch(3, step, 5);
     std::multiset<std::string> ids(batch.ids.begin(), batch.ids.end());
     EXPECT_EQ(ids, (std::multiset<std::string>{"A", "B", "B", "D", "E"}));
-    orders.insert(batch.ids);
   }
-  EXPECT_GT(orders.size(), 1u);  // epochs are shuffled differently
-  EXPECT_NE(dataset.batch(3, 0, 5).ids, dataset.batch(4, 0, 5).ids);
+  // One item a batch: five steps are one epoch, and epochs are shuffled differently.
+  auto epoch_ids = [&](uint64_t seed, int64_t epoch) {
+    std::vector<std::string> ids;
+    for (int64_t step = epoch * 5; step < epoch * 5 + 5; ++step) ids.push_back(dataset.batch(seed, step, 1).ids[0]);
+    return ids;
+  };
+  std::set<std::vector<std::string>> orders;
+  for (int64_t epoch = 0; epoch < 6; ++epoch) orders.insert(epoch_ids(3, epoch));
+  EXPECT_GT(orders.size(), 1u);
+  EXPECT_NE(epoch_ids(3, 0), epoch_ids(4, 0));
+}
+
+TEST(Dataset, BatchesGroupSimilarLengths) {
+  // 64 clips of distinct lengths 40, 42, ..., 166: with batches of 4 and chunks of kBucketBatches
+  // batches, one epoch is one chunk, so each batch holds 4 neighbours in the sorted lengths (their
+  // drawn lengths, multiples of 4, span at most 8 frames) and pads nothing beyond its own longest.
+  TinyDataset data(flowmotion::testing::scratch_dir(), 263);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 64; ++i) {
+    ids.push_back("clip" + std::to_string(i));
+    data.add(ids.back(), i + 1, 40 + 2 * i, {whole("a person walks")});
+  }
+  data.split("train", ids);
+  const auto dataset = MotionDataset::load(data.root.string());
+  ASSERT_EQ(flowmotion::kBucketBatches * 4, 64);
+  std::set<std::string> seen;
+  std::vector<int64_t> smallest_per_batch;
+  for (int64_t step = 0; step < 16; ++step) {
+    const auto batch = dataset.batch(5, step, 4);
+    const auto [low, high] = std::minmax_element(batch.lengths.begin(), batch.lengths.end());
+    EXPECT_LE(*high - *low, 8) << "step " << step;
+    EXPECT_EQ(batch.motion.size(1), *high);
+    smallest_per_batch.push_back(*low);
+    seen.insert(batch.ids.begin(), batch.ids.end());
+  }
+  EXPECT_EQ(seen.size(), 64u);  // still every item once an epoch
+  // Batches are not served in order of length.
+  EXPECT_FALSE(std::is_sorted(smallest_per_batch.begin(), smallest_per_batch.end()));
 }
 
 TEST(Dataset, BrokenFilesAreSkippedAndReportedOrFatal) {

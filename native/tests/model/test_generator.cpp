@@ -70,10 +70,11 @@ torch::Tensor sample_tensor(const Samples& samples, int64_t index) {
   return torch::from_blob(const_cast<float*>(samples.features.data.data()), {shape[0], shape[1], shape[2]})[index].clone();
 }
 
-void overfit_then_sample(Objective objective) {
+void overfit_then_sample(Objective objective, Precision precision = Precision::float32) {
   const fs::path dir = flowmotion::testing::scratch_dir();
   TrainOptions options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 400);
   options.objective = objective;
+  options.precision = precision;
   std::vector<double> losses;
   const auto result = train(options, {[&](const TrainProgress& p) {
                                         if (p.phase == "generator") losses.push_back(p.loss);
@@ -107,6 +108,47 @@ void overfit_then_sample(Objective objective) {
 TEST(Generator, TargetObjectiveLossFallsAndSamplingIsSeeded) { overfit_then_sample(Objective::target); }
 
 TEST(Generator, VelocityObjectiveLossFallsAndSamplingIsSeeded) { overfit_then_sample(Objective::velocity); }
+
+TEST(Generator, BFloat16TrainingLossFallsAsInFloat32) {
+  overfit_then_sample(Objective::target, Precision::bfloat16);
+}
+
+TEST(Generator, BFloat16TrainingKeepsFloat32WeightsAndRejectsPadding) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 2);
+  options.precision = Precision::bfloat16;
+  train(options);
+  const FlowModel model = load_checkpoint(options.out);
+  for (const auto& parameter : model.network->parameters()) EXPECT_EQ(parameter.scalar_type(), torch::kFloat32);
+  // A bfloat16 copy of the network refuses padded batches instead of attending to padding.
+  MotionTransformer half(model.config.network);
+  half->to(torch::kBFloat16);
+  const torch::Tensor valid = torch::ones({1, 8}, torch::kBool).index_put_({0, 7}, false);
+  EXPECT_THROW(half->forward(torch::zeros({1, 8, 263}), torch::zeros({1}), torch::zeros({1, 8}), valid),
+               std::invalid_argument);
+  EXPECT_THROW(parse_precision("float16"), std::invalid_argument);
+}
+
+TEST(Generator, ATextEncoderCanBeSharedBetweenModels) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path data = write_clips(dir / "data");
+  const auto donor = tiny_training(data, dir / "donor.pt", 1);
+  train(donor);
+  auto shared = tiny_training(data, dir / "shared.pt", 3);
+  shared.objective = Objective::velocity;
+  shared.text_encoder_from = donor.out;
+  shared.text.embedding = 16;  // ignored: the donor's encoder and its configuration are taken
+  int text_steps = 0;
+  train(shared, {[&](const TrainProgress& p) { text_steps += p.phase == "text"; }});
+  EXPECT_EQ(text_steps, 0);  // no pre-training
+  const FlowModel a = load_checkpoint(donor.out), b = load_checkpoint(shared.out);
+  EXPECT_EQ(b.config.text, a.config.text);
+  EXPECT_EQ(b.config.network.text_features, 8);
+  EXPECT_EQ(b.text_encoder->vocabulary().size(), a.text_encoder->vocabulary().size());
+  const auto pa = a.text_encoder->module()->parameters(), pb = b.text_encoder->module()->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "tensor " << i;
+}
 
 TEST(Generator, GuidanceOneEqualsThePlainConditionalModel) {
   const fs::path dir = flowmotion::testing::scratch_dir();
@@ -246,6 +288,23 @@ TEST(Generator, ResumingOnDataOfAnotherSkeletonIsAnError) {
     FAIL() << "expected an error";
   } catch (const std::invalid_argument& error) {
     EXPECT_NE(std::string(error.what()).find("humanml3d skeleton"), std::string::npos) << error.what();
+  }
+}
+
+TEST(Generator, ResumingOnDataWithOtherStatisticsIsAnError) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 1);
+  train(options);
+  flowmotion::testing::TinyDataset other(dir / "other", 263, 0.5f, 2.0f);  // another Mean/Std
+  other.add("clip", 0, kFrames, {flowmotion::testing::whole(kCaptions[0])}, clip_value);
+  other.split("train", {"clip"});
+  auto resumed = tiny_training(other.root, dir / "resumed.pt", 2);
+  resumed.resume = options.out;
+  try {
+    train(resumed);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("another Mean/Std"), std::string::npos) << error.what();
   }
 }
 
