@@ -271,3 +271,36 @@ TEST(EvaluatorTraining, CancellationStillWritesTheCheckpoint) {
   bad.batch_size = 1;
   EXPECT_THROW(train_evaluator(bad), std::invalid_argument);
 }
+
+TEST(DatasetGather, DrawsDependOnlyOnSeedAndItemAndKeepTheTags) {
+  const fs::path root = flowmotion::testing::scratch_dir();
+  flowmotion::testing::TinyDataset data(root, kFeatures, 0.0f, 1.0f);
+  std::vector<std::string> ids;
+  for (int c = 0; c < 6; ++c) {
+    ids.push_back("g" + std::to_string(c));
+    // 50 frames: windows of 48 start at frame 0, 1 or 2; two captions to draw from.
+    data.add(ids.back(), c, 50, {"one#a/DET person/NOUN walk/VERB#0.0#0.0", "two#someone/PRON jump/VERB#0.0#0.0"});
+  }
+  data.split("test", ids);
+  const auto dataset = MotionDataset::load(root.string(), DatasetOptions{"test"});
+  ASSERT_EQ(dataset.size(), 6u);
+  EXPECT_EQ(dataset.item(0).captions[0].tags, (std::vector<std::string>{"DET", "NOUN", "VERB"}));
+  EXPECT_EQ(dataset.item(0).captions[1].words, (std::vector<std::string>{"someone", "jump"}));
+
+  const Batch all = dataset.gather({0, 1, 2, 3, 4, 5}, 9);
+  const Batch part = dataset.gather({4, 1}, 9);
+  for (const auto& [in_part, index] : {std::pair{0, 4}, std::pair{1, 1}}) {
+    EXPECT_EQ(part.items[size_t(in_part)], size_t(index));
+    EXPECT_EQ(part.caption_indices[size_t(in_part)], all.caption_indices[size_t(index)]);
+    EXPECT_EQ(part.captions[size_t(in_part)], all.captions[size_t(index)]);
+    EXPECT_TRUE(torch::equal(part.motion[in_part], all.motion[index]));
+  }
+  EXPECT_EQ(all.lengths, std::vector<int64_t>(6, 48));
+  // The window's first frame holds raw_value(clip, start, 0) = clip * 1000 + start.
+  for (int64_t b = 0; b < 6; ++b) {
+    const float start = all.motion[b][0][0].item<float>() - float(b * 1000);
+    EXPECT_TRUE(start == 0.0f || start == 1.0f || start == 2.0f) << start;
+  }
+  EXPECT_THROW(dataset.gather({6}, 0), std::invalid_argument);
+  EXPECT_THROW(dataset.gather({}, 0), std::invalid_argument);
+}
