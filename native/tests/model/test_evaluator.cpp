@@ -177,7 +177,7 @@ TEST(Evaluator, EmbeddingsAreUnitRowsIndependentOfBatchAndContacts) {
 
 TEST(Evaluator, RejectsMotionsOfAnotherShape) {
   Evaluator evaluator = fresh_evaluator();
-  EXPECT_NE(message_of([&] { evaluator.embed_motions({wave_motion(40, 0.3f, 251)}); }).find("[40, 251]"),
+  EXPECT_NE(message_of([&] { evaluator.embed_motions({wave_motion(40, 0.3f, 251)}); }).find("(40, 251)"),
             std::string::npos);
   EXPECT_THROW(evaluator.embed_motions({wave_motion(3, 0.3f)}), std::invalid_argument);
   FloatArray broken = wave_motion(40, 0.3f);
