@@ -15,9 +15,30 @@ ADDON_NAME = "flowmotion_blender"
 SOURCE_FPS = 20.0
 
 
+# A network small enough to train in seconds (the sizes python/tests/test_model.py uses).
+TINY_NETWORK = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
+                    text_feedforward=32, text_embedding=8, text_max_tokens=8, text_steps=3, text_batch_size=4,
+                    threads=1)
+TINY_CLIPS, TINY_STEPS = 6, 3
+
+
 @pytest.fixture(scope="session")
-def addon_zip(tmp_path_factory):
-    return build_zip(tmp_path_factory.mktemp("dist"))
+def tiny_checkpoint(tmp_path_factory):
+    """A real generator checkpoint, trained once a session for a few steps on a tiny procedural corpus:
+    its motions are not good ones, but every part of generation runs for real."""
+    import flowmotion
+
+    root = tmp_path_factory.mktemp("tiny_model")
+    flowmotion.corpus.synthesize(root / "corpus", clips=TINY_CLIPS, seed=0, threads=1)
+    result = flowmotion.train(root / "corpus", root / "tiny.pt", steps=TINY_STEPS, batch_size=4, **TINY_NETWORK)
+    assert result["step"] == TINY_STEPS and not result["cancelled"]
+    return str(root / "tiny.pt")
+
+
+@pytest.fixture(scope="session")
+def addon_zip(tmp_path_factory, tiny_checkpoint):
+    """The add-on zip, built by the repository's packaging script with the tiny model as its default."""
+    return build_zip(tmp_path_factory.mktemp("dist"), model=tiny_checkpoint)
 
 
 @pytest.fixture(scope="session")
@@ -31,13 +52,26 @@ def addon(installed):
     return enable()
 
 
-def build_zip(folder):
-    """Builds the add-on zip with the repository's packaging script -> its path."""
+@pytest.fixture
+def skeleton(addon):
+    """The generator's skeleton (flowmotion.skeletons.get("humanml3d"))."""
+    from flowmotion import skeletons
+
+    return skeletons.get("humanml3d")
+
+
+def zip_builder():
+    """addon/build_zip.py as a module."""
     spec = importlib.util.spec_from_file_location("flowmotion_build_zip",
                                                   os.path.join(REPOSITORY, "addon", "build_zip.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return module.build(str(folder))
+    return module
+
+
+def build_zip(folder, model):
+    """Builds the add-on zip with the repository's packaging script -> its path."""
+    return zip_builder().build(str(folder), model=str(model))
 
 
 def install(zip_path, scripts_folder):

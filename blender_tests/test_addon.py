@@ -3,7 +3,6 @@
 import os
 import subprocess
 import sys
-import threading
 import zipfile
 
 import addon_utils
@@ -11,20 +10,33 @@ import bpy
 import pytest
 
 import addon_support
-from addon_support import addon, addon_zip, installed  # noqa: F401  (fixtures)
+from addon_support import addon, addon_zip, installed, tiny_checkpoint  # noqa: F401  (fixtures)
 
 
-def test_zip_carries_the_addon_the_package_and_the_compiled_module(addon_zip):
+def test_zip_carries_the_addon_the_package_the_compiled_module_and_the_model(addon_zip, tiny_checkpoint):
     assert os.path.basename(addon_zip) == "flowmotion_blender-0.1.0.zip"
-    names = zipfile.ZipFile(addon_zip).namelist()
+    archive = zipfile.ZipFile(addon_zip)
+    names = archive.namelist()
     for name in ("flowmotion_blender/__init__.py", "flowmotion_blender/retarget.py",
                  "flowmotion_blender/vendor/flowmotion/__init__.py"):
         assert name in names
     assert any(n.startswith("flowmotion_blender/vendor/flowmotion/_native") and n.endswith(".so") for n in names)
+    with open(tiny_checkpoint, "rb") as handle:
+        assert archive.read("flowmotion_blender/models/flowmotion-default.pt") == handle.read()
+
+
+def test_zip_bundles_the_repositorys_default_model_path_and_builds_without_one(tmp_path, capfd):
+    builder = addon_support.zip_builder()
+    assert builder.DEFAULT_MODEL == os.path.join(addon_support.REPOSITORY, "models", "flowmotion-default.pt")
+    path = builder.build(str(tmp_path), model=str(tmp_path / "absent.pt"))
+    assert not any(n.startswith("flowmotion_blender/models/") for n in zipfile.ZipFile(path).namelist())
+    assert "no default model at" in capfd.readouterr().err
 
 
 def test_installed_addon_is_the_zip_copy_and_its_bundled_engine_loads(installed, tmp_path):
     assert "scripts" in os.path.dirname(installed.__file__)
+    here = os.path.dirname(installed.__file__)
+    assert installed.package.default_model() == os.path.join(here, "models", "flowmotion-default.pt")
     vendor = installed.package.BUNDLED
     assert vendor.startswith(os.path.dirname(installed.__file__))
     # The bundled copy alone (a fresh interpreter, nothing else on its path) loads the compiled module.
@@ -67,30 +79,6 @@ def test_generate_reports_an_unmappable_armature(addon):
         bpy.ops.flowmotion.generate(prompt="a person waves")
 
 
-def test_generate_says_plainly_when_no_generator_or_model_is_available(addon, reference_data):
-    import flowmotion
-
-    addon_support.enable_rigify()
-    bpy.ops.object.armature_basic_human_metarig_add()
-    if not hasattr(flowmotion, "Generator"):
-        with pytest.raises(RuntimeError, match="no generator is available"):
-            bpy.ops.flowmotion.generate(prompt="a person waves")
-    else:
-        addon.preferences.get().model_path = os.path.join(reference_data, "Mean.npy")
-        with pytest.raises(RuntimeError, match="failed to load"):
-            bpy.ops.flowmotion.generate(prompt="a person waves")
-        addon.preferences.get().model_path = ""
-    assert len(bpy.data.actions) == 0
-
-
-def test_preferences_test_installation_reports_the_engine(addon):
-    addon.preferences.get().model_path = ""
-    lines = addon.preferences.installation_report(addon.preferences.get())
-    assert lines[0].startswith("flowmotion ")
-    assert any(line.startswith("compiled module: ") and "_native" in line for line in lines)
-    assert any(line.startswith("BLAS: openblas") for line in lines)
-
-
 def test_engine_missing_gives_a_clear_message(addon, tmp_path):
     package = addon.package
     saved = sys.modules.pop("flowmotion")
@@ -105,49 +93,6 @@ def test_engine_missing_gives_a_clear_message(addon, tmp_path):
     finally:
         sys.path[:] = saved_path
         sys.modules["flowmotion"] = saved
-
-
-class Token:
-    """Stands in for flowmotion.CancelToken."""
-
-    def __init__(self):
-        self.event = threading.Event()
-
-    def cancel(self):
-        self.event.set()
-
-
-class BlockingGenerator:
-    """Stands in for flowmotion.Generator: reports a quarter of its steps, then runs until cancelled."""
-
-    def __init__(self):
-        self.calls = 0
-        self.reported = threading.Event()
-
-    def generate(self, prompts, *, steps, progress, cancel, **_options):
-        self.calls += 1
-        progress(steps // 4, steps)
-        self.reported.set()
-        cancel.event.wait(10.0)
-        raise RuntimeError("cancelled")
-
-
-def test_cancelled_job_leaves_the_scene_untouched(addon):
-    bpy.ops.object.armature_add()
-    actions_before = len(bpy.data.actions)
-    generator = BlockingGenerator()
-    request = addon.jobs.GenerationRequest(prompt="a person waves", seconds=2.0, seed=0, variations=1,
-                                           guidance=2.5, steps=8, solver="euler")
-    job = addon.jobs.GenerationJob(generator, request, Token()).start()
-    assert generator.reported.wait(5.0)
-    assert job.progress() == 0.25 and not job.done
-    job.cancel()
-    job.wait(5.0)
-    assert job.done and job.cancelled and generator.calls == 1
-    with pytest.raises(RuntimeError, match="cancelled"):
-        job.result()
-    assert len(bpy.data.actions) == actions_before
-    assert bpy.context.active_object.animation_data is None
 
 
 def test_preview_skeleton_has_the_generators_joints(addon):

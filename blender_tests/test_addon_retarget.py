@@ -8,7 +8,7 @@ import bpy
 from mathutils import Matrix, Vector
 
 import addon_support
-from addon_support import addon, addon_zip, installed  # noqa: F401  (fixtures)
+from addon_support import addon, addon_zip, installed, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
 
 # HumanML3D joint -> Mixamo bone (the names Mixamo's auto-rigger writes).
 MIXAMO = {"pelvis": "Hips", "spine1": "Spine", "spine2": "Spine1", "spine3": "Spine2", "neck": "Neck",
@@ -17,18 +17,12 @@ MIXAMO = {"pelvis": "Hips", "spine1": "Spine", "spine2": "Spine1", "spine3": "Sp
           "left_elbow": "LeftForeArm", "left_wrist": "LeftHand"}
 MIXAMO.update({k.replace("left", "right"): v.replace("Left", "Right") for k, v in list(MIXAMO.items())
                if k.startswith("left")})
-# Heads follow the uniformly scaled source within this on rigs of the motion's own proportions (m).
-PROPORTIONAL_TOLERANCE = 0.02
+# Heads follow the source re-proportioned to the rig (proportioned_source) within this on every frame,
+# on every rig (m); the issue asks for "a few centimetres".
+POSITION_TOLERANCE = 0.01
 # Bones point where the source bones point within this (degrees), on every rig.
 DIRECTION_TOLERANCE = 0.5
 FOOT_LOCK_TOLERANCE = 0.01
-
-
-@pytest.fixture
-def skeleton(addon):
-    from flowmotion import skeletons
-
-    return skeletons.get("humanml3d")
 
 
 @pytest.fixture
@@ -58,6 +52,68 @@ def source_in_world(armature, joints, action, fps):
     return local @ world[:3, :3].T + world[:3, 3]
 
 
+def rest_heads_in_world(armature, bones):
+    world = np.array(armature.matrix_world)
+    return np.array([tuple(armature.data.bones[b].head_local) for b in bones]) @ world[:3, :3].T + world[:3, 3]
+
+
+def body_frames(up, across):
+    """Orthonormal frames [..., 3, 3] of a body part: columns the up line, the across line made
+    perpendicular to it, and their cross product."""
+    up = up / np.linalg.norm(up, axis=-1, keepdims=True)
+    across = across - np.sum(across * up, axis=-1, keepdims=True) * up
+    across = across / np.linalg.norm(across, axis=-1, keepdims=True)
+    return np.stack([up, across, np.cross(up, across)], axis=-1)
+
+
+def proportioned_source(source, rest, joints, skeleton):
+    """The source in the rig's proportions, built from the source joints and the rig's rest heads alone.
+    The pelvis (pelvis and hips, about the hips' midpoint) and the chest (the joints hanging from spine3)
+    are rigid: they keep the rig's rest shape and turn as the source's part turns (its up line: to the
+    next spine joint; its across line: left minus right hip or collar). Every other source bone between
+    mapped joints keeps its direction and takes the rig's rest length. The hips' midpoint follows the
+    source's. source [F, len(joints), 3] (already scaled by the leg ratio) and rest [len(joints), 3],
+    both in world space -> [F, len(joints), 3]."""
+    column = {j: i for i, j in enumerate(joints)}
+    names = list(skeleton.joint_names)
+
+    def mapped_parent(joint):
+        parent = skeleton.parents[names.index(joint)]
+        while parent >= 0 and names[parent] not in column:
+            parent = skeleton.parents[parent]
+        return names[parent] if parent >= 0 else None
+
+    out = np.empty_like(source)
+
+    def place_rigid(members, up, across, rest_anchor, placed_anchor):
+        """members turn with the part whose up and across lines are given as joint pairs (to, from)."""
+        def line(points, pair):
+            return points[..., column[pair[0]], :] - points[..., column[pair[1]], :]
+
+        turn = body_frames(line(source, up), line(source, across)) @ body_frames(line(rest, up), line(rest, across)).T
+        columns = [column[m] for m in members]
+        out[:, columns] = placed_anchor[:, None] + np.einsum("fij,mj->fmi", turn, rest[columns] - rest_anchor)
+
+    hips = [column["left_hip"], column["right_hip"]]
+    place_rigid(["pelvis", "left_hip", "right_hip"], ("spine1", "pelvis"), ("left_hip", "right_hip"),
+                rest[hips].mean(0), source[:, hips].mean(1))
+    placed = {"pelvis", "left_hip", "right_hip"}
+    for joint in sorted(joints, key=names.index):  # parents come first in HumanML3D's order
+        if joint in placed:
+            continue
+        parent = mapped_parent(joint)
+        i, p = column[joint], column[parent]
+        if parent == "spine3":
+            chest = [j for j in joints if mapped_parent(j) == "spine3"]
+            place_rigid(chest, ("neck", "spine3"), ("left_collar", "right_collar"), rest[p], out[:, p])
+            placed.update(chest)
+            continue
+        direction = source[:, i] - source[:, p]
+        direction /= np.maximum(np.linalg.norm(direction, axis=-1, keepdims=True), 1e-9)
+        out[:, i] = out[:, p] + np.linalg.norm(rest[i] - rest[p]) * direction
+    return out
+
+
 def primary_pairs(skeleton, mapping):
     from flowmotion_blender import retarget
 
@@ -70,9 +126,9 @@ def primary_pairs(skeleton, mapping):
     return pairs
 
 
-def check_follows(armature, skeleton, motion, fps=24.0, proportional=False):
-    """Applies the motion and checks directions (and positions on proportional rigs) on every frame.
-    -> (action, max head error in metres against the uniformly scaled source)."""
+def check_follows(armature, skeleton, motion, fps=24.0):
+    """Applies the motion and checks, on every frame, that the bones point along the source's bones and
+    that their heads follow the source re-proportioned to the rig. -> (action, mapping)."""
     from flowmotion_blender import api
 
     scene = bpy.context.scene
@@ -82,7 +138,8 @@ def check_follows(armature, skeleton, motion, fps=24.0, proportional=False):
     assert tuple(action.frame_range) == (1.0, float(frames_count))
     mapping = api.retarget_onto(armature, motion.joints[:2], skeleton=skeleton).mapping
     joints = list(mapping)
-    heads = world_heads(armature, [mapping[j] for j in joints], range(1, frames_count + 1))
+    bones = [mapping[j] for j in joints]
+    heads = world_heads(armature, bones, range(1, frames_count + 1))
     names = list(skeleton.joint_names)
     source = source_in_world(armature, motion.joints, action, fps)[:, [names.index(j) for j in joints]]
     for joint, child in primary_pairs(skeleton, mapping):
@@ -92,13 +149,14 @@ def check_follows(armature, skeleton, motion, fps=24.0, proportional=False):
         assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() < DIRECTION_TOLERANCE, (joint, child)
     hips = [joints.index("left_hip"), joints.index("right_hip")]
     np.testing.assert_allclose(heads[:, hips].mean(1), source[:, hips].mean(1), atol=2e-3)
-    # Positions are compared where a frame falls on a source frame (in between, the source is only
-    # linearly interpolated, which shortens fast-turning bones; the rig keeps its lengths).
-    on_source = np.flatnonzero(np.isclose((np.arange(frames_count) * addon_support.SOURCE_FPS / fps) % 1.0, 0.0))
-    error = np.linalg.norm(heads[on_source] - source[on_source], axis=-1).max()
-    print(f"{armature.name}: max head error against the uniformly scaled source {error * 100:.1f} cm")
-    if proportional:
-        assert error < PROPORTIONAL_TOLERANCE
+    want = proportioned_source(source, rest_heads_in_world(armature, bones), joints, skeleton)
+    error = np.linalg.norm(heads - want, axis=-1)
+    worst = np.unravel_index(np.argmax(error), error.shape)
+    uniform = np.linalg.norm(heads - source, axis=-1).max()
+    print(f"\n{armature.name}: head error against the re-proportioned source: max {error.max() * 1000:.2f} mm "
+          f"({joints[worst[1]]}, frame {worst[0] + 1}), mean {error.mean() * 1000:.3f} mm; against the "
+          f"uniformly scaled source (not the rig's proportions) up to {uniform * 100:.1f} cm")
+    assert error.max() < POSITION_TOLERANCE, (joints[worst[1]], worst[0] + 1)
     return action, mapping
 
 
@@ -164,7 +222,7 @@ def build_mixamo_rig(skeleton, body):
 
 def test_mixamo_rig_imported_from_fbx_follows_the_reference_clip(addon, skeleton, motion):
     armature = build_mixamo_rig(skeleton, motion.joints[0])
-    action, mapping = check_follows(armature, skeleton, motion, fps=30.0, proportional=True)
+    action, mapping = check_follows(armature, skeleton, motion, fps=30.0)
     assert len(mapping) == 22
     expect_curves(action, mapping, "mixamorig:Hips", addon_support.expected_frames(170, 30.0))
 
@@ -174,7 +232,7 @@ def test_preview_skeleton_follows_the_reference_clip(addon, skeleton, motion):
     addon.jobs.LAST_MOTIONS[bpy.context.scene.name] = [motion]
     bpy.ops.flowmotion.create_preview_skeleton()
     del addon.jobs.LAST_MOTIONS[bpy.context.scene.name]
-    check_follows(bpy.context.active_object, skeleton, motion, proportional=True)
+    check_follows(bpy.context.active_object, skeleton, motion)
 
 
 def test_t_pose_preview_skeleton_follows_the_reference_clip(addon, skeleton, motion):
@@ -182,37 +240,58 @@ def test_t_pose_preview_skeleton_follows_the_reference_clip(addon, skeleton, mot
     check_follows(bpy.context.active_object, skeleton, motion)
 
 
-def test_foot_lock_keeps_planted_feet_still(addon, skeleton, motion):
+def add_rig(kind, skeleton, body=None):
+    """An armature of the given kind (basic_human, human: Rigify's metarigs; mixamo: shaped like body
+    [22, 3], default the preview's T-pose; preview), active and selected -> (object, root bone)."""
+    if kind in ("basic_human", "human"):
+        addon_support.enable_rigify()
+        getattr(bpy.ops.object, f"armature_{kind}_metarig_add")()
+        return bpy.context.active_object, "spine"
+    if kind == "mixamo":
+        from flowmotion_blender import keyframes
+
+        armature = build_mixamo_rig(skeleton, keyframes.preview_rest(skeleton) if body is None else body)
+        armature.select_set(True)
+        return armature, "mixamorig:Hips"
+    bpy.ops.flowmotion.create_preview_skeleton()
+    return bpy.context.active_object, "pelvis"
+
+
+def contact_runs(flags):
+    """flags [F] -> [(start, end)] of the runs where it is set (end exclusive)."""
+    edges = np.diff(np.concatenate([[0], (flags > 0.5).astype(int), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+def largest_slide(heads, sampled):
+    """The farthest a planted foot joint gets from where it was planted, over every contact run:
+    heads [F, C, 3], sampled contacts [F, C] -> metres."""
+    worst = 0.0
+    for column in range(heads.shape[1]):
+        for start, end in contact_runs(sampled[:, column]):
+            worst = max(worst, np.linalg.norm(heads[start:end, column] - heads[start, column], axis=-1).max())
+    return worst
+
+
+@pytest.mark.parametrize("kind", ["basic_human", "human", "mixamo", "preview"])
+def test_foot_lock_keeps_planted_feet_still(addon, skeleton, motion, kind):
     from flowmotion_blender import api, retarget
 
-    addon_support.enable_rigify()
-    bpy.ops.object.armature_human_metarig_add()
-    armature = bpy.context.active_object
+    armature, _ = add_rig(kind, skeleton)
     contacts = motion.features[:, skeleton.layout["contacts"]]
-    action = api.apply_motion(armature, motion.joints, contacts, foot_lock=True, start_frame=1, skeleton=skeleton)
     fps = bpy.context.scene.render.fps
     _, sampled = retarget.resample(motion.joints, contacts, addon_support.SOURCE_FPS, fps)
     mapping = api.retarget_onto(armature, motion.joints[:2], skeleton=skeleton).mapping
     feet = [mapping[skeleton.joint_names[j]] for j in skeleton.contact_joints]
-    heads = world_heads(armature, feet, range(1, int(action.frame_range[1]) + 1))
-    worst = 0.0
-    for column in range(len(feet)):
-        held = (sampled[1:, column] > 0) & (sampled[:-1, column] > 0)
-        steps = np.linalg.norm(np.diff(heads[:, column], axis=0), axis=-1)[held]
-        worst = max(worst, steps.max())
-        # Over a whole contact the foot stays put too, not only from frame to frame.
-        starts = np.flatnonzero(np.diff(np.concatenate([[0], sampled[:, column] > 0])) == 1)
-        for start in starts:
-            end = start + np.argmin(np.concatenate([sampled[start:, column] > 0, [False]]))
-            assert np.ptp(heads[start:end, column], axis=0).max() < FOOT_LOCK_TOLERANCE
-    print(f"foot lock: largest per-frame move of a planted foot {worst * 100:.2f} cm")
-    assert worst < FOOT_LOCK_TOLERANCE
-    # Without the lock the same feet slide while marked planted.
-    free = api.apply_motion(armature, motion.joints, start_frame=1, skeleton=skeleton)
-    heads = world_heads(armature, feet, range(1, int(free.frame_range[1]) + 1))
-    held = (sampled[1:] > 0) & (sampled[:-1] > 0)
-    steps = np.linalg.norm(np.diff(heads, axis=0), axis=-1)
-    assert steps[held].max() > 2 * FOOT_LOCK_TOLERANCE
+    slides = []
+    for foot_lock in (True, False):
+        action = api.apply_motion(armature, motion.joints, contacts if foot_lock else None, foot_lock=foot_lock,
+                                  start_frame=1, skeleton=skeleton)
+        slides.append(largest_slide(world_heads(armature, feet, range(1, int(action.frame_range[1]) + 1)), sampled))
+    print(f"\n{armature.name}: planted feet slide at most {slides[0] * 100:.2f} cm with foot lock, "
+          f"{slides[1] * 100:.1f} cm without")
+    assert slides[0] < FOOT_LOCK_TOLERANCE
+    assert slides[1] > 2 * FOOT_LOCK_TOLERANCE  # the clip's feet do slide without it: the check can fail
 
 
 def test_nla_strip_and_replace_modes(addon, skeleton, motion):

@@ -3,9 +3,12 @@ optional preview renders.
 
     blender -b scene.blend --python-expr "import flowmotion_blender.batch as b; b.main()" -- \\
         --prompts prompts.txt --armature Armature --out results [--fbx] [--gltf] [--render WORKBENCH]
+        [--model file.pt] [--quality DRAFT] [--no-save]
 
 Each line of the prompts file is `prompt | seconds | seed` (seconds and seed optional; empty lines and
-lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender).
+lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender;
+it need not be enabled). The model: --model, else the one set in the add-on preferences when the add-on
+is enabled, else the bundled default model.
 """
 
 from __future__ import annotations
@@ -96,6 +99,12 @@ def _render(action, path: str, engine: str, size) -> str:
     return path
 
 
+def _configured_model() -> str:
+    """The model file of the add-on preferences when the add-on is enabled, else the default one."""
+    addon = bpy.context.preferences.addons.get(preferences.ADDON_ID)
+    return preferences.model_path(addon.preferences) if addon is not None else package.model_file()
+
+
 def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), render=None,
         quality="STANDARD", guidance=2.5, foot_lock=True, preset="AUTO", save=True,
         render_size=RENDER_SIZE) -> list:
@@ -106,7 +115,7 @@ def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), re
         raise ValueError(f"no armature named {armature_name!r} in {bpy.data.filepath or 'the scene'}; "
                          f"armatures: {', '.join(o.name for o in bpy.data.objects if o.type == 'ARMATURE') or 'none'}")
     if generator is None:
-        generator = package.generator_class().load(preferences.model_path(preferences.get()))
+        generator = package.load_generator(_configured_model())
     os.makedirs(out, exist_ok=True)
     steps, solver = properties.QUALITY_PRESETS[quality]
     skeleton = package.source_skeleton()
@@ -141,8 +150,18 @@ def main(argv=None) -> list:
     parser.add_argument("--gltf", action="store_true")
     parser.add_argument("--render", choices=sorted(RENDER_ENGINES), help="render a still per prompt")
     parser.add_argument("--quality", choices=sorted(properties.QUALITY_PRESETS), default="STANDARD")
+    parser.add_argument("--render-size", default="x".join(map(str, RENDER_SIZE)), metavar="WxH",
+                        help="size of the preview renders in pixels")
+    parser.add_argument("--model", help="generator checkpoint (default: the add-on's model)")
     parser.add_argument("--no-save", action="store_true", help="do not save the .blend")
     args = parser.parse_args(argv)
     formats = [f for f in ("fbx", "gltf") if getattr(args, f)]
-    return run(read_prompts(args.prompts), args.armature, args.out, formats=formats, render=args.render,
-               quality=args.quality, save=not args.no_save)
+    try:
+        size = tuple(int(v) for v in args.render_size.lower().split("x"))
+    except ValueError:
+        size = ()
+    if len(size) != 2 or min(size) < 1:
+        parser.error(f"--render-size must be WIDTHxHEIGHT in pixels, e.g. 480x270; got {args.render_size!r}")
+    generator = package.load_generator(package.model_file(args.model)) if args.model else None
+    return run(read_prompts(args.prompts), args.armature, args.out, generator=generator, formats=formats,
+               render=args.render, quality=args.quality, save=not args.no_save, render_size=size)

@@ -11,11 +11,24 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+import warnings
 
-# Seconds a sampler step took in the last finished run (for the panel's time estimate), and the motions
-# of the last run per scene (the variations list applies them).
-STEP_SECONDS = {}
+# The motions of the last run per scene (the variations list applies them).
 LAST_MOTIONS = {}
+# Seconds one sampler step took per motion-second in the last timed run ("Test installation" or a
+# generation), for the panel's expected time; None until something was timed. A step's cost grows
+# about linearly with the batch (motions) and the frames.
+_STEP_COST = {"seconds": None}
+
+
+def record_timing(elapsed: float, *, steps: int, motions: int, seconds: float) -> None:
+    _STEP_COST["seconds"] = elapsed / max(steps * motions * seconds, 1e-9)
+
+
+def expected_seconds(steps: int, motions: int, seconds: float):
+    """The expected time of a generation from the last timed run; None before any."""
+    cost = _STEP_COST["seconds"]
+    return None if cost is None else cost * steps * motions * seconds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -30,13 +43,14 @@ class GenerationRequest:
 
 
 class GenerationJob:
-    """One generation on a worker thread. After done: motions (a list, seeds seed, seed + 1, ...) or
-    error; cancelled when cancel() was called (its motions are then discarded). cancel_token: an object
-    with cancel() that the generator watches (flowmotion.CancelToken); None for a job run in place."""
+    """One generation on a worker thread. After done: motions (a list, seeds seed, seed + 1, ...) and
+    the generator's warnings, or error; cancelled when cancel() was called (its motions are then
+    discarded). cancel_token: an object with cancel() that the generator watches
+    (flowmotion.CancelToken); None for a job run in place."""
 
     def __init__(self, generator, request: GenerationRequest, cancel_token=None):
         self.generator, self.request, self._token = generator, request, cancel_token
-        self.motions, self.error = None, None
+        self.motions, self.error, self.warnings = None, None, []
         self._steps = (0, max(request.steps, 1))  # (done, total), written by the worker thread
         self._cancelled = threading.Event()
         self._thread = threading.Thread(target=self._run, name="FlowMotion generation", daemon=True)
@@ -45,9 +59,14 @@ class GenerationJob:
     def _run(self):
         r = self.request
         try:
-            motions = self.generator.generate([r.prompt], seconds=r.seconds, seed=r.seed, guidance=r.guidance,
-                                              steps=r.steps, solver=r.solver, n=r.variations,
-                                              progress=self._progress, cancel=self._token)
+            # The generator's warnings (a truncated prompt, unknown words) are kept for the report (the
+            # catch is process-wide: a warning from the interface thread meanwhile would land here too).
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                motions = self.generator.generate([r.prompt], seconds=r.seconds, seed=r.seed, guidance=r.guidance,
+                                                  steps=r.steps, solver=r.solver, n=r.variations,
+                                                  progress=self._progress, cancel=self._token)
+            self.warnings = [str(w.message) for w in caught]
             self.motions = list(motions)
         except Exception as error:  # handed to the interface thread, which reports it
             self.error = error
@@ -79,6 +98,11 @@ class GenerationJob:
         """0..1: the share of solver steps done."""
         done, total = self._steps
         return done / total
+
+    def status_line(self) -> str:
+        """The status bar's text while the job runs."""
+        done, total = self._steps
+        return f"FlowMotion: generating, step {done} of {total} ({100.0 * done / total:.0f}%), Esc to cancel"
 
     def cancel(self) -> None:
         self._cancelled.set()

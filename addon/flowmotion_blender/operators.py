@@ -12,6 +12,9 @@ from . import api, jobs, keyframes, package, preferences, properties, retarget
 # How often the modal operator looks at the running job (seconds).
 POLL_SECONDS = 0.1
 MAX_SEED = 2 ** 31 - 1
+# Job states shown in the panel; the Cancel button sets CANCELLING, which the modal operator acts on.
+CANCELLING = "Cancelling..."
+CANCELLED = "Cancelled: nothing was changed"
 
 
 def _settings(context):
@@ -19,7 +22,7 @@ def _settings(context):
 
 
 def _engine_folder(context) -> str:
-    return bpy.path.abspath(preferences.get(context).engine_folder)
+    return preferences.engine_folder(preferences.get(context))
 
 
 def apply_variation(context, motion, settings, armature) -> bpy.types.Action:
@@ -71,31 +74,25 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         request = self._request(context)
         armature = settings.armature(context)
         _check_target(settings, context, armature)
-        prefs = preferences.get(context)
-        generator_type = package.generator_class(_engine_folder(context))
-        model = preferences.model_path(prefs)
-        if not model:
-            raise ValueError("no model file: set one in the FlowMotion add-on preferences")
-        flowmotion = package.import_flowmotion(_engine_folder(context))
-        flowmotion.runtime.set_threads(prefs.threads)
-        try:
-            generator = generator_type.load(model)
-        except Exception as error:
-            raise ValueError(f"the model {model} failed to load: {error}") from error
+        generator = preferences.load_generator(preferences.get(context))
         token = package.cancel_token(_engine_folder(context))
         return jobs.GenerationJob(generator, request, token), armature
 
     def _finish(self, context, job, armature):
         motions = job.result()
         settings = _settings(context)
+        request = job.request
         jobs.LAST_MOTIONS[context.scene.name] = motions
-        jobs.STEP_SECONDS[settings.quality] = (job.finished - job.started) / max(job.request.steps, 1)
+        jobs.record_timing(job.finished - job.started, steps=request.steps, motions=request.variations,
+                           seconds=request.seconds)
         settings.variation_list.clear()
         for motion in motions:
             item = settings.variation_list.add()
             item.seed, item.frames = motion.seed, motion.joints.shape[0]
         settings.variation_index = 0
         action = apply_variation(context, motions[0], settings, armature)
+        for warning in job.warnings:
+            self.report({"WARNING"}, f"FlowMotion: {warning}")
         self.report({"INFO"}, f"FlowMotion: {action.name} ({len(motions)} variation(s))")
 
     def execute(self, context):
@@ -108,6 +105,8 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         return {"FINISHED"}
 
     def invoke(self, context, _event):
+        if context.window is None:  # headless (blender -b): no event loop to run a modal operator in
+            return self.execute(context)
         try:
             self._job, self._armature = self._prepare(context)
         except (ValueError, RuntimeError) as error:
@@ -115,7 +114,7 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
             return {"CANCELLED"}
         self._job.start()
         state = context.window_manager.flowmotion_job
-        state.running, state.progress, state.status = True, 0.0, "Generating..."
+        state.running, state.progress, state.status = True, 0.0, "Generating... (Esc to cancel)"
         self._timer = context.window_manager.event_timer_add(POLL_SECONDS, window=context.window)
         context.window_manager.progress_begin(0, 100)
         context.window_manager.modal_handler_add(self)
@@ -134,19 +133,20 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
 
     def modal(self, context, event):
         job = self._job
-        if event.type == "ESC" or (context.window_manager.flowmotion_job.status == "Cancelling..."):
+        state = context.window_manager.flowmotion_job
+        if event.type == "ESC" or state.status == CANCELLING:
             job.cancel()
             job.wait()
-            self._end(context, "Cancelled: nothing was changed")
+            self._end(context, CANCELLED)
             self.report({"INFO"}, "FlowMotion: generation cancelled")
             return {"CANCELLED"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
         percent = 100.0 * job.progress()
-        context.window_manager.flowmotion_job.progress = percent
+        state.progress = percent
         context.window_manager.progress_update(int(percent))
         if context.workspace is not None:
-            context.workspace.status_text_set(f"FlowMotion: generating {percent:.0f}% (Esc to cancel)")
+            context.workspace.status_text_set(job.status_line())
         for area in context.screen.areas if context.screen else ():
             if area.type == "VIEW_3D":
                 area.tag_redraw()
@@ -170,7 +170,7 @@ class FLOWMOTION_OT_cancel(bpy.types.Operator):
     def execute(self, context):
         state = context.window_manager.flowmotion_job
         if state.running:
-            state.status = "Cancelling..."
+            state.status = CANCELLING
         return {"FINISHED"}
 
 

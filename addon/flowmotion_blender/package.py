@@ -1,7 +1,9 @@
-"""Finding the flowmotion Python package and its compiled module (bundled, or a configured folder).
+"""Finding the flowmotion Python package with its compiled module, and the default model.
 
-The add-on zip carries a copy under vendor/; a folder set in the add-on preferences comes first, so a
-development build can be used in place of the bundled one.
+The add-on zip carries a copy of the package under vendor/ and the default model under models/; a
+folder set in the add-on preferences comes first, so a development build can be used in place of the
+bundled one. Run from the repository's addon/ folder (development), the default model is the
+repository's models/flowmotion-default.pt.
 """
 
 from __future__ import annotations
@@ -10,12 +12,54 @@ import importlib
 import os
 import sys
 
-BUNDLED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "vendor")
+HERE = os.path.dirname(os.path.abspath(__file__))
+BUNDLED = os.path.join(HERE, "vendor")
 SKELETON_NAME = "humanml3d"
+DEFAULT_MODEL_NAME = "flowmotion-default.pt"
+# Where the default model is looked for: inside the installed add-on (the zip puts it there), and when
+# the add-on runs from the repository's addon/ folder, the repository's models/.
+DEFAULT_MODEL_PLACES = (os.path.join(HERE, "models", DEFAULT_MODEL_NAME),) + (
+    (os.path.join(os.path.dirname(os.path.dirname(HERE)), "models", DEFAULT_MODEL_NAME),)
+    if os.path.basename(os.path.dirname(HERE)) == "addon" else ())
 
 
 class FlowMotionUnavailable(RuntimeError):
     """The flowmotion package or its compiled module cannot be loaded (the message says why)."""
+
+
+class ModelUnavailable(ValueError):
+    """No model file is configured and none is bundled, or the model fails to load (the message says why)."""
+
+
+def default_model() -> str:
+    """The bundled default model ('' when there is none)."""
+    return next((p for p in DEFAULT_MODEL_PLACES if os.path.isfile(p)), "")
+
+
+def model_file(configured: str = "") -> str:
+    """The model to generate with: the configured file, else the default one; ModelUnavailable when
+    there is neither."""
+    if configured:
+        if not os.path.isfile(configured):
+            raise ModelUnavailable(f"the model file {configured} does not exist: fix 'Model file' in the "
+                                   "FlowMotion add-on preferences, or clear it to use the bundled model")
+        return configured
+    found = default_model()
+    if not found:
+        raise ModelUnavailable(
+            "no model is available: none is bundled with the add-on (looked for "
+            + " and ".join(DEFAULT_MODEL_PLACES) + ") and no 'Model file' is set in the FlowMotion add-on "
+            "preferences. Install the add-on zip that carries the default model, or choose a model file.")
+    return found
+
+
+def load_generator(path: str, configured_folder: str = ""):
+    """flowmotion.Generator.load(path), with a load failure as ModelUnavailable saying why."""
+    generator = generator_class(configured_folder)
+    try:
+        return generator.load(path)
+    except (OSError, ValueError, RuntimeError) as error:
+        raise ModelUnavailable(f"the model {path} failed to load: {error}") from error
 
 
 def import_flowmotion(configured_folder: str = ""):

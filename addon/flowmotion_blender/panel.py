@@ -29,6 +29,15 @@ class FLOWMOTION_UL_variations(bpy.types.UIList):
         row.operator("flowmotion.apply_variation", text="", icon="PLAY").index = index
 
 
+def expected_time_label(settings) -> str:
+    """What the chosen quality preset will cost: '~2.4 s (50 steps)' once a run was timed."""
+    steps = properties.QUALITY_PRESETS[settings.quality][0]
+    expected = jobs.expected_seconds(steps, settings.variations, settings.seconds)
+    if expected is None:
+        return f"{steps} steps (time: run Test installation)"
+    return f"~{expected:.1f} s ({steps} steps)"
+
+
 class _Sidebar:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
@@ -52,9 +61,7 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
         layout.prop(settings, "guidance")
         row = layout.row()
         row.prop(settings, "quality")
-        steps = properties.QUALITY_PRESETS[settings.quality][0]
-        per_step = jobs.STEP_SECONDS.get(settings.quality)
-        row.label(text=f"~{per_step * steps:.1f} s" if per_step else f"{steps} steps")
+        row.label(text=expected_time_label(settings))
         if state.running:
             layout.prop(state, "progress", text="Progress", slider=True)
             layout.operator("flowmotion.cancel", icon="CANCEL")

@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-import glob
 import os
+import time
+import warnings
 
 import bpy
 
-from . import package
+from . import jobs, package, properties
 
 ADDON_ID = __package__
-MODELS_FOLDER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "models")
-
-
-def bundled_model() -> str:
-    """The default model shipped in the add-on's models/ folder ('' when there is none)."""
-    found = sorted(p for p in glob.glob(os.path.join(MODELS_FOLDER, "*"))
-                   if os.path.isfile(p) and not p.lower().endswith((".md", ".txt")))
-    return found[0] if found else ""
+# "Test installation" times a generation this long, with this many steps (after a one-step warm-up
+# that pays the first call's set-up), for the panel's estimates.
+PROBE_SECONDS, PROBE_STEPS = 2.0, 4
+PROBE_PROMPT = "a person walks forward"
 
 
 def get(context=None) -> "FlowMotionPreferences":
@@ -25,32 +22,60 @@ def get(context=None) -> "FlowMotionPreferences":
     return context.preferences.addons[ADDON_ID].preferences
 
 
+def engine_folder(prefs) -> str:
+    return bpy.path.abspath(prefs.engine_folder) if prefs.engine_folder else ""
+
+
 def model_path(prefs) -> str:
-    return bpy.path.abspath(prefs.model_path) if prefs.model_path else bundled_model()
+    """The model to use (the configured file, else the bundled one); package.ModelUnavailable if none."""
+    return package.model_file(bpy.path.abspath(prefs.model_path) if prefs.model_path else "")
+
+
+# The last loaded generator, kept while its file is unchanged: a click on Generate then costs no load.
+_LOADED = {}
+
+
+def load_generator(prefs):
+    """The configured generator with the configured thread count (loaded once per model file)."""
+    folder = engine_folder(prefs)
+    package.import_flowmotion(folder).runtime.set_threads(prefs.threads)
+    path = model_path(prefs)
+    stat = os.stat(path)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
+    if _LOADED.get("key") != key:
+        _LOADED.clear()
+        _LOADED.update(key=key, generator=package.load_generator(path, folder))
+    return _LOADED["generator"]
 
 
 def installation_report(prefs) -> list:
-    """Lines saying what is loaded: the engine and its compiled module, BLAS, threads, the model."""
-    flowmotion = package.import_flowmotion(bpy.path.abspath(prefs.engine_folder))
+    """Lines saying what is loaded: the engine and its compiled module, BLAS, threads, the model and its
+    size, and what a generation costs on this machine (which also seeds the panel's time estimates)."""
+    flowmotion = package.import_flowmotion(engine_folder(prefs))
     lines = [f"flowmotion {flowmotion.__version__} from {os.path.dirname(flowmotion.__file__)}",
-             f"compiled module: {flowmotion.runtime._native.__file__}"]
+             f"native module: {flowmotion.runtime._native.__file__} (LibTorch {flowmotion.runtime.torch_version()})"]
     blas = flowmotion.runtime.loaded_blas()
     lines.append(f"BLAS: {blas['kind']} ({blas['library']})")
+    generator = load_generator(prefs)
     lines.append(f"threads: {flowmotion.runtime.threads()}")
-    model = model_path(prefs)
-    if not model:
-        lines.append("model: none configured and none bundled")
-        return lines
-    generator = package.generator_class(bpy.path.abspath(prefs.engine_folder))
-    loaded = generator.load(model)
-    lines.append(f"model: {model} ({loaded.skeleton} skeleton, {loaded.fps:g} frames a second)")
+    lines.append(f"model: {generator.path} ({generator.parameters:,} parameters, {generator.skeleton} "
+                 f"skeleton, {generator.fps:g} frames a second)")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the probe's words need not be in the model's vocabulary
+        generator.generate([PROBE_PROMPT], seconds=PROBE_SECONDS, steps=1)
+        started = time.perf_counter()
+        generator.generate([PROBE_PROMPT], seconds=PROBE_SECONDS, steps=PROBE_STEPS)
+    jobs.record_timing(time.perf_counter() - started, steps=PROBE_STEPS, motions=1, seconds=PROBE_SECONDS)
+    estimates = ", ".join(f"{name.title()} {jobs.expected_seconds(steps, 1, 4.0):.1f} s"
+                          for name, (steps, _) in properties.QUALITY_PRESETS.items())
+    lines.append(f"expected time of a 4-second motion: {estimates}")
     return lines
 
 
 class FLOWMOTION_OT_test_installation(bpy.types.Operator):
     bl_idname = "flowmotion.test_installation"
     bl_label = "Test installation"
-    bl_description = "Load the engine and the model and report what is in use"
+    bl_description = "Load the engine and the model, and report what is in use and how fast it generates"
 
     def execute(self, context):
         try:
@@ -80,7 +105,7 @@ class FlowMotionPreferences(bpy.types.AddonPreferences):
         layout = self.layout
         layout.prop(self, "model_path")
         if not self.model_path:
-            layout.label(text=f"Using: {bundled_model() or 'no bundled model'}")
+            layout.label(text=f"Using: {package.default_model() or 'no bundled model (choose a file)'}")
         layout.prop(self, "threads")
         layout.prop(self, "engine_folder")
         layout.operator(FLOWMOTION_OT_test_installation.bl_idname, icon="CHECKMARK")
