@@ -59,10 +59,10 @@ def test_variations_are_listed_with_their_seeds_and_picking_one_applies_it(addon
     assert bpy.ops.flowmotion.generate(prompt="a person waves") == {"FINISHED"}
     assert [v.seed for v in settings.variation_list] == [40, 41, 42]
     first = armature.animation_data.action
-    assert first.name.endswith("seed 40")
+    assert first.name.endswith("[seed 40]")
     assert bpy.ops.flowmotion.apply_variation(index=2) == {"FINISHED"}
     third = armature.animation_data.action
-    assert third != first and third.name.endswith("seed 42") and settings.variation_index == 2
+    assert third != first and third.name.endswith("[seed 42]") and settings.variation_index == 2
     motions = addon.jobs.LAST_MOTIONS[bpy.context.scene.name]
     assert [m.seed for m in motions] == [40, 41, 42]
     assert not np.allclose(motions[0].joints, motions[2].joints)
@@ -112,6 +112,17 @@ def test_cancelling_a_running_generation_leaves_no_action(addon, settings, skele
     assert len(bpy.data.actions) == 0 and armature.animation_data is None
 
 
+def tiny_network_parameters():
+    """The tiny network's weights by hand, from its layers (native/src/model/network.cpp): input, text
+    and output projections, a two-layer time MLP, and per encoder layer PyTorch's TransformerEncoderLayer
+    (attention in and out projections, two feed-forward linears, two layer norms)."""
+    sizes = addon_support.TINY_NETWORK
+    d, f, motion, text = sizes["width"], sizes["feedforward"], 263, sizes["text_embedding"]
+    linear = lambda inputs, outputs: inputs * outputs + outputs  # noqa: E731
+    layer = linear(d, 3 * d) + linear(d, d) + linear(d, f) + linear(f, d) + 2 * 2 * d
+    return linear(motion, d) + linear(text, d) + 2 * linear(d, d) + sizes["layers"] * layer + linear(d, motion)
+
+
 def test_test_installation_reports_engine_blas_model_and_expected_times(addon, settings, tiny_checkpoint):
     from flowmotion_blender import panel
 
@@ -123,9 +134,7 @@ def test_test_installation_reports_engine_blas_model_and_expected_times(addon, s
     assert "native module: " in text and "_native" in text
     assert "BLAS: openblas" in text
     bundled = os.path.join(os.path.dirname(addon.__file__), "models", "flowmotion-default.pt")
-    parameters = addon.package.load_generator(bundled).parameters
-    assert parameters > 0
-    assert f"model: {bundled} ({parameters:,} parameters" in text
+    assert f"model: {bundled} ({tiny_network_parameters():,} parameters" in text
     assert "expected time of a 4-second motion: Draft " in text
     label = panel.expected_time_label(settings)
     assert label.startswith("~") and label.endswith(" s (25 steps)")

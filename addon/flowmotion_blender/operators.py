@@ -34,7 +34,7 @@ def apply_variation(context, motion, settings, armature) -> bpy.types.Action:
         armature, motion.joints, contacts, preset=settings.mapping_preset, overrides=overrides,
         foot_lock=settings.foot_lock and contacts is not None, in_place=settings.root_motion == "IN_PLACE",
         start_frame=settings.start_frame, target=settings.result_target, source_fps=motion.fps,
-        name=f"FlowMotion {motion.prompt[:40]} seed {motion.seed}", scene=context.scene, skeleton=skeleton)
+        name=f"FlowMotion {motion.prompt[:40]} [seed {motion.seed}]", scene=context.scene, skeleton=skeleton)
 
 
 def _check_target(settings, context, armature):

@@ -9,8 +9,11 @@ repository's models/flowmotion-default.pt.
 from __future__ import annotations
 
 import importlib
+import math
 import os
+import pickle
 import sys
+import zipfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BUNDLED = os.path.join(HERE, "vendor")
@@ -51,6 +54,42 @@ def model_file(configured: str = "") -> str:
             + " and ".join(DEFAULT_MODEL_PLACES) + ") and no 'Model file' is set in the FlowMotion add-on "
             "preferences. Install the add-on zip that carries the default model, or choose a model file.")
     return found
+
+
+class _CheckpointSizes(pickle.Unpickler):
+    """Reads a checkpoint's data.pkl (a LibTorch pickle archive: torch.load's format) with every tensor
+    replaced by its element count, so the file's dictionary is seen without loading its weights."""
+
+    def find_class(self, module, name):
+        if (module, name) == ("torch._utils", "_rebuild_tensor_v2"):
+            return lambda _storage, _offset, size, *_rest: math.prod(size)
+        if (module, name) == ("torch.jit._pickle", "restore_type_tag"):
+            return lambda value, _type_tag: value
+        return _Opaque
+
+    def persistent_load(self, _pid):
+        return None  # the storages themselves are never read
+
+
+class _Opaque:
+    """Stands for any other class named in the pickle."""
+
+    def __init__(self, *_args, **_kwargs):
+        pass
+
+
+def parameter_count(path: str) -> int:
+    """Number of weights in a checkpoint's generator network (its "network" entry; the text encoder
+    not counted), read from the file. Raises ModelUnavailable when the file is not a checkpoint."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            name = next(n for n in archive.namelist() if n.endswith("/data.pkl"))
+            with archive.open(name) as handle:
+                root = _CheckpointSizes(handle).load()
+        return int(sum(root["network"].values()))
+    except (OSError, zipfile.BadZipFile, StopIteration, pickle.UnpicklingError, KeyError, TypeError,
+            AttributeError) as error:
+        raise ModelUnavailable(f"cannot read the weights of {path}: {error or type(error).__name__}") from error
 
 
 def load_generator(path: str, configured_folder: str = ""):

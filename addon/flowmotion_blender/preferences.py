@@ -58,7 +58,7 @@ def installation_report(prefs) -> list:
     lines.append(f"BLAS: {blas['kind']} ({blas['library']})")
     generator = load_generator(prefs)
     lines.append(f"threads: {flowmotion.runtime.threads()}")
-    lines.append(f"model: {generator.path} ({generator.parameters:,} parameters, {generator.skeleton} "
+    lines.append(f"model: {generator.path} ({package.parameter_count(generator.path):,} parameters, {generator.skeleton} "
                  f"skeleton, {generator.fps:g} frames a second)")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the probe's words need not be in the model's vocabulary

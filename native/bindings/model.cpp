@@ -123,12 +123,6 @@ void init_model(py::module_& m) {
       .def_property_readonly("fps", [](const Sampler& s) { return s.model().config.fps; })
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
-      .def_property_readonly("parameters",
-                             [](const Sampler& s) {
-                               int64_t count = 0;  // every weight of the generator network
-                               for (const auto& p : s.model().network->parameters()) count += p.numel();
-                               return count;
-                             })
       .def(
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,

@@ -96,11 +96,6 @@ class Generator:
     def skeleton(self) -> str:
         return self._sampler.skeleton
 
-    @property
-    def parameters(self) -> int:
-        """Number of weights in the generator network (the text encoder not counted)."""
-        return int(self._sampler.parameters)
-
     def generate(
         self,
         prompts: str | Sequence[str],
