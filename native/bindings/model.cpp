@@ -114,6 +114,16 @@ void init_model(py::module_& m) {
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
 
+  model.def(
+      "export_checkpoint",
+      [](const std::string& source, const std::string& out) {
+        py::gil_scoped_release release;
+        save_checkpoint(out, load_checkpoint(source));  // without the trainer's state
+      },
+      py::arg("source"), py::arg("out"),
+      "Writes a generation-only copy of a checkpoint: weights (the EMA ones when kept) and configuration, "
+      "without the optimiser state a resumed training needs");
+
   py::class_<Sampler>(model, "Sampler")
       .def_static(
           "load",
@@ -125,6 +135,7 @@ void init_model(py::module_& m) {
       .def_property_readonly("fps", [](const Sampler& s) { return s.model().config.fps; })
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
+      .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
       .def(
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,

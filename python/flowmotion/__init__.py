@@ -19,7 +19,7 @@ runtime.warn_if_reference_blas()
 
 from . import corpus, features, io, skeletons  # noqa: E402  (after the runtime is configured)
 from .generate import Generator, Motion, PromptWarning  # noqa: E402
-from .train import CancelToken, train  # noqa: E402
+from .train import CancelToken, export_checkpoint, train  # noqa: E402
 
-__all__ = ["CancelToken", "FormatError", "Generator", "Motion", "PromptWarning", "corpus", "features", "io",
+__all__ = ["CancelToken", "FormatError", "export_checkpoint", "Generator", "Motion", "PromptWarning", "corpus", "features", "io",
            "runtime", "skeletons", "train", "__version__"]

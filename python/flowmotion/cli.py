@@ -89,6 +89,21 @@ def _run_train(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if result["cancelled"] else EXIT_OK
 
 
+def _add_export(subparsers) -> Runner:
+    p = subparsers.add_parser("export", help="write a generation-only copy of a checkpoint (no optimiser state)")
+    p.add_argument("checkpoint")
+    p.add_argument("--out", required=True)
+    return _run_export
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    from .train import export_checkpoint
+
+    export_checkpoint(args.checkpoint, args.out)
+    print(f"wrote {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB)")
+    return EXIT_OK
+
+
 def _add_generate(subparsers) -> Runner:
     p = subparsers.add_parser("generate", help="generate motion from a text prompt with a trained checkpoint")
     p.add_argument("prompt")
@@ -287,7 +302,7 @@ def _run_import_bvh(args: argparse.Namespace) -> int:
 
 
 # Order is the order of `flowmotion --help`.
-COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_generate)
+COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export, _add_generate)
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:

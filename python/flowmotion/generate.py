@@ -96,6 +96,15 @@ class Generator:
     def skeleton(self) -> str:
         return self._sampler.skeleton
 
+    @property
+    def objective(self) -> str:
+        return self._sampler.objective
+
+    @property
+    def parameters(self) -> int:
+        """Trainable scalars of the generator network (the text encoder not counted)."""
+        return self._sampler.parameters
+
     def generate(
         self,
         prompts: str | Sequence[str],

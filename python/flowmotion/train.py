@@ -84,3 +84,11 @@ def train(
         given[name] = value
     return dict(_native.model.train(given, progress, cancel))
 
+
+
+def export_checkpoint(source: str | os.PathLike, out: str | os.PathLike) -> None:
+    """Writes a generation-only copy of checkpoint `source` to `out`: the weights to generate with and
+    the whole configuration, without the optimiser state (about a third of the size)."""
+    if not os.path.isfile(source):
+        raise FileNotFoundError(f"checkpoint not found: {source}")
+    _native.model.export_checkpoint(os.fspath(source), os.fspath(out))

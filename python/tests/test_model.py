@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import threading
 
 import numpy as np
@@ -157,3 +158,19 @@ def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):
     code = cli.main(["generate", "a person walks", "--model", str(checkpoint), "--seconds", "20", "--out", str(out)])
     assert code == cli.EXIT_BAD_INPUT
     assert "between 0.5 and 9.8" in capsys.readouterr().err
+
+
+def test_export_drops_the_trainer_state_and_generates_the_same(checkpoint, tmp_path, capsys):
+    exported = tmp_path / "exported.pt"
+    assert cli.main(["export", str(checkpoint), "--out", str(exported)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    # AdamW keeps two moments per weight: without them the file is well under half the size.
+    assert os.path.getsize(exported) < 0.5 * os.path.getsize(checkpoint)
+    source, copy = flowmotion.Generator.load(checkpoint), flowmotion.Generator.load(exported)
+    assert copy.parameters == source.parameters > 0
+    assert copy.objective == source.objective
+    a = source.generate("a person walks", seconds=1.0, seed=3, steps=4)[0].features
+    b = copy.generate("a person walks", seconds=1.0, seed=3, steps=4)[0].features
+    np.testing.assert_array_equal(a, b)
+    with pytest.raises(FileNotFoundError):
+        flowmotion.export_checkpoint(tmp_path / "absent.pt", tmp_path / "x.pt")
