@@ -31,10 +31,14 @@ test-python: build
 	$(RUN_PYTHON) -m pytest -q python/tests
 
 test-blender: build
-	$(BLENDER) -b --factory-startup --python-exit-code 1 --python blender_tests/run.py -- -q
+	$(BLENDER_RUN) --python blender_tests/run.py -- -q
+
+# Blender links libgomp itself, so OpenMP's wait policy must be in the environment when it starts:
+# busy-waiting threads made generation 15 times slower on a loaded 2-core machine.
+BLENDER_RUN := OMP_WAIT_POLICY=PASSIVE $(BLENDER) -b --factory-startup --python-exit-code 1
 
 demo: build
-	$(RUN_PYTHON) -m flowmotion demo --out demo --reference $(REFERENCE_DATA)
+	$(BLENDER_RUN) --python scripts/demo_blender.py -- --out demo
 
 addon: build
 	$(PYTHON) addon/build_zip.py --out dist

@@ -21,7 +21,7 @@ run_suite() {
 run_suite cpp ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j2
 # pytest exits 5 when it collects nothing, so an empty suite fails here too.
 run_suite python env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m pytest -q python/tests
-run_suite blender blender -b --factory-startup --python-exit-code 1 \
+run_suite blender env OMP_WAIT_POLICY=PASSIVE blender -b --factory-startup --python-exit-code 1 \
   --python blender_tests/run.py -- -q
 
 if ((${#failed[@]})); then
