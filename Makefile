@@ -8,7 +8,7 @@ CMAKE_FLAGS := -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(PYTHON)
 RUN_PYTHON := PYTHONPATH=$(CURDIR)/python $(PYTHON)
 REFERENCE_DATA ?= $(or $(FLOWMOTION_REFERENCE_DATA),$(abspath $(CURDIR)/../shared/data/humanml3d-ref))
 
-.PHONY: setup configure build test test-cpp test-python test-blender demo addon clean
+.PHONY: setup configure build test test-cpp test-python test-blender demo addon model model-quick clean
 
 setup:
 	@bash scripts/setup.sh
@@ -39,6 +39,16 @@ BLENDER_RUN := OMP_WAIT_POLICY=PASSIVE $(BLENDER) -b --factory-startup --python-
 
 demo: build
 	$(BLENDER_RUN) --python scripts/demo_blender.py -- --out demo
+
+# The bundled default model from scratch (about 90 minutes on 2 cores; models/README.md), and a small
+# one for smoke tests (under 10 minutes). Both leave everything they make in build/.
+model: build
+	bash scripts/train_default_model.sh build/default-model
+	cp build/default-model/target.pt models/flowmotion-default.pt
+	cp build/default-model/evaluator.pt models/evaluator.pt
+
+model-quick: build
+	bash scripts/train_default_model.sh build/quick-model quick
 
 addon: build
 	$(PYTHON) addon/build_zip.py --out dist
