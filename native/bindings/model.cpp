@@ -139,8 +139,10 @@ void init_model(py::module_& m) {
       .def(
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,
-             int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel) {
+             int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel,
+             const std::string& precision) {
             SampleOptions options;
+            options.precision = parse_precision(precision);
             options.frames = frames;
             options.seed = seed;
             options.guidance = guidance;
@@ -168,6 +170,7 @@ void init_model(py::module_& m) {
           },
           py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
           py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
+          py::arg("precision") = "float32",
           "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings'}");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);

@@ -116,6 +116,8 @@ def _add_generate(subparsers) -> Runner:
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--solver", default="euler", choices=("euler", "midpoint", "heun"))
     p.add_argument("-n", type=int, default=1, help="motions to generate")
+    p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
+                   help="the network's arithmetic (bfloat16: faster on AVX-512-BF16 CPUs)")
     p.add_argument("--json", action="store_true", help="print what was written as JSON, no progress bar")
     return _run_generate
 
@@ -128,7 +130,8 @@ def _run_generate(args: argparse.Namespace) -> int:
     generator = Generator.load(args.model)
     progress = None if args.json else (lambda done, total: _progress_bar("generate", done, total))
     motions = generator.generate(args.prompt, seconds=args.seconds, seed=args.seed, guidance=args.guidance,
-                                 steps=args.steps, solver=args.solver, n=args.n, progress=progress)
+                                 steps=args.steps, solver=args.solver, n=args.n, progress=progress,
+                                 precision=args.precision)
     stem, extension = os.path.splitext(args.out)
     written = []
     for i, motion in enumerate(motions):

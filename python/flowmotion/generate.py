@@ -16,6 +16,7 @@ from ._native_loader import load_native
 _native = load_native()
 
 SOLVERS = ("euler", "midpoint", "heun")
+PRECISIONS = ("float32", "bfloat16")
 MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
 
 Cancelled = _native.model.Cancelled
@@ -116,13 +117,15 @@ class Generator:
         n: int = 1,
         progress: Optional[Callable[[int, int], None]] = None,
         cancel=None,
+        precision: str = "float32",
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
         Runs without the GIL, so another thread may call `cancel.cancel()` (a flowmotion.CancelToken);
         `progress(done, total)` is called after each solver step. Raises ValueError for an empty prompt,
         seconds outside 0.5..9.8, steps < 1, negative guidance or an unknown solver; warns
-        (PromptWarning) for truncated prompts and unknown words.
+        (PromptWarning) for truncated prompts and unknown words. precision="bfloat16" runs the network
+        in bfloat16 (the solver stays float32): faster on CPUs with AVX-512-BF16.
         """
         if isinstance(prompts, str):
             prompts = [prompts]
@@ -143,10 +146,13 @@ class Generator:
                 raise TypeError(f"{name} must be an int, got {type(value).__name__}")
             if value < low:
                 raise ValueError(f"{name} must be at least {low}, got {value}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
         frames = _native.model.frames_for_seconds(seconds, self.fps)
-        result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel)
+        result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel,
+                                        precision)
         for message in result["warnings"]:
             warnings.warn(message, PromptWarning, stacklevel=2)
         return [

@@ -160,6 +160,15 @@ def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):
     assert "between 0.5 and 9.8" in capsys.readouterr().err
 
 
+def test_bfloat16_generation_is_an_option(checkpoint):
+    generator = flowmotion.Generator.load(checkpoint)
+    half = generator.generate("a person walks", seconds=1.0, seed=3, steps=4, precision="bfloat16")[0]
+    full = generator.generate("a person walks", seconds=1.0, seed=3, steps=4)[0]
+    assert half.features.shape == full.features.shape and np.isfinite(half.features).all()
+    with pytest.raises(ValueError, match="precision"):
+        generator.generate("a person walks", seconds=1.0, precision="float16")
+
+
 def test_export_drops_the_trainer_state_and_generates_the_same(checkpoint, tmp_path, capsys):
     exported = tmp_path / "exported.pt"
     assert cli.main(["export", str(checkpoint), "--out", str(exported)]) == 0

@@ -10,8 +10,14 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace flowmotion {
+
+// The arithmetic a network copy computes in. Weights are always kept and saved in float32.
+enum class Precision { float32, bfloat16 };
+Precision parse_precision(const std::string& name);  // "float32" or "bfloat16"
+torch::ScalarType scalar_type(Precision precision);
 
 // Hyperparameters: everything that fixes the weights' shapes and the function the network computes.
 // Run-time settings (threads, batch size, ...) live elsewhere.
@@ -65,6 +71,10 @@ TORCH_MODULE(MotionTransformer);
 // Transformer sinusoids (Vaswani et al. 2017): even channels sin(p w_k), odd channels cos(p w_k),
 // w_k = 10000^(-2k/d).  positions: [N] -> [N, d] float32; d even.
 torch::Tensor sinusoidal_encoding(const torch::Tensor& positions, int64_t width);
+
+// to[i] = from[i] for matching lists of tensors (parameters of two copies of one network), converting
+// the floating type where they differ; no gradient is recorded.
+void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to);
 
 // Number of trainable scalars.
 int64_t parameter_count(const torch::nn::Module& module);

@@ -26,6 +26,9 @@ struct SampleOptions {
   int steps = 100;
   flow::Solver solver = flow::Solver::euler;
   int64_t per_prompt = 1;
+  // The network's arithmetic; the solver's state stays float32. bfloat16 uses a copy of the weights
+  // made once per Sampler.
+  Precision precision = Precision::float32;
 
   void validate() const;  // throws std::invalid_argument naming the option
 };
@@ -54,7 +57,10 @@ class Sampler {
   const FlowModel& model() const { return model_; }
 
  private:
+  MotionTransformer& network(Precision precision);
+
   FlowModel model_;
+  MotionTransformer bfloat16_network_{nullptr};  // made on first use
 };
 
 }  // namespace flowmotion

@@ -14,14 +14,11 @@
 
 namespace flowmotion {
 
-// The arithmetic of the forward and backward passes. bfloat16 keeps float32 master weights, optimiser
-// state and loss, and runs the network on a bfloat16 copy of the weights refreshed every step: on this
-// AVX-512-BF16 CPU its matrix products run about 3.5 times faster (a training step of the cpu preset
-// 2.7 times faster), and the weights' updates keep float32 precision. LibTorch 1.13 cannot mask
-// padding in bfloat16 attention, so each bfloat16 batch is cut to its shortest sample's length.
-enum class Precision { float32, bfloat16 };
-Precision parse_precision(const std::string& name);  // "float32" or "bfloat16"
-
+// Precision (network.hpp) of the forward and backward passes. bfloat16 keeps float32 master weights,
+// optimiser state and loss, and runs the network on a bfloat16 copy of the weights refreshed every
+// step: on this AVX-512-BF16 CPU a training step of the cpu preset ran 1.7 times faster (under load),
+// and the weights' updates keep float32 precision. LibTorch 1.13 cannot mask padding in bfloat16
+// attention, so each bfloat16 batch is cut to its shortest sample's length.
 struct TrainOptions {
   std::string data_dir;
   std::string out;     // checkpoint path

@@ -19,6 +19,16 @@ void require_positive(int64_t value, const char* name) {
 
 }  // namespace
 
+Precision parse_precision(const std::string& name) {
+  if (name == "float32") return Precision::float32;
+  if (name == "bfloat16") return Precision::bfloat16;
+  throw std::invalid_argument("precision must be float32 or bfloat16, got '" + name + "'");
+}
+
+torch::ScalarType scalar_type(Precision precision) {
+  return precision == Precision::bfloat16 ? torch::kBFloat16 : torch::kFloat32;
+}
+
 torch::Tensor sinusoidal_encoding(const torch::Tensor& positions, int64_t width) {
   const auto options = positions.options().dtype(torch::kFloat32);
   const torch::Tensor frequencies =
@@ -125,6 +135,12 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
   // LibTorch's encoder is sequence-first: [F+1, B, d].
   const torch::Tensor encoded = encoder->forward(tokens.transpose(0, 1), {}, ignored);
   return output_projection->forward(encoded.slice(0, 1).transpose(0, 1));  // [B, F, D]
+}
+
+void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to) {
+  if (from.size() != to.size()) throw std::invalid_argument("copy_values: lists of different lengths");
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
 }
 
 int64_t parameter_count(const torch::nn::Module& module) {

@@ -35,6 +35,17 @@ int64_t frames_for_seconds(double seconds, double fps) {
 
 Sampler::Sampler(FlowModel model) : model_(std::move(model)) { model_.network->eval(); }
 
+MotionTransformer& Sampler::network(Precision precision) {
+  if (precision == Precision::float32) return model_.network;
+  if (!bfloat16_network_) {
+    bfloat16_network_ = MotionTransformer(model_.config.network);
+    bfloat16_network_->to(torch::kBFloat16);
+    copy_values(model_.network->parameters(), bfloat16_network_->parameters());
+    bfloat16_network_->eval();
+  }
+  return bfloat16_network_;
+}
+
 Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleOptions& options,
                           const flow::StepCallback& progress) {
   options.validate();
@@ -68,9 +79,11 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
 
   const double s = model_.config.sigma_min;
   const bool target = model_.config.objective == Objective::target;
+  MotionTransformer& network_in_use = network(options.precision);
   const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
     const torch::Tensor times = torch::full({2 * N}, t);
-    const torch::Tensor both = model_.network->forward(torch::cat({x, x}), times, both_text, both_valid);
+    const torch::Tensor both =
+        network_in_use->forward(torch::cat({x, x}), times, both_text, both_valid).to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
     const torch::Tensor guided = unconditional + options.guidance * (conditional - unconditional);
     return target ? flow::velocity_from_target(guided, x, times.slice(0, 0, N), s) : guided;

@@ -62,11 +62,6 @@ class Throughput {
   std::chrono::steady_clock::time_point start_;
 };
 
-void copy_parameters(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to) {
-  torch::NoGradGuard no_grad;
-  for (size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
-}
-
 std::string optimizer_key(const torch::Tensor& parameter) {
   return c10::guts::to_string(parameter.unsafeGetTensorImpl());
 }
@@ -117,12 +112,6 @@ void crop_to_shortest(Batch& batch) {
 }
 
 }  // namespace
-
-Precision parse_precision(const std::string& name) {
-  if (name == "float32") return Precision::float32;
-  if (name == "bfloat16") return Precision::bfloat16;
-  throw std::invalid_argument("precision must be float32 or bfloat16, got '" + name + "'");
-}
 
 void TrainOptions::validate() const {
   require(!data_dir.empty(), "training needs a data directory");
@@ -205,7 +194,7 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   MotionTransformer trained = model.network;
   if (keep_ema) {
     trained = MotionTransformer(config.network);
-    copy_parameters(state.raw_weights.empty() ? model.network->parameters() : state.raw_weights, trained->parameters());
+    copy_values(state.raw_weights.empty() ? model.network->parameters() : state.raw_weights, trained->parameters());
   }
   trained->train();
   const std::vector<torch::Tensor> parameters = trained->parameters();
@@ -214,7 +203,7 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   MotionTransformer compute = trained;
   if (options.precision == Precision::bfloat16) {
     compute = MotionTransformer(config.network);
-    compute->to(torch::kBFloat16);
+    compute->to(scalar_type(options.precision));
     compute->train();
   }
   const std::vector<torch::Tensor> compute_parameters = compute->parameters();
@@ -260,7 +249,7 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     const torch::Tensor xt = flow::interpolate(x0, x1, t, config.sigma_min);
     const torch::Tensor wanted =
         config.objective == Objective::target ? x1 : flow::velocity_target(x0, x1, config.sigma_min);
-    if (compute.get() != trained.get()) copy_parameters(parameters, compute_parameters);
+    if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction = compute->forward(xt, t, text, batch.valid).to(torch::kFloat32);
     const torch::Tensor loss = flow::masked_squared_error(prediction, wanted, batch.valid);
 

@@ -129,6 +129,27 @@ TEST(Generator, BFloat16TrainingKeepsFloat32WeightsAndRejectsPadding) {
   EXPECT_THROW(parse_precision("float16"), std::invalid_argument);
 }
 
+TEST(Generator, BFloat16SamplingIsSeededAndCloseToFloat32) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 30);
+  train(options);
+  Sampler sampler = Sampler::load(options.out);
+  SampleOptions sample;
+  sample.frames = kFrames;
+  sample.steps = 10;
+  const torch::Tensor exact = sample_tensor(sampler.generate(kCaptions, sample), 1);
+  sample.precision = Precision::bfloat16;
+  const Samples half = sampler.generate(kCaptions, sample);
+  EXPECT_EQ(sampler.generate(kCaptions, sample).features.data, half.features.data);
+  const torch::Tensor rounded = sample_tensor(half, 1);
+  ASSERT_TRUE(torch::isfinite(rounded).all().item<bool>());
+  // bfloat16 keeps 8 significant bits (relative rounding 2^-9 = 0.2%); ten steps of rounded network
+  // outputs stay within a few percent of the float32 path, and are not identical to it.
+  const double relative = ((rounded - exact).pow(2).mean() / exact.pow(2).mean()).sqrt().item<double>();
+  EXPECT_LT(relative, 0.05);
+  EXPECT_GT(relative, 0.0);
+}
+
 TEST(Generator, ATextEncoderCanBeSharedBetweenModels) {
   const fs::path dir = flowmotion::testing::scratch_dir();
   const fs::path data = write_clips(dir / "data");
