@@ -1,7 +1,8 @@
 """Generation and training speed of the `paper` and `cpu` presets, C++ core against PyTorch eager.
 
 Prints a table: seconds to generate one 6-second motion (120 frames, 100 Euler steps, guidance 2.5,
-so 100 network evaluations of a batch of 2), the achieved GFLOP/s of its matrix work, training samples
+so 100 network evaluations of a batch of 2) in float32 and with the network in bfloat16, the achieved
+GFLOP/s of its matrix work, training samples
 per second at batch 64, and peak memory (resident set, sampled) of each phase. The PyTorch-eager
 column runs the same weights (torch.load of the checkpoint) through torch.nn in a Python loop.
 The weights are untrained: speed does not depend on them.
@@ -147,8 +148,8 @@ def main() -> int:
     presets = {"paper": (512, 8, 1024), "big": (512, 8, 2048), "cpu": (256, 4, 1024)}
     print(f"BLAS {flowmotion.runtime.loaded_blas()['kind']}, {threads} threads, "
           f"{FRAMES} frames, {STEPS} Euler steps, guidance {GUIDANCE}")
-    header = ("preset", "C++ gen s", "eager gen s", "C++ GFLOP/s", "TFLOP", "train samples/s*", "gen peak MB",
-              "train peak MB")
+    header = ("preset", "C++ gen s", "C++ bf16 gen s", "eager gen s", "C++ GFLOP/s", "bf16 GFLOP/s", "TFLOP",
+              "train samples/s*", "gen peak MB", "train peak MB")
     print(" | ".join(header), flush=True)
     with tempfile.TemporaryDirectory() as scratch:
         data = write_dataset(Path(scratch) / "data")
@@ -165,9 +166,14 @@ def main() -> int:
                 start = time.perf_counter()
                 generator.generate(PROMPT, seconds=FRAMES / 20, steps=STEPS, guidance=GUIDANCE)
                 cpp_seconds = time.perf_counter() - start
+            generator.generate(PROMPT, seconds=FRAMES / 20, steps=2, precision="bfloat16")  # makes the copy
+            start = time.perf_counter()
+            generator.generate(PROMPT, seconds=FRAMES / 20, steps=STEPS, guidance=GUIDANCE, precision="bfloat16")
+            bfloat16_seconds = time.perf_counter() - start
             eager_seconds = eager_generate(checkpoint, threads)
             flops = STEPS * matrix_flops(*presets[preset])
-            row = (cpp_seconds, eager_seconds, flops / cpp_seconds / 1e9, flops / 1e12,
+            row = (cpp_seconds, bfloat16_seconds, eager_seconds, flops / cpp_seconds / 1e9,
+                   flops / bfloat16_seconds / 1e9, flops / 1e12,
                    TRAIN_STEPS * TRAIN_BATCH / train_seconds, generate_memory.megabytes, train_memory.megabytes)
             print(" | ".join([preset] + [f"{value:.3g}" for value in row]), flush=True)
     print("* includes loading the dataset and one text pre-training step; run longer for a steady figure")
