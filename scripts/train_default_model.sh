@@ -12,9 +12,9 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 STEPS=60 EVALUATOR_STEPS=60 EVAL=(--quick)
+  CLIPS=1500 TEXT_STEPS=40 STEPS=60 EVALUATOR_STEPS=20 EVAL=(--quick)
 else
-  CLIPS=12000 TEXT_STEPS=250 STEPS=${FLOWMOTION_DEFAULT_STEPS:-1750} EVALUATOR_STEPS=1500 EVAL=()
+  CLIPS=12000 TEXT_STEPS=250 STEPS=2000 EVALUATOR_STEPS=130 EVAL=(--replications 3 --samples 64 --steps 20)
 fi
 GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1 --seed 0
            --checkpoint-every 250)
@@ -26,7 +26,7 @@ stage "corpus: $CLIPS clips"
 "${FLOWMOTION[@]}" synth --clips "$CLIPS" --seed 0 --out "$OUT/corpus"
 stage "text encoder: $TEXT_STEPS contrastive steps"
 "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/text.pt" --steps 1 --text-steps "$TEXT_STEPS" --batch-size 64 \
-  --seed 0 --json
+  --seed 0 --threads 2 --json
 stage "generators: target and velocity objectives, $STEPS steps each, side by side"
 for objective in target velocity; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --objective "$objective" \
@@ -37,7 +37,8 @@ for objective in target velocity; do
   "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective.pt"
 done
 stage "evaluator: $EVALUATOR_STEPS steps"
-"${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS"
+"${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
+  --threads 2 --json
 stage "evaluation"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval" \
   "$OUT/target.pt" "$OUT/velocity.pt"
