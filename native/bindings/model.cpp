@@ -104,6 +104,16 @@ void init_model(py::module_& m) {
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
 
+  model.def(
+      "export_checkpoint",
+      [](const std::string& source, const std::string& out) {
+        py::gil_scoped_release release;
+        save_checkpoint(out, load_checkpoint(source));  // without the trainer's state
+      },
+      py::arg("source"), py::arg("out"),
+      "Writes a generation-only copy of a checkpoint: weights (the EMA ones when kept) and configuration, "
+      "without the optimiser state a resumed training needs");
+
   py::class_<Sampler>(model, "Sampler")
       .def_static(
           "load",
@@ -115,11 +125,14 @@ void init_model(py::module_& m) {
       .def_property_readonly("fps", [](const Sampler& s) { return s.model().config.fps; })
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
+      .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
       .def(
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,
-             int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel) {
+             int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel,
+             const std::string& precision) {
             SampleOptions options;
+            options.precision = parse_precision(precision);
             options.frames = frames;
             options.seed = seed;
             options.guidance = guidance;
@@ -147,6 +160,7 @@ void init_model(py::module_& m) {
           },
           py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
           py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
+          py::arg("precision") = "float32",
           "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings'}");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);

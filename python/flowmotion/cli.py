@@ -90,6 +90,21 @@ def _run_train(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if result["cancelled"] else EXIT_OK
 
 
+def _add_export(subparsers) -> Runner:
+    p = subparsers.add_parser("export", help="write a generation-only copy of a checkpoint (no optimiser state)")
+    p.add_argument("checkpoint")
+    p.add_argument("--out", required=True)
+    return _run_export
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    from .train import export_checkpoint
+
+    export_checkpoint(args.checkpoint, args.out)
+    print(f"wrote {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB)")
+    return EXIT_OK
+
+
 def _add_generate(subparsers) -> Runner:
     p = subparsers.add_parser("generate", help="generate motion from a text prompt with a trained checkpoint")
     p.add_argument("prompt")
@@ -102,6 +117,8 @@ def _add_generate(subparsers) -> Runner:
     p.add_argument("--steps", type=int, default=100)
     p.add_argument("--solver", default="euler", choices=("euler", "midpoint", "heun"))
     p.add_argument("-n", type=int, default=1, help="motions to generate")
+    p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
+                   help="the network's arithmetic (bfloat16: faster on AVX-512-BF16 CPUs)")
     p.add_argument("--json", action="store_true", help="print what was written as JSON, no progress bar")
     return _run_generate
 
@@ -114,7 +131,8 @@ def _run_generate(args: argparse.Namespace) -> int:
     generator = Generator.load(args.model)
     progress = None if args.json else (lambda done, total: _progress_bar("generate", done, total))
     motions = generator.generate(args.prompt, seconds=args.seconds, seed=args.seed, guidance=args.guidance,
-                                 steps=args.steps, solver=args.solver, n=args.n, progress=progress)
+                                 steps=args.steps, solver=args.solver, n=args.n, progress=progress,
+                                 precision=args.precision)
     stem, extension = os.path.splitext(args.out)
     written = []
     for i, motion in enumerate(motions):
@@ -424,7 +442,7 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 
 # Order is the order of `flowmotion --help`.
-COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_generate,
+COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export, _add_generate,
             _add_train_evaluator, _add_eval, _add_sweep)
 
 

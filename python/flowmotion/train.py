@@ -75,3 +75,11 @@ def train(
     given.update(_checks.typed_options(options, _INT_OPTIONS, _FLOAT_OPTIONS, "train"))
     return dict(_native.model.train(given, progress, cancel))
 
+
+
+def export_checkpoint(source: str | os.PathLike, out: str | os.PathLike) -> None:
+    """Writes a generation-only copy of checkpoint `source` to `out`: the weights to generate with and
+    the whole configuration, without the optimiser state (about a third of the size)."""
+    if not os.path.isfile(source):
+        raise FileNotFoundError(f"checkpoint not found: {source}")
+    _native.model.export_checkpoint(os.fspath(source), os.fspath(out))
