@@ -310,7 +310,7 @@ def _add_train_evaluator(subparsers) -> Runner:
                               help="train the evaluation protocol's text and motion encoders on a dataset")
     p.add_argument("data_dir", help="dataset directory in HumanML3D's layout (trains on train.txt)")
     p.add_argument("--out", required=True, help="evaluator checkpoint to write")
-    p.add_argument("--steps", type=int, default=500)
+    p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--learning-rate", type=float, default=1e-3)
     p.add_argument("--seed", type=int, default=0)

@@ -25,7 +25,7 @@ _FLOAT_OPTIONS = ("learning_rate", "temperature", "dropout")
 def train_evaluator(
     data_dir: str | os.PathLike,
     out: str | os.PathLike,
-    steps: int = 500,
+    steps: int = 2000,
     batch_size: int = 64,
     progress: Optional[Callable[[dict], None]] = None,
     cancel=None,

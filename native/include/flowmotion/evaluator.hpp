@@ -141,7 +141,7 @@ struct EvaluatorTrainOptions {
   std::string data_dir;
   std::string out;  // evaluator checkpoint to write
   EvaluatorConfig config;  // motion_features is set from the data
-  int64_t steps = 500;
+  int64_t steps = 2000;
   int64_t batch_size = 64;
   double learning_rate = 1e-3;
   double temperature = 0.1;  // of the InfoNCE logits
