@@ -111,6 +111,7 @@ void init_model(py::module_& m) {
       "Trains a generator; options as keyword names of TrainOptions (see flowmotion.train)");
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
+  model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 
   py::class_<Sampler>(model, "Sampler")
       .def_static(
@@ -132,7 +133,7 @@ void init_model(py::module_& m) {
             options.seed = seed;
             options.guidance = guidance;
             options.steps = steps;
-            options.solver = flow::parse_solver(solver);
+            options.solver = solver;
             options.per_prompt = n;
             flow::StepCallback callback = [progress, cancel](int done, int total) {
               if (!progress.is_none()) {

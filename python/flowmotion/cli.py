@@ -47,7 +47,8 @@ def _add_train(subparsers) -> Runner:
     p.add_argument("data_dir", help="dataset directory (new_joint_vecs/, texts/, train.txt, Mean.npy, Std.npy)")
     p.add_argument("--out", required=True, help="checkpoint to write")
     p.add_argument("--preset", default="cpu", choices=("paper", "big", "cpu"))
-    p.add_argument("--objective", default="target", choices=("target", "velocity"))
+    p.add_argument("--objective", default="target", choices=("target", "velocity", "diffusion"),
+                   help="target (the paper's), velocity (MFM baseline) or diffusion (MDM-style DDPM baseline)")
     p.add_argument("--steps", type=int, default=10000)
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--learning-rate", type=float, default=1e-4)
@@ -90,8 +91,9 @@ def _add_generate(subparsers) -> Runner:
     p.add_argument("--seconds", type=float, default=6.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--guidance", type=float, default=2.5)
-    p.add_argument("--steps", type=int, default=100)
-    p.add_argument("--solver", default="euler", choices=("euler", "midpoint", "heun"))
+    p.add_argument("--steps", type=int, help="solver steps (default: 100; ddim 50; ddpm takes exactly 1000)")
+    p.add_argument("--solver", choices=("euler", "midpoint", "heun", "ddpm", "ddim"),
+                   help="euler (default), midpoint, heun for flow checkpoints; ddim (default), ddpm for diffusion")
     p.add_argument("-n", type=int, default=1, help="motions to generate")
     p.add_argument("--json", action="store_true", help="print what was written as JSON, no progress bar")
     return _run_generate

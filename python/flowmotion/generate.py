@@ -15,7 +15,11 @@ from ._native_loader import load_native
 
 _native = load_native()
 
-SOLVERS = ("euler", "midpoint", "heun")
+FLOW_SOLVERS = ("euler", "midpoint", "heun")  # checkpoints of the target and velocity objectives
+DIFFUSION_SOLVERS = ("ddpm", "ddim")  # checkpoints of the diffusion objective
+SOLVERS = FLOW_SOLVERS + DIFFUSION_SOLVERS
+# Steps when none are given: ddpm runs every step of the diffusion schedule and takes no other number.
+DEFAULT_STEPS = {"euler": 100, "midpoint": 100, "heun": 100, "ddim": 50, "ddpm": _native.model.diffusion_steps}
 MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
 
 Cancelled = _native.model.Cancelled
@@ -96,14 +100,19 @@ class Generator:
     def skeleton(self) -> str:
         return self._sampler.skeleton
 
+    @property
+    def objective(self) -> str:
+        """How the model was trained: "target", "velocity" (flow matching) or "diffusion"."""
+        return self._sampler.objective
+
     def generate(
         self,
         prompts: str | Sequence[str],
         seconds: float = 6.0,
         seed: int = 0,
         guidance: float = 2.5,
-        steps: int = 100,
-        solver: str = "euler",
+        steps: Optional[int] = None,
+        solver: Optional[str] = None,
         n: int = 1,
         progress: Optional[Callable[[int, int], None]] = None,
         cancel=None,
@@ -111,9 +120,11 @@ class Generator:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
         Runs without the GIL, so another thread may call `cancel.cancel()` (a flowmotion.CancelToken);
-        `progress(done, total)` is called after each solver step. Raises ValueError for an empty prompt,
-        seconds outside 0.5..9.8, steps < 1, negative guidance or an unknown solver; warns
-        (PromptWarning) for truncated prompts and unknown words.
+        `progress(done, total)` is called after each solver step. `solver`: euler (the default),
+        midpoint or heun for flow checkpoints, ddim (the default) or ddpm for diffusion checkpoints;
+        `steps` defaults to DEFAULT_STEPS of the solver (ddpm takes exactly its 1000). Raises ValueError
+        for an empty prompt, seconds outside 0.5..9.8, steps < 1, negative guidance, an unknown solver or
+        one for the other kind of checkpoint; warns (PromptWarning) for truncated prompts and unknown words.
         """
         if isinstance(prompts, str):
             prompts = [prompts]
@@ -129,13 +140,17 @@ class Generator:
         if not MIN_SECONDS <= seconds <= MAX_SECONDS:
             raise ValueError(f"seconds must be between {MIN_SECONDS} and {MAX_SECONDS}, got {seconds}")
         guidance = _check_number("guidance", guidance, 0.0)
+        if solver is None:
+            solver = "ddim" if self.objective == "diffusion" else "euler"
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
+        if steps is None:
+            steps = DEFAULT_STEPS[solver]
         for name, value, low in (("steps", steps, 1), ("n", n, 1), ("seed", seed, 0)):
             if isinstance(value, bool) or not isinstance(value, int):
                 raise TypeError(f"{name} must be an int, got {type(value).__name__}")
             if value < low:
                 raise ValueError(f"{name} must be at least {low}, got {value}")
-        if solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {', '.join(SOLVERS)}; got {solver!r}")
         frames = _native.model.frames_for_seconds(seconds, self.fps)
         result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel)
         for message in result["warnings"]:

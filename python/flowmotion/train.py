@@ -10,7 +10,7 @@ from ._native_loader import load_native
 _native = load_native()
 
 PRESETS = ("paper", "big", "cpu")
-OBJECTIVES = ("target", "velocity")
+OBJECTIVES = ("target", "velocity", "diffusion")
 
 CancelToken = _native.model.CancelToken
 
@@ -38,7 +38,8 @@ def train(
     """Trains a generator on a dataset in HumanML3D's layout and writes the checkpoint `out`.
 
     Defaults follow the paper: AdamW, learning rate 1e-4, 10% condition dropout, target-predictive
-    objective. `progress` receives a dict (phase, step, steps, loss, samples_per_second,
+    objective; "velocity" is its MFM baseline, "diffusion" the MDM-style DDPM baseline (cosine schedule,
+    1000 steps, the network predicting the clean motion) on the same network. `progress` receives a dict (phase, step, steps, loss, samples_per_second,
     eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
     after the current step, leaving a valid checkpoint. Further keyword options: the names in _INT_OPTIONS and
     _FLOAT_OPTIONS (network and text-encoder sizes, optimiser, EMA, checkpoint interval, seed, threads).

@@ -34,6 +34,21 @@ torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch:
 torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t,
                                    const torch::Tensor& t, double sigma_min);
 
+// One training step's regression: the network sees (x_t, time) and is trained towards `target`.
+struct TrainingExample {
+  torch::Tensor x_t;     // [B, F, D]
+  torch::Tensor time;    // [B], the network's time in [0, 1]
+  torch::Tensor target;  // [B, F, D]
+};
+
+// What a flow network outputs: x1 itself (the paper's target-predictive objective) or the velocity
+// x1 - (1 - s) x0 (the MFM baseline).
+enum class Prediction { clean, velocity };
+
+// x0 ~ N(0, I) and t ~ U[0, 1) per sample (LibTorch's default generator: x0 first, then t),
+// x_t = interpolate(x0, x1, t), target x1 or velocity_target(x0, x1).  x1: [B, F, D].
+TrainingExample training_example(const torch::Tensor& x1, double sigma_min, Prediction prediction);
+
 enum class Solver { euler, midpoint, heun };
 
 // "euler", "midpoint", "heun"; throws std::invalid_argument naming the choices otherwise.

@@ -20,10 +20,11 @@ namespace flowmotion {
 constexpr int64_t kCheckpointVersion = 1;
 constexpr const char* kCheckpointFormat = "flowmotion-checkpoint";
 
-// What the network is trained to output: the clean motion x1 (the paper's target-predictive
-// objective) or the path's velocity x1 - (1 - s) x0 (the MFM baseline).
-enum class Objective { target, velocity };
-Objective parse_objective(const std::string& name);  // "target" or "velocity"
+// How the network is trained: on the flow path to output the clean motion x1 (the paper's
+// target-predictive objective) or the path's velocity x1 - (1 - s) x0 (the MFM baseline), or as an
+// MDM-style DDPM that outputs x1 (the diffusion baseline, diffusion.hpp).
+enum class Objective { target, velocity, diffusion };
+Objective parse_objective(const std::string& name);  // "target", "velocity" or "diffusion"
 std::string objective_name(Objective objective);
 
 struct FlowModelConfig {

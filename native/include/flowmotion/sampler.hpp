@@ -1,6 +1,7 @@
 // Generation from a trained model (the paper's Eq. 4 and 6): start from Gaussian noise, integrate the
 // flow from t = 0 to 1 with a fixed-step solver, the velocity taken from the network's target
-// prediction (or directly, for the velocity objective), with classifier-free guidance
+// prediction (or directly, for the velocity objective); for a diffusion checkpoint, denoise from step
+// T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the network's output
 //   G = G(x, t, empty) + scale (G(x, t, c) - G(x, t, empty)),
 // the conditional and unconditional halves evaluated as one batch. Output is mapped back from the
 // normalised space with the checkpoint's Mean/Std.
@@ -12,6 +13,7 @@
 
 #include "flowmotion/array.hpp"
 #include "flowmotion/flow.hpp"
+#include "flowmotion/diffusion.hpp"
 #include "flowmotion/flow_model.hpp"
 
 namespace flowmotion {
@@ -23,8 +25,13 @@ struct SampleOptions {
   int64_t frames = 120;
   uint64_t seed = 0;  // sample i (prompt-major, n per prompt) draws its noise from seed + i
   double guidance = 2.5;
+  // Flow checkpoints: the solver steps. Diffusion: the DDIM steps (1 .. 1000); ddpm always runs the
+  // schedule's 1000 steps and requires steps = 1000, so that no setting is silently ignored.
   int steps = 100;
-  flow::Solver solver = flow::Solver::euler;
+  // Flow checkpoints (objective target or velocity): "euler", "midpoint", "heun" (flow::Solver).
+  // Diffusion checkpoints: "ddpm", "ddim" (diffusion::Solver). Another name, or one for the other
+  // kind of checkpoint, throws std::invalid_argument from generate().
+  std::string solver = "euler";
   int64_t per_prompt = 1;
 
   void validate() const;  // throws std::invalid_argument naming the option

@@ -1,4 +1,5 @@
-// Training of the generator by conditional flow matching (target-predictive or velocity objective):
+// Training of the generator by conditional flow matching (target-predictive or velocity objective) or
+// as the MDM-style diffusion baseline (diffusion.hpp):
 // AdamW, gradient clipping, optional EMA, 10% condition dropout for classifier-free guidance,
 // checkpoints every N steps and at the end (also on cancellation), bit-identical resume, a JSON-lines
 // loss log, and a progress callback. Deterministic for a seed and thread count: every step reseeds

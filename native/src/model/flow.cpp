@@ -55,6 +55,13 @@ torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const
   return (target_prediction - (1.0 - sigma_min) * x_t) / (1.0 - (1.0 - sigma_min) * tt);
 }
 
+TrainingExample training_example(const torch::Tensor& x1, double sigma_min, Prediction prediction) {
+  const torch::Tensor x0 = torch::randn_like(x1);
+  const torch::Tensor t = torch::rand({x1.size(0)});
+  const torch::Tensor target = prediction == Prediction::clean ? x1 : velocity_target(x0, x1, sigma_min);
+  return {interpolate(x0, x1, t, sigma_min), t, target};
+}
+
 Solver parse_solver(const std::string& name) {
   if (name == "euler") return Solver::euler;
   if (name == "midpoint") return Solver::midpoint;

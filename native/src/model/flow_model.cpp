@@ -200,11 +200,17 @@ void assign_weights(torch::nn::Module& module, const Reader& stored, const std::
 Objective parse_objective(const std::string& name) {
   if (name == "target") return Objective::target;
   if (name == "velocity") return Objective::velocity;
-  throw std::invalid_argument("objective must be 'target' or 'velocity', got '" + name + "'");
+  if (name == "diffusion") return Objective::diffusion;
+  throw std::invalid_argument("objective must be 'target', 'velocity' or 'diffusion', got '" + name + "'");
 }
 
 std::string objective_name(Objective objective) {
-  return objective == Objective::target ? "target" : "velocity";
+  switch (objective) {
+    case Objective::target: return "target";
+    case Objective::velocity: return "velocity";
+    case Objective::diffusion: return "diffusion";
+  }
+  throw std::invalid_argument("unknown objective");
 }
 
 void save_checkpoint(const std::string& path, const FlowModel& model, const TrainingState* state) {

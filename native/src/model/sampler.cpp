@@ -3,6 +3,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -17,9 +18,47 @@ std::string seconds_text(double seconds) {
   return out.str();
 }
 
+template <typename Parse>
+auto parsed_or_none(Parse parse, const std::string& name) -> std::optional<decltype(parse(name))> {
+  try {
+    return parse(name);
+  } catch (const std::invalid_argument&) {
+    return std::nullopt;
+  }
+}
+
+std::optional<flow::Solver> flow_solver(const std::string& name) { return parsed_or_none(flow::parse_solver, name); }
+
+std::optional<diffusion::Solver> diffusion_solver(const std::string& name) {
+  return parsed_or_none(diffusion::parse_solver, name);
+}
+
+// Throws std::invalid_argument when the options' solver is for the other kind of checkpoint, or when
+// ddpm is asked for another number of steps than the schedule has.
+void require_solver_fits(Objective objective, const SampleOptions& options, const diffusion::Schedule& schedule) {
+  if (objective != Objective::diffusion) {
+    if (!flow_solver(options.solver))
+      throw std::invalid_argument("solver '" + options.solver + "' is for diffusion checkpoints; this checkpoint's "
+                                  "objective is '" + objective_name(objective) + "': use euler, midpoint or heun");
+    return;
+  }
+  const std::optional<diffusion::Solver> solver = diffusion_solver(options.solver);
+  if (!solver)
+    throw std::invalid_argument("solver '" + options.solver +
+                                "' is for flow checkpoints; this diffusion checkpoint samples with ddpm or ddim");
+  if (*solver == diffusion::Solver::ddpm && options.steps != schedule.steps())
+    throw std::invalid_argument("ddpm runs all " + std::to_string(schedule.steps()) +
+                                " steps of the diffusion schedule, so steps must be " +
+                                std::to_string(schedule.steps()) + ", got " + std::to_string(options.steps) +
+                                " (ddim takes fewer)");
+}
+
 }  // namespace
 
 void SampleOptions::validate() const {
+  if (!flow_solver(solver) && !diffusion_solver(solver))
+    throw std::invalid_argument("solver must be one of euler, midpoint, heun (flow checkpoints) or ddpm, ddim "
+                                "(diffusion checkpoints); got '" + solver + "'");
   if (frames < 1) throw std::invalid_argument("frames must be at least 1, got " + std::to_string(frames));
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
   if (!(guidance >= 0)) throw std::invalid_argument("guidance must not be negative, got " + std::to_string(guidance));
@@ -38,6 +77,9 @@ Sampler::Sampler(FlowModel model) : model_(std::move(model)) { model_.network->e
 Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleOptions& options,
                           const flow::StepCallback& progress) {
   options.validate();
+  const bool diffusion_model = model_.config.objective == Objective::diffusion;
+  const diffusion::Schedule schedule = diffusion::Schedule::cosine();
+  require_solver_fits(model_.config.objective, options, schedule);
   if (prompts.empty()) throw std::invalid_argument("no prompt given");
   for (size_t i = 0; i < prompts.size(); ++i)
     if (blank(prompts[i])) throw std::invalid_argument("prompt " + std::to_string(i) + " is empty");
@@ -57,26 +99,47 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   const torch::Tensor both_text = torch::cat({text, torch::zeros_like(text)});
   const torch::Tensor both_valid = torch::ones({2 * N, F}, torch::kBool);
 
-  std::vector<torch::Tensor> noise;
+  // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
+  // depend on what it is batched with.
+  std::vector<at::Generator> generators;
   for (int64_t i = 0; i < N; ++i) {
     const uint64_t seed = options.seed + static_cast<uint64_t>(i);
-    auto generator = at::detail::createCPUGenerator(seed);
-    noise.push_back(torch::randn({F, D}, generator, torch::kFloat32));
+    generators.push_back(at::detail::createCPUGenerator(seed));
     out.seeds.push_back(seed);
     out.prompts.push_back(prompts[static_cast<size_t>(i / options.per_prompt)]);
   }
-
-  const double s = model_.config.sigma_min;
-  const bool target = model_.config.objective == Objective::target;
-  const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
-    const torch::Tensor times = torch::full({2 * N}, t);
-    const torch::Tensor both = model_.network->forward(torch::cat({x, x}), times, both_text, both_valid);
-    const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
-    const torch::Tensor guided = unconditional + options.guidance * (conditional - unconditional);
-    return target ? flow::velocity_from_target(guided, x, times.slice(0, 0, N), s) : guided;
+  const diffusion::NoiseSource draw_noise = [&] {
+    std::vector<torch::Tensor> rows;
+    for (auto& generator : generators) rows.push_back(torch::randn({F, D}, generator, torch::kFloat32));
+    return torch::stack(rows);  // [N, F, D]
   };
-  const torch::Tensor motion =
-      flow::integrate(field, torch::stack(noise), flow::uniform_grid(options.steps), options.solver, progress);
+
+  // The network's guided output at network time `time` in [0, 1].  x: [N, F, D] -> [N, F, D].
+  const auto guided = [&](const torch::Tensor& x, double time) {
+    const torch::Tensor both =
+        model_.network->forward(torch::cat({x, x}), torch::full({2 * N}, time), both_text, both_valid);
+    const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
+    return unconditional + options.guidance * (conditional - unconditional);
+  };
+
+  const torch::Tensor start = draw_noise();
+  torch::Tensor motion;
+  if (diffusion_model) {
+    const diffusion::CleanPredictor predict = [&](const torch::Tensor& x, int t) {
+      return guided(x, schedule.network_time(t));
+    };
+    motion = *diffusion_solver(options.solver) == diffusion::Solver::ddpm
+                 ? diffusion::sample_ddpm(schedule, predict, start, draw_noise, progress)
+                 : diffusion::sample_ddim(schedule, predict, start, options.steps, progress);
+  } else {
+    const double s = model_.config.sigma_min;
+    const bool target = model_.config.objective == Objective::target;
+    const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
+      const torch::Tensor g = guided(x, t);
+      return target ? flow::velocity_from_target(g, x, torch::full({N}, t), s) : g;
+    };
+    motion = flow::integrate(field, start, flow::uniform_grid(options.steps), *flow_solver(options.solver), progress);
+  }
   const torch::Tensor features = (motion * model_.std_dev + model_.mean).contiguous();  // [N, F, D]
   out.features = FloatArray({N, F, D}, std::vector<float>(features.data_ptr<float>(),
                                                          features.data_ptr<float>() + features.numel()));

@@ -6,6 +6,7 @@
 #include <unordered_map>
 
 #include "flowmotion/dataset.hpp"
+#include "flowmotion/diffusion.hpp"
 #include "flowmotion/error.hpp"
 #include "flowmotion/flow.hpp"
 #include "flowmotion/runtime.hpp"
@@ -104,6 +105,19 @@ std::vector<torch::Tensor> detached_copies(const std::vector<torch::Tensor>& ten
   std::vector<torch::Tensor> out;
   for (const auto& t : tensors) out.push_back(t.detach().clone());
   return out;
+}
+
+// The objective's noisy input, network time and regression target for the clean motions x1 [B, F, D].
+flow::TrainingExample training_example(const FlowModelConfig& config, const torch::Tensor& x1) {
+  switch (config.objective) {
+    case Objective::target: return flow::training_example(x1, config.sigma_min, flow::Prediction::clean);
+    case Objective::velocity: return flow::training_example(x1, config.sigma_min, flow::Prediction::velocity);
+    case Objective::diffusion: {
+      static const diffusion::Schedule schedule = diffusion::Schedule::cosine();
+      return diffusion::training_example(schedule, x1);
+    }
+  }
+  throw std::invalid_argument("unknown objective");
 }
 
 }  // namespace
@@ -218,13 +232,9 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
     const torch::Tensor text = embed(batch.captions) * keep.unsqueeze(1);  // dropped rows: the empty condition
-    const torch::Tensor& x1 = batch.motion;
-    const torch::Tensor x0 = torch::randn_like(x1);
-    const torch::Tensor t = torch::rand({B});
-    const torch::Tensor xt = flow::interpolate(x0, x1, t, config.sigma_min);
-    const torch::Tensor wanted =
-        config.objective == Objective::target ? x1 : flow::velocity_target(x0, x1, config.sigma_min);
-    const torch::Tensor loss = flow::masked_squared_error(trained->forward(xt, t, text, batch.valid), wanted, batch.valid);
+    const flow::TrainingExample example = training_example(config, batch.motion);
+    const torch::Tensor loss = flow::masked_squared_error(trained->forward(example.x_t, example.time, text, batch.valid),
+                                                          example.target, batch.valid);
 
     optimizer.zero_grad();
     loss.backward();

@@ -1,7 +1,6 @@
 // Training, checkpoints and sampling of tiny generators on a handful of synthetic clips.
 #include <gtest/gtest.h>
 
-#include <ATen/CPUGeneratorImpl.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include <atomic>
@@ -12,63 +11,13 @@
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "test_support.hpp"
-#include "tiny_dataset.hpp"
+#include "tiny_generator.hpp"
 
 namespace fs = std::filesystem;
 using namespace flowmotion;
+using namespace flowmotion::testing::tiny;
 
 namespace {
-
-const std::vector<std::string> kCaptions = {"a person walks forward", "someone jumps high", "the man waves",
-                                            "a woman kicks"};
-constexpr int64_t kFrames = 40;
-
-// Smooth, distinct per clip; Mean 0 and Std 1, so the normalised motion equals these values.
-float clip_value(int clip, int64_t f, int64_t k) {
-  return 0.8f * std::sin(0.15f * float(f) * float(1 + clip) + 0.7f * float(k) + float(clip));
-}
-
-fs::path write_clips(const fs::path& root, int64_t features = 263) {
-  flowmotion::testing::TinyDataset data(root, features, 0.0f, 1.0f);
-  std::vector<std::string> ids;
-  for (int c = 0; c < 4; ++c) {
-    ids.push_back("clip" + std::to_string(c));
-    data.add(ids.back(), c, kFrames, {flowmotion::testing::whole(kCaptions[size_t(c)])}, clip_value);
-  }
-  data.split("train", ids);
-  return root;
-}
-
-TrainOptions tiny_training(const fs::path& data, const fs::path& out, int64_t steps) {
-  TrainOptions o;
-  o.data_dir = data.string();
-  o.out = out.string();
-  o.network.width = 32;
-  o.network.layers = 1;
-  o.network.heads = 2;
-  o.network.feedforward = 64;
-  o.network.dropout = 0.0;
-  o.network.max_frames = 64;
-  o.text.width = 16;
-  o.text.layers = 1;
-  o.text.heads = 2;
-  o.text.feedforward = 32;
-  o.text.embedding = 8;
-  o.text.max_tokens = 8;
-  o.text_pretrain.steps = 10;
-  o.text_pretrain.batch_size = 4;
-  o.steps = steps;
-  o.batch_size = 4;
-  o.learning_rate = 2e-3;
-  o.threads = 1;
-  o.log_every = 1;
-  return o;
-}
-
-torch::Tensor sample_tensor(const Samples& samples, int64_t index) {
-  const auto& shape = samples.features.shape;
-  return torch::from_blob(const_cast<float*>(samples.features.data.data()), {shape[0], shape[1], shape[2]})[index].clone();
-}
 
 void overfit_then_sample(Objective objective) {
   const fs::path dir = flowmotion::testing::scratch_dir();
@@ -110,35 +59,15 @@ TEST(Generator, VelocityObjectiveLossFallsAndSamplingIsSeeded) { overfit_then_sa
 
 TEST(Generator, GuidanceOneEqualsThePlainConditionalModel) {
   const fs::path dir = flowmotion::testing::scratch_dir();
-  const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 5);
-  train(options);
-  Sampler sampler = Sampler::load(options.out);
-  SampleOptions sample;
-  sample.frames = 12;
-  sample.steps = 4;
-  sample.guidance = 1.0;
-  sample.seed = 9;
-  const Samples guided = sampler.generate({kCaptions[1]}, sample);
-
-  // The same Euler integration written out with the conditional branch alone (s = 0).
-  FlowModel model = sampler.model();  // shares the weights
-  torch::NoGradGuard no_grad;
-  auto generator = at::detail::createCPUGenerator(9);
-  torch::Tensor x = torch::randn({12, 263}, generator, torch::kFloat32).unsqueeze(0);
-  const torch::Tensor text = model.text_encoder->encode({kCaptions[1]}).embeddings;
-  const torch::Tensor valid = torch::ones({1, 12}, torch::kBool);
-  for (int i = 0; i < 4; ++i) {
-    const double t = i / 4.0;
-    const torch::Tensor g = model.network->forward(x, torch::full({1}, t), text, valid);
-    x = x + 0.25 * (g - x) / (1.0 - t);
-  }
-  const torch::Tensor expected = x[0] * model.std_dev + model.mean;
-  EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
-
-  // Guidance 0 is the unconditional model: the prompt no longer matters.
-  sample.guidance = 0.0;
-  EXPECT_LT((sample_tensor(sampler.generate({kCaptions[0]}, sample), 0) -
-             sample_tensor(sampler.generate({kCaptions[2]}, sample), 0)).abs().max().item<float>(), 1e-5f);
+  expect_guidance_ends(tiny_training(write_clips(dir / "data"), dir / "model.pt", 5), "euler",
+                       [](const Branch& branch, torch::Tensor x) {
+                         // The same Euler integration written out (s = 0).
+                         for (int i = 0; i < 4; ++i) {
+                           const double t = i / 4.0;
+                           x = x + 0.25 * (branch(x, t) - x) / (1.0 - t);
+                         }
+                         return x;
+                       });
 }
 
 TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {

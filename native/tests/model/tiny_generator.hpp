@@ -1,0 +1,111 @@
+// A tiny generator for the model tests: four short synthetic clips with distinct captions and training
+// options for a network small enough to train in seconds.
+#pragma once
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "flowmotion/sampler.hpp"
+#include "flowmotion/trainer.hpp"
+#include "tiny_dataset.hpp"
+
+namespace flowmotion::testing::tiny {
+
+namespace fs = std::filesystem;
+
+inline const std::vector<std::string> kCaptions = {"a person walks forward", "someone jumps high", "the man waves",
+                                                   "a woman kicks"};
+constexpr int64_t kFrames = 40;
+
+// Smooth, distinct per clip; Mean 0 and Std 1, so the normalised motion equals these values.
+inline float clip_value(int clip, int64_t f, int64_t k) {
+  return 0.8f * std::sin(0.15f * float(f) * float(1 + clip) + 0.7f * float(k) + float(clip));
+}
+
+inline fs::path write_clips(const fs::path& root, int64_t features = 263) {
+  flowmotion::testing::TinyDataset data(root, features, 0.0f, 1.0f);
+  std::vector<std::string> ids;
+  for (int c = 0; c < 4; ++c) {
+    ids.push_back("clip" + std::to_string(c));
+    data.add(ids.back(), c, kFrames, {flowmotion::testing::whole(kCaptions[size_t(c)])}, clip_value);
+  }
+  data.split("train", ids);
+  return root;
+}
+
+inline TrainOptions tiny_training(const fs::path& data, const fs::path& out, int64_t steps) {
+  TrainOptions o;
+  o.data_dir = data.string();
+  o.out = out.string();
+  o.network.width = 32;
+  o.network.layers = 1;
+  o.network.heads = 2;
+  o.network.feedforward = 64;
+  o.network.dropout = 0.0;
+  o.network.max_frames = 64;
+  o.text.width = 16;
+  o.text.layers = 1;
+  o.text.heads = 2;
+  o.text.feedforward = 32;
+  o.text.embedding = 8;
+  o.text.max_tokens = 8;
+  o.text_pretrain.steps = 10;
+  o.text_pretrain.batch_size = 4;
+  o.steps = steps;
+  o.batch_size = 4;
+  o.learning_rate = 2e-3;
+  o.threads = 1;
+  o.log_every = 1;
+  return o;
+}
+
+// Sample `index` of generated features as a [F, D] tensor.
+inline torch::Tensor sample_tensor(const Samples& samples, int64_t index) {
+  const auto& shape = samples.features.shape;
+  return torch::from_blob(const_cast<float*>(samples.features.data.data()), {shape[0], shape[1], shape[2]})[index].clone();
+}
+
+// The network's conditional branch alone for one prompt: x [1, F, D] at network time `time` -> [1, F, D].
+using Branch = std::function<torch::Tensor(const torch::Tensor& x, double time)>;
+// A test's own sampling loop: 4 steps from the starting noise x [1, F, D] -> the motion [1, F, D].
+using ConditionalSampling = std::function<torch::Tensor(const Branch& branch, torch::Tensor x)>;
+
+// Classifier-free guidance at its two ends, for a model trained by `options`: with guidance 1 the
+// sampler (12 frames, 4 steps of `solver`, seed 9) gives what `sampling` computes with the conditional
+// branch alone from the same noise; with guidance 0 the prompt no longer matters.
+inline void expect_guidance_ends(const TrainOptions& options, const std::string& solver,
+                                 const ConditionalSampling& sampling) {
+  train(options);
+  Sampler sampler = Sampler::load(options.out);
+  SampleOptions sample;
+  sample.frames = 12;
+  sample.steps = 4;
+  sample.solver = solver;
+  sample.guidance = 1.0;
+  sample.seed = 9;
+  const Samples guided = sampler.generate({kCaptions[1]}, sample);
+
+  FlowModel model = sampler.model();  // shares the weights
+  torch::NoGradGuard no_grad;
+  auto generator = at::detail::createCPUGenerator(9);
+  const torch::Tensor start = torch::randn({12, 263}, generator, torch::kFloat32).unsqueeze(0);
+  const torch::Tensor text = model.text_encoder->encode({kCaptions[1]}).embeddings;
+  const torch::Tensor valid = torch::ones({1, 12}, torch::kBool);
+  const Branch branch = [&](const torch::Tensor& x, double time) {
+    return model.network->forward(x, torch::full({1}, time), text, valid);
+  };
+  const torch::Tensor expected = sampling(branch, start)[0] * model.std_dev + model.mean;
+  EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
+
+  sample.guidance = 0.0;
+  EXPECT_LT((sample_tensor(sampler.generate({kCaptions[0]}, sample), 0) -
+             sample_tensor(sampler.generate({kCaptions[2]}, sample), 0)).abs().max().item<float>(), 1e-5f);
+}
+
+}  // namespace flowmotion::testing::tiny
