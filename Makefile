@@ -8,7 +8,7 @@ CMAKE_FLAGS := -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(PYTHON)
 RUN_PYTHON := PYTHONPATH=$(CURDIR)/python $(PYTHON)
 REFERENCE_DATA ?= $(or $(FLOWMOTION_REFERENCE_DATA),$(abspath $(CURDIR)/../shared/data/humanml3d-ref))
 
-.PHONY: setup configure build test test-cpp test-python test-blender demo addon clean
+.PHONY: setup configure build test test-cpp test-python test-blender demo addon model model-quick clean
 
 setup:
 	@bash scripts/setup.sh
@@ -31,10 +31,24 @@ test-python: build
 	$(RUN_PYTHON) -m pytest -q python/tests
 
 test-blender: build
-	$(BLENDER) -b --factory-startup --python-exit-code 1 --python blender_tests/run.py -- -q
+	$(BLENDER_RUN) --python blender_tests/run.py -- -q
+
+# Blender links libgomp itself, so OpenMP's wait policy must be in the environment when it starts:
+# busy-waiting threads made generation 15 times slower on a loaded 2-core machine.
+BLENDER_RUN := OMP_WAIT_POLICY=PASSIVE $(BLENDER) -b --factory-startup --python-exit-code 1
 
 demo: build
-	$(RUN_PYTHON) -m flowmotion demo --out demo --reference $(REFERENCE_DATA)
+	$(BLENDER_RUN) --python scripts/demo_blender.py -- --out demo
+
+# The bundled default model from scratch (about 90 minutes on 2 cores; models/README.md), and a small
+# one for smoke tests (under 10 minutes). Both leave everything they make in build/.
+model: build
+	bash scripts/train_default_model.sh build/default-model
+	cp build/default-model/target.pt models/flowmotion-default.pt
+	cp build/default-model/evaluator.pt models/evaluator.pt
+
+model-quick: build
+	bash scripts/train_default_model.sh build/quick-model quick
 
 addon: build
 	$(PYTHON) addon/build_zip.py --out dist

@@ -105,6 +105,11 @@ class Generator:
         """How the model was trained: "target", "velocity" (flow matching) or "diffusion"."""
         return self._sampler.objective
 
+    @property
+    def parameters(self) -> int:
+        """Trainable scalars of the generator network (the text encoder not counted)."""
+        return self._sampler.parameters
+
     def generate(
         self,
         prompts: str | Sequence[str],
