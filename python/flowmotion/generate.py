@@ -20,6 +20,7 @@ DIFFUSION_SOLVERS = ("ddpm", "ddim")  # checkpoints of the diffusion objective
 SOLVERS = FLOW_SOLVERS + DIFFUSION_SOLVERS
 # Steps when none are given: ddpm runs every step of the diffusion schedule and takes no other number.
 DEFAULT_STEPS = {"euler": 100, "midpoint": 100, "heun": 100, "ddim": 50, "ddpm": _native.model.diffusion_steps}
+PRECISIONS = ("float32", "bfloat16")
 MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
 
 Cancelled = _native.model.Cancelled
@@ -121,6 +122,7 @@ class Generator:
         n: int = 1,
         progress: Optional[Callable[[int, int], None]] = None,
         cancel=None,
+        precision: str = "float32",
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
@@ -130,6 +132,8 @@ class Generator:
         `steps` defaults to DEFAULT_STEPS of the solver (ddpm takes exactly its 1000). Raises ValueError
         for an empty prompt, seconds outside 0.5..9.8, steps < 1, negative guidance, an unknown solver or
         one for the other kind of checkpoint; warns (PromptWarning) for truncated prompts and unknown words.
+        precision="bfloat16" runs the network in bfloat16 (the solver stays float32): faster on CPUs with
+        AVX-512-BF16.
         """
         if isinstance(prompts, str):
             prompts = [prompts]
@@ -156,8 +160,11 @@ class Generator:
                 raise TypeError(f"{name} must be an int, got {type(value).__name__}")
             if value < low:
                 raise ValueError(f"{name} must be at least {low}, got {value}")
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
         frames = _native.model.frames_for_seconds(seconds, self.fps)
-        result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel)
+        result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel,
+                                        precision)
         for message in result["warnings"]:
             warnings.warn(message, PromptWarning, stacklevel=2)
         return [

@@ -74,6 +74,17 @@ int64_t frames_for_seconds(double seconds, double fps) {
 
 Sampler::Sampler(FlowModel model) : model_(std::move(model)) { model_.network->eval(); }
 
+MotionTransformer& Sampler::network(Precision precision) {
+  if (precision == Precision::float32) return model_.network;
+  if (!bfloat16_network_) {
+    bfloat16_network_ = MotionTransformer(model_.config.network);
+    bfloat16_network_->to(torch::kBFloat16);
+    copy_values(model_.network->parameters(), bfloat16_network_->parameters());
+    bfloat16_network_->eval();
+  }
+  return bfloat16_network_;
+}
+
 Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleOptions& options,
                           const flow::StepCallback& progress) {
   options.validate();
@@ -114,10 +125,12 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
     return torch::stack(rows);  // [N, F, D]
   };
 
-  // The network's guided output at network time `time` in [0, 1].  x: [N, F, D] -> [N, F, D].
+  // The network's guided output at network time `time` in [0, 1].  x: [N, F, D] -> [N, F, D] float32.
+  MotionTransformer& network_in_use = network(options.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
     const torch::Tensor both =
-        model_.network->forward(torch::cat({x, x}), torch::full({2 * N}, time), both_text, both_valid);
+        network_in_use->forward(torch::cat({x, x}), torch::full({2 * N}, time), both_text, both_valid)
+            .to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
     return unconditional + options.guidance * (conditional - unconditional);
   };
