@@ -26,6 +26,19 @@ DEFAULT_MODEL_PLACES = (os.path.join(HERE, "models", DEFAULT_MODEL_NAME),) + (
     if os.path.basename(os.path.dirname(HERE)) == "addon" else ())
 
 
+# Blender links libgomp itself, so OpenMP reads its wait policy when Blender starts, not when the
+# flowmotion package sets it. With the default (busy-waiting) policy, two generation threads ran 15
+# times slower than one whenever the cores were shared (10 steps: 15.2 s against 0.9 s); with
+# OMP_WAIT_POLICY=PASSIVE in Blender's environment, every core is safe to use.
+OPENMP_WAITS_PASSIVELY = os.environ.get("OMP_WAIT_POLICY", "").strip().upper() == "PASSIVE"
+
+
+def automatic_threads() -> int:
+    """The thread count 'automatic' (0) means inside Blender: every core (0) when OpenMP waits
+    passively, else 1."""
+    return 0 if OPENMP_WAITS_PASSIVELY else 1
+
+
 class FlowMotionUnavailable(RuntimeError):
     """The flowmotion package or its compiled module cannot be loaded (the message says why)."""
 

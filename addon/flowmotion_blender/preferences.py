@@ -38,7 +38,7 @@ _LOADED = {}
 def load_generator(prefs):
     """The configured generator with the configured thread count (loaded once per model file)."""
     folder = engine_folder(prefs)
-    package.import_flowmotion(folder).runtime.set_threads(prefs.threads)
+    package.import_flowmotion(folder).runtime.set_threads(prefs.threads or package.automatic_threads())
     path = model_path(prefs)
     stat = os.stat(path)
     key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
@@ -95,7 +95,8 @@ class FlowMotionPreferences(bpy.types.AddonPreferences):
         name="Model file", subtype="FILE_PATH",
         description="Generator checkpoint; empty uses the model bundled with the add-on")
     threads: bpy.props.IntProperty(name="Threads", default=0, min=0, max=256,
-                                   description="CPU threads for generation; 0 uses every core")
+                                   description="CPU threads for generation; 0: automatic (every core when "
+                                               "Blender was started with OMP_WAIT_POLICY=PASSIVE, else 1)")
     engine_folder: bpy.props.StringProperty(
         name="Engine folder", subtype="DIR_PATH",
         description="A folder holding the flowmotion package with its compiled module; empty uses the "
