@@ -103,6 +103,7 @@ void init_model(py::module_& m) {
       "Trains a generator; options as keyword names of TrainOptions (see flowmotion.train)");
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
+  model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 
   model.def(
       "export_checkpoint",
@@ -137,7 +138,7 @@ void init_model(py::module_& m) {
             options.seed = seed;
             options.guidance = guidance;
             options.steps = steps;
-            options.solver = flow::parse_solver(solver);
+            options.solver = solver;
             options.per_prompt = n;
             flow::StepCallback callback = [progress, cancel](int done, int total) {
               if (!progress.is_none()) {

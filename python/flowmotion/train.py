@@ -11,7 +11,7 @@ from ._native_loader import load_native
 _native = load_native()
 
 PRESETS = ("paper", "big", "cpu")
-OBJECTIVES = ("target", "velocity")
+OBJECTIVES = ("target", "velocity", "diffusion")
 PRECISIONS = ("float32", "bfloat16")
 
 CancelToken = _native.model.CancelToken
@@ -42,8 +42,10 @@ def train(
     """Trains a generator on a dataset in HumanML3D's layout and writes the checkpoint `out`.
 
     Defaults follow the paper: AdamW, learning rate 1e-4, 10% condition dropout, target-predictive
-    objective. `precision="bfloat16"` runs the network's passes in bfloat16 on float32 master weights
-    (2.7 times faster here on AVX-512-BF16). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
+    objective; "velocity" is its MFM baseline, "diffusion" the MDM-style DDPM baseline (cosine schedule,
+    1000 steps, the network predicting the clean motion) on the same network. `precision="bfloat16"`
+    runs the network's passes in bfloat16 on float32 master weights (2.7 times faster here on
+    AVX-512-BF16). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
     eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
     after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
     encoder of another checkpoint instead of pre-training one (models to be compared should share

@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "flowmotion/dataset.hpp"
+#include "flowmotion/diffusion.hpp"
 #include "flowmotion/error.hpp"
 #include "flowmotion/flow.hpp"
 #include "flowmotion/runtime.hpp"
@@ -100,6 +101,19 @@ std::vector<torch::Tensor> detached_copies(const std::vector<torch::Tensor>& ten
   std::vector<torch::Tensor> out;
   for (const auto& t : tensors) out.push_back(t.detach().clone());
   return out;
+}
+
+// The objective's noisy input, network time and regression target for the clean motions x1 [B, F, D].
+flow::TrainingExample training_example(const FlowModelConfig& config, const torch::Tensor& x1) {
+  switch (config.objective) {
+    case Objective::target: return flow::training_example(x1, config.sigma_min, flow::Prediction::clean);
+    case Objective::velocity: return flow::training_example(x1, config.sigma_min, flow::Prediction::velocity);
+    case Objective::diffusion: {
+      static const diffusion::Schedule schedule = diffusion::Schedule::cosine();
+      return diffusion::training_example(schedule, x1);
+    }
+  }
+  throw std::invalid_argument("unknown objective");
 }
 
 // Cuts every sample of the batch to the batch's shortest length (its first frames), so that no
@@ -243,15 +257,11 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
     const torch::Tensor text = embed(batch.captions) * keep.unsqueeze(1);  // dropped rows: the empty condition
-    const torch::Tensor& x1 = batch.motion;
-    const torch::Tensor x0 = torch::randn_like(x1);
-    const torch::Tensor t = torch::rand({B});
-    const torch::Tensor xt = flow::interpolate(x0, x1, t, config.sigma_min);
-    const torch::Tensor wanted =
-        config.objective == Objective::target ? x1 : flow::velocity_target(x0, x1, config.sigma_min);
+    const flow::TrainingExample example = training_example(config, batch.motion);
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
-    const torch::Tensor prediction = compute->forward(xt, t, text, batch.valid).to(torch::kFloat32);
-    const torch::Tensor loss = flow::masked_squared_error(prediction, wanted, batch.valid);
+    const torch::Tensor prediction =
+        compute->forward(example.x_t, example.time, text, batch.valid).to(torch::kFloat32);
+    const torch::Tensor loss = flow::masked_squared_error(prediction, example.target, batch.valid);
 
     optimizer.zero_grad();
     compute->zero_grad();
