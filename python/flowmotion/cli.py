@@ -349,7 +349,8 @@ def _add_protocol_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--samples", type=int, help="texts per replication (default 1000; 32 with --quick)")
     p.add_argument("--steps", type=int, help="solver steps (default 100; 10 with --quick)")
     p.add_argument("--guidance", type=float, help="classifier-free guidance scale (default 2.5)")
-    p.add_argument("--solver", choices=("euler", "midpoint", "heun"))
+    p.add_argument("--solver", choices=("euler", "midpoint", "heun", "ddpm", "ddim"),
+                   help="default: euler for flow checkpoints, ddim for diffusion ones")
     p.add_argument("--seed", type=int)
 
 

@@ -52,18 +52,18 @@ def _heading(result: dict, title: str) -> List[str]:
     lines += [f"Data: `{result['data']}` (split `{result['split']}`, {result['split_items']} items), evaluator "
               f"`{result['evaluator']}`. {protocol['replications']} replications of {result['texts_per_replication']} "
               f"texts (mean ± 95% interval); MultiModality over {protocol['mm_prompts']} prompts x "
-              f"{protocol['mm_generations']} generations; solver {protocol['solver']}. Wall time "
+              f"{protocol['mm_generations']} generations. Wall time "
               f"{result['seconds']:.0f} s.", ""]
     return lines
 
 
 def markdown_table(result: dict, title: str = "Evaluation") -> str:
     """The result in Table 1's layout, our extra columns at the right."""
-    headers = ["Method", "Steps", "Guidance", "#params"] + [header for _, header, _, _ in COLUMNS]
+    headers = ["Method", "Solver", "Steps", "Guidance", "#params"] + [header for _, header, _, _ in COLUMNS]
     lines = _heading(result, title)
     lines += ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     for row in result["rows"]:
-        cells = [row["label"], "–" if row["steps"] is None else str(row["steps"]),
+        cells = [row["label"], row["solver"] or "–", "–" if row["steps"] is None else str(row["steps"]),
                  "–" if row["guidance"] is None else f"{row['guidance']:g}", _parameters(row)]
         cells += [_cell(row, key, digits, scale) for key, _, digits, scale in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")

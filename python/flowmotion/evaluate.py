@@ -51,7 +51,7 @@ class Protocol:
     diversity_pairs: int = metrics.DIVERSITY_PAIRS  # at most the samples drawn
     steps: int = 100              # solver steps of the generator
     guidance: float = 2.5
-    solver: str = "euler"
+    solver: Optional[str] = None  # None: each checkpoint's default (euler for flow, ddim for diffusion)
     seed: int = 0
     quick: bool = False
 
@@ -277,6 +277,8 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
                 raise ValueError(f"generator {variant.checkpoint} is for {generator.skeleton} motion, the data in "
                                  f"{data_dir} is {data.dataset.name}")
             generators[variant.checkpoint] = generator
+    solvers = {path: protocol.solver or ("ddim" if generator.objective == "diffusion" else "euler")
+               for path, generator in generators.items()}
 
     notes: List[str] = []
     if not data.has_labels:
@@ -301,7 +303,7 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
         for variant in variants:
             began = time.monotonic()
             motions = _generate(generators[variant.checkpoint], draw["texts"], draw["lengths"], (r + 1) * 10**6, 1,
-                                variant, protocol.solver, tracker,
+                                variant, solvers[variant.checkpoint], tracker,
                                 f"{variant.label}: replication {r + 1}/{protocol.replications}")
             seconds = (time.monotonic() - began) / len(motions)
             row = _measure_row(data, draw["ids"], motions, texts, model, reference, r, protocol)
@@ -313,16 +315,16 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
     multimodality: Dict[str, Optional[float]] = {REAL_ROW: None}
     for variant in variants:
         motions = _generate(generators[variant.checkpoint], mm_draw["texts"], mm_draw["lengths"], MM_SEED_BASE,
-                            protocol.mm_generations, variant, protocol.solver, tracker,
+                            protocol.mm_generations, variant, solvers[variant.checkpoint], tracker,
                             f"{variant.label}: MultiModality")
         embedded = model.embed_motions(motions).reshape(protocol.mm_prompts, protocol.mm_generations, -1)
         multimodality[variant.label] = metrics.multimodality(embedded, seed=protocol.seed, pairs=protocol.mm_pairs)
 
-    rows = [{"label": REAL_ROW, "checkpoint": None, "steps": None, "guidance": None, "parameters": None,
+    rows = [{"label": REAL_ROW, "checkpoint": None, "steps": None, "guidance": None, "solver": None, "parameters": None,
              "multimodality": None, "metrics": _summary(replications[REAL_ROW])}]
     for variant in variants:
         rows.append({"label": variant.label, "checkpoint": variant.checkpoint, "steps": variant.steps,
-                     "guidance": variant.guidance,
+                     "guidance": variant.guidance, "solver": solvers[variant.checkpoint],
                      "parameters": int(_native.generator_parameters(generators[variant.checkpoint]._sampler)),
                      "multimodality": multimodality[variant.label],
                      "metrics": _summary(replications[variant.label])})

@@ -41,7 +41,8 @@ def models(corpus, tmp_path_factory):
     assert result["step"] == 4 and not result["cancelled"]
     assert [p["step"] for p in seen] == [1, 2, 3, 4] and seen[0]["phase"] == "evaluator"
     flowmotion.train(corpus, root / "gen.pt", steps=2, batch_size=4, **TINY_GENERATOR)
-    return root / "eval.pt", root / "gen.pt"
+    flowmotion.train(corpus, root / "diffusion.pt", steps=2, batch_size=4, objective="diffusion", **TINY_GENERATOR)
+    return root / "eval.pt", root / "gen.pt", root / "diffusion.pt"
 
 
 def test_train_evaluator_validates_and_reloads(models, corpus):
@@ -59,7 +60,7 @@ def test_train_evaluator_validates_and_reloads(models, corpus):
 
 
 def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, corpus, tmp_path, capsys):
-    evaluator, generator = models
+    evaluator, generator, _ = models
     out = tmp_path / "eval"
     code = cli.main(["eval", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
                      "--samples", "1000", "--steps", "2", "--out", str(out), str(generator)])
@@ -67,6 +68,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     printed = capsys.readouterr()
     assert "QUICK" in printed.out and "ETA" in printed.err
     result = json.loads((out / "table.json").read_text())
+    assert result["rows"][1]["solver"] == "euler"
     assert result["mode"] == "QUICK" and result["quick"]
     real, model = result["rows"]
     assert real["label"] == evaluate.REAL_ROW and model["checkpoint"] == str(generator)
@@ -90,7 +92,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
 
 
 def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
-    evaluator, generator = models
+    evaluator, generator, _ = models
     out = tmp_path / "sweep"
     code = cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
                      "--samples", "32", "--out", str(out), str(generator), "--steps-list", "1,2",
@@ -108,6 +110,15 @@ def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
     assert "QUICK" in (out / "sweep_guidance.md").read_text()
 
 
+def test_a_diffusion_checkpoint_is_evaluated_with_its_own_sampler(models, corpus, tmp_path):
+    evaluator, _, diffusion = models
+    protocol = evaluate.with_overrides(evaluate.QUICK, replications=2, steps=3)
+    result = evaluate.evaluate(evaluate.variants_for([str(diffusion)], protocol), evaluator, corpus,
+                               protocol=protocol)
+    assert [row["solver"] for row in result["rows"]] == [None, "ddim"]
+    assert result["rows"][1]["metrics"]["fid"]["mean"] > 0
+
+
 def test_train_evaluator_command(corpus, tmp_path, capsys):
     out = tmp_path / "cli_eval.pt"
     assert cli.main(["train-evaluator", str(corpus), "--out", str(out), "--steps", "1", "--batch-size", "4",
@@ -122,7 +133,7 @@ def _eval_error(args, capsys):
 
 
 def test_bad_inputs_give_clear_errors(models, corpus, tmp_path, capsys):
-    evaluator, generator = models
+    evaluator, generator, _ = models
     common = ["--data", str(corpus), "--out", str(tmp_path / "x"), str(generator)]
 
     code, err = _eval_error(["--evaluator", str(tmp_path / "absent.pt"), *common], capsys)
