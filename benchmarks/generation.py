@@ -2,10 +2,12 @@
 
 Prints a table: seconds to generate one 6-second motion (120 frames, 100 Euler steps, guidance 2.5,
 so 100 network evaluations of a batch of 2) in float32 and with the network in bfloat16, the achieved
-GFLOP/s of its matrix work, training samples
-per second at batch 64, and peak memory (resident set, sampled) of each phase. The PyTorch-eager
-column runs the same weights (torch.load of the checkpoint) through torch.nn in a Python loop.
-The weights are untrained: speed does not depend on them.
+GFLOP/s of its matrix work, training samples per second at batch 64 (steps after the first; under
+tcmalloc when installed, as `flowmotion train` runs), and the
+peak memory of each. The PyTorch-eager column runs the same weights (torch.load of the checkpoint)
+through torch.nn in a Python loop. Each measurement runs in a child process of its own, so its peak
+resident set (from wait4) is that phase's alone. The weights are untrained: speed does not depend on
+them.
 
     PYTHONPATH=python /usr/bin/python3 benchmarks/generation.py [--presets paper cpu] [--threads 2]
 """
@@ -13,55 +15,27 @@ The weights are untrained: speed does not depend on them.
 from __future__ import annotations
 
 import argparse
+import json
 import math
-import resource
+import os
+import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 import flowmotion
+from flowmotion import allocator
 
 FRAMES = 120
 STEPS = 100
 GUIDANCE = 2.5
 TRAIN_BATCH = 64
-TRAIN_STEPS = 3
+TRAIN_STEPS = 4
 PROMPT = "a person walks forward"
-
-
-class PeakMemory:
-    """Samples this process's resident set every 10 ms while active; reports the peak in MB."""
-
-    def __init__(self):
-        self.peak = 0
-        self._stop = threading.Event()
-
-    @staticmethod
-    def _rss() -> int:
-        with open("/proc/self/statm") as statm:
-            return int(statm.read().split()[1]) * resource.getpagesize()
-
-    def __enter__(self):
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-        return self
-
-    def _run(self):
-        while not self._stop.is_set():
-            self.peak = max(self.peak, self._rss())
-            time.sleep(0.01)
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join()
-
-    @property
-    def megabytes(self) -> float:
-        return self.peak / 2**20
+PRESETS = {"paper": (512, 8, 1024), "big": (512, 8, 2048), "cpu": (256, 4, 1024)}  # width, layers, ff
 
 
 def write_dataset(root: Path, clips: int = 64) -> Path:
@@ -138,45 +112,84 @@ def eager_generate(checkpoint: Path, threads: int) -> float:
         return time.perf_counter() - start
 
 
+def train_phase(data: str, checkpoint: str, preset: str, threads: int) -> dict:
+    """Samples per second over the training steps after the first (which also warms up)."""
+    stamps = []
+
+    def progress(report: dict) -> None:
+        if report["phase"] == "generator":
+            stamps.append(time.perf_counter())
+
+    flowmotion.train(data, checkpoint, preset=preset, steps=TRAIN_STEPS, batch_size=TRAIN_BATCH, text_steps=1,
+                     text_batch_size=8, threads=threads, progress=progress)
+    return {"samples_per_second": (len(stamps) - 1) * TRAIN_BATCH / (stamps[-1] - stamps[0])}
+
+
+def generate_phase(checkpoint: str, precision: str) -> dict:
+    generator = flowmotion.Generator.load(checkpoint)
+    generator.generate(PROMPT, seconds=FRAMES / 20, steps=2, precision=precision)  # warm-up
+    start = time.perf_counter()
+    generator.generate(PROMPT, seconds=FRAMES / 20, steps=STEPS, guidance=GUIDANCE, precision=precision)
+    return {"seconds": time.perf_counter() - start}
+
+
+def run_phase(*args: str) -> dict:
+    """Runs `generation.py --phase ...` as a child; its JSON result plus its peak resident set in MB."""
+    child = subprocess.Popen([sys.executable, __file__, "--phase", *args], stdout=subprocess.PIPE)
+    output = child.stdout.read()
+    _, status, usage = os.wait4(child.pid, 0)
+    if status != 0:
+        raise RuntimeError(f"benchmark phase {args} failed with status {status}")
+    result = json.loads(output)
+    result["peak_mb"] = usage.ru_maxrss / 1024  # ru_maxrss is in KiB on Linux
+    return result
+
+
+def child_main(phase: list[str], threads: int) -> int:
+    flowmotion.runtime.set_threads(threads)
+    name, *rest = phase
+    if name == "train":
+        allocator.reexec_with_tcmalloc()  # as `flowmotion train` does
+        result = train_phase(rest[0], rest[1], rest[2], threads)
+    elif name == "generate":
+        result = generate_phase(rest[0], rest[1])
+    else:
+        result = {"seconds": eager_generate(Path(rest[0]), threads)}
+    print(json.dumps(result))
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--presets", nargs="+", default=["paper", "cpu"])
+    parser.add_argument("--presets", nargs="+", default=["paper", "cpu"], choices=sorted(PRESETS))
     parser.add_argument("--threads", type=int, default=0, help="0 = all cores")
+    parser.add_argument("--phase", nargs="+", help=argparse.SUPPRESS)  # a child's measurement
     args = parser.parse_args()
+    if args.phase:
+        return child_main(args.phase, args.threads)
     flowmotion.runtime.set_threads(args.threads)
     threads = flowmotion.runtime.threads()
-    presets = {"paper": (512, 8, 1024), "big": (512, 8, 2048), "cpu": (256, 4, 1024)}
     print(f"BLAS {flowmotion.runtime.loaded_blas()['kind']}, {threads} threads, "
           f"{FRAMES} frames, {STEPS} Euler steps, guidance {GUIDANCE}")
-    header = ("preset", "C++ gen s", "C++ bf16 gen s", "eager gen s", "C++ GFLOP/s", "bf16 GFLOP/s", "TFLOP",
-              "train samples/s*", "gen peak MB", "train peak MB")
+    header = ("preset", "C++ gen s", "C++ bf16 gen s", "eager gen s", "C++ GFLOP/s", "bf16 GFLOP/s", "eager GFLOP/s",
+              "TFLOP", "train samples/s", "C++ gen peak MB", "bf16 gen peak MB", "eager gen peak MB",
+              "train peak MB")
     print(" | ".join(header), flush=True)
+    common = ["--threads", str(threads)]
     with tempfile.TemporaryDirectory() as scratch:
-        data = write_dataset(Path(scratch) / "data")
+        data = str(write_dataset(Path(scratch) / "data"))
         for preset in args.presets:
-            checkpoint = Path(scratch) / f"{preset}.pt"
-            with PeakMemory() as train_memory:
-                start = time.perf_counter()
-                flowmotion.train(data, checkpoint, preset=preset, steps=TRAIN_STEPS, batch_size=TRAIN_BATCH,
-                                 text_steps=1, text_batch_size=8, threads=threads)
-                train_seconds = time.perf_counter() - start
-            generator = flowmotion.Generator.load(checkpoint)
-            generator.generate(PROMPT, seconds=FRAMES / 20, steps=2)  # warm-up
-            with PeakMemory() as generate_memory:
-                start = time.perf_counter()
-                generator.generate(PROMPT, seconds=FRAMES / 20, steps=STEPS, guidance=GUIDANCE)
-                cpp_seconds = time.perf_counter() - start
-            generator.generate(PROMPT, seconds=FRAMES / 20, steps=2, precision="bfloat16")  # makes the copy
-            start = time.perf_counter()
-            generator.generate(PROMPT, seconds=FRAMES / 20, steps=STEPS, guidance=GUIDANCE, precision="bfloat16")
-            bfloat16_seconds = time.perf_counter() - start
-            eager_seconds = eager_generate(checkpoint, threads)
-            flops = STEPS * matrix_flops(*presets[preset])
-            row = (cpp_seconds, bfloat16_seconds, eager_seconds, flops / cpp_seconds / 1e9,
-                   flops / bfloat16_seconds / 1e9, flops / 1e12,
-                   TRAIN_STEPS * TRAIN_BATCH / train_seconds, generate_memory.megabytes, train_memory.megabytes)
+            checkpoint = str(Path(scratch) / f"{preset}.pt")
+            train = run_phase("train", data, checkpoint, preset, *common)
+            cpp = run_phase("generate", checkpoint, "float32", *common)
+            bfloat16 = run_phase("generate", checkpoint, "bfloat16", *common)
+            eager = run_phase("eager", checkpoint, *common)
+            flops = STEPS * matrix_flops(*PRESETS[preset])
+            row = (cpp["seconds"], bfloat16["seconds"], eager["seconds"], flops / cpp["seconds"] / 1e9,
+                   flops / bfloat16["seconds"] / 1e9, flops / eager["seconds"] / 1e9, flops / 1e12,
+                   train["samples_per_second"], cpp["peak_mb"], bfloat16["peak_mb"], eager["peak_mb"],
+                   train["peak_mb"])
             print(" | ".join([preset] + [f"{value:.3g}" for value in row]), flush=True)
-    print("* includes loading the dataset and one text pre-training step; run longer for a steady figure")
     return 0
 
 
