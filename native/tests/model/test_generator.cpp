@@ -3,6 +3,7 @@
 
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <fstream>
@@ -19,21 +20,37 @@ using namespace flowmotion::testing::tiny;
 
 namespace {
 
+// RMS distance between a generated [F, D] motion and clip `clip`'s values.
+double distance_to_clip(const torch::Tensor& motion, int clip) {
+  double sum = 0.0;
+  const auto m = motion.accessor<float, 2>();
+  for (int64_t f = 0; f < m.size(0); ++f)
+    for (int64_t k = 0; k < m.size(1); ++k) sum += std::pow(m[f][k] - clip_value(clip, f, k), 2);
+  return std::sqrt(sum / static_cast<double>(m.size(0) * m.size(1)));
+}
+
+// Trains on the four clips until the model has them by heart, then samples each caption: the
+// motion must be its own clip, not another one nor their average.
 void overfit_then_sample(Objective objective, Precision precision = Precision::float32) {
+  constexpr int64_t kSteps = 2000;
   const fs::path dir = flowmotion::testing::scratch_dir();
-  TrainOptions options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 400);
+  TrainOptions options = tiny_training(write_clips(dir / "data"), dir / "model.pt", kSteps);
+  // Measured: one layer of width 32 barely conditions on the text (the four captions' first
+  // predictions differ by 0.01-0.03 RMS, the clips by 0.8); two layers of width 64 learn it.
+  options.network.width = 64;
+  options.network.layers = 2;
   options.objective = objective;
   options.precision = precision;
   std::vector<double> losses;
   const auto result = train(options, {[&](const TrainProgress& p) {
                                         if (p.phase == "generator") losses.push_back(p.loss);
                                       }});
-  ASSERT_EQ(result.step, 400);
-  ASSERT_EQ(losses.size(), 400u);
+  ASSERT_EQ(result.step, kSteps);
+  ASSERT_EQ(losses.size(), size_t(kSteps));
   double early = 0, late = 0;
   for (int i = 0; i < 20; ++i) early += losses[size_t(i)], late += losses[losses.size() - 1 - size_t(i)];
   // The velocity target x1 - x0 holds the noise x0, which x_t no longer reveals as t -> 1, so its loss
-  // has a high floor (measured: about 357 -> 260 here); the target objective's falls much further.
+  // has a high floor; the target objective's falls much further.
   const double ratio = objective == Objective::target ? 0.2 : 0.85;
   EXPECT_LT(late, ratio * early) << "first losses " << early / 20 << ", last " << late / 20;
 
@@ -45,6 +62,18 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
   const Samples samples = sampler.generate(kCaptions, sample);
   ASSERT_EQ(samples.features.shape, (std::vector<int64_t>{4, kFrames, 263}));
 
+  // Each caption reproduces its clip. Distinct clips lie about 0.8 RMS apart. Measured here: the
+  // target objective's samples lie 0.07-0.27 from their own clip; the velocity objective's samples
+  // are rough (0.9-1.0 from their own clip, 1.16 or more from the others).
+  for (int c = 0; c < 4; ++c) {
+    const torch::Tensor motion = sample_tensor(samples, c);
+    double own = distance_to_clip(motion, c), nearest_other = 1e9;
+    for (int other = 0; other < 4; ++other)
+      if (other != c) nearest_other = std::min(nearest_other, distance_to_clip(motion, other));
+    EXPECT_LT(own, 0.92 * nearest_other) << "caption " << c;
+    if (objective == Objective::target) EXPECT_LT(own, 0.4) << "caption " << c;
+  }
+
   // Deterministic per seed, different across seeds.
   const Samples again = sampler.generate(kCaptions, sample);
   EXPECT_EQ(again.features.data, samples.features.data);
@@ -54,11 +83,11 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
 
 }  // namespace
 
-TEST(Generator, TargetObjectiveLossFallsAndSamplingIsSeeded) { overfit_then_sample(Objective::target); }
+TEST(Generator, TargetObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::target); }
 
-TEST(Generator, VelocityObjectiveLossFallsAndSamplingIsSeeded) { overfit_then_sample(Objective::velocity); }
+TEST(Generator, VelocityObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::velocity); }
 
-TEST(Generator, BFloat16TrainingLossFallsAsInFloat32) {
+TEST(Generator, BFloat16TrainingReproducesTheClipsAsFloat32Does) {
   overfit_then_sample(Objective::target, Precision::bfloat16);
 }
 
