@@ -1,10 +1,13 @@
 #!/bin/bash
 # Trains the bundled default model from scratch, with the exact settings models/README.md reports:
 #   scripts/train_default_model.sh OUT_DIR [quick]
-# 1. the procedural corpus (seed 0); 2. the text encoder, pre-trained once; 3. the target-objective
-# model (the default) and the velocity-objective baseline (MFM) at the same budget, sharing that text
-# encoder, one thread each, side by side; 4. generation-only copies; 5. the evaluator; 6. the metrics
-# table of both against real motion. `quick` shrinks every stage, for a smoke test under 10 minutes.
+# 1. the procedural corpus (seed 0); 2. the text encoder, pre-trained once; 3. the three methods at the
+# same small budget, sharing that text encoder, one thread each, side by side: the target objective
+# (FlowMotion), the velocity objective (MFM) and the diffusion baseline (MDM-style); 4. the target and
+# velocity runs resumed to the full budget (the learning rate is constant, so this equals one longer
+# run); 5. generation-only copies; 6. the evaluator; 7. the metrics of the three methods at the small
+# budget and of the default model against the velocity baseline at the full one.
+# `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
 MODE=${2:-full}
@@ -12,12 +15,14 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 STEPS=60 EVALUATOR_STEPS=20 EVAL=(--quick)
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 STEPS=2000 EVALUATOR_STEPS=130 EVAL=(--quick)  # the full protocol takes hours here
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=5000 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
+  GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
+EVAL=(--quick)  # the full protocol takes hours here
 GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1 --seed 0
-           --checkpoint-every 250)
+           --checkpoint-every 250 --json)
 mkdir -p "$OUT"
 started=$(date +%s)
 stage() { echo "== $1 ($(( $(date +%s) - started )) s)"; }
@@ -27,19 +32,35 @@ stage "corpus: $CLIPS clips"
 stage "text encoder: $TEXT_STEPS contrastive steps"
 "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/text.pt" --steps 1 --text-steps "$TEXT_STEPS" --batch-size 64 \
   --seed 0 --threads 2 --json
-stage "generators: target and velocity objectives, $STEPS steps each, side by side"
-for objective in target velocity; do
+stage "target, velocity and diffusion objectives: $SMALL_STEPS steps each, side by side"
+for objective in target velocity diffusion; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --objective "$objective" \
-    --text-encoder-from "$OUT/text.pt" --steps "$STEPS" "${GENERATOR[@]}" --json &
+    --text-encoder-from "$OUT/text.pt" --steps "$SMALL_STEPS" "${GENERATOR[@]}" &
+done
+wait
+for objective in target velocity diffusion; do
+  "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$SMALL_STEPS.pt"
+done
+stage "target and velocity objectives: resumed to $STEPS steps, side by side"
+for objective in target velocity; do
+  "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --resume "$OUT/$objective-training.pt" \
+    --steps "$STEPS" "${GENERATOR[@]}" &
 done
 wait
 for objective in target velocity; do
-  "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective.pt"
+  "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$STEPS.pt"
 done
+cp "$OUT/target-$STEPS.pt" "$OUT/target.pt"
 stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json
-stage "evaluation"
-"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval" \
-  "$OUT/target.pt" "$OUT/velocity.pt"
-stage "done: $OUT/target.pt (default model), $OUT/velocity.pt, $OUT/evaluator.pt, $OUT/eval/"
+stage "evaluation: the three methods at $SMALL_STEPS steps"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval-$SMALL_STEPS" \
+  "$OUT/target-$SMALL_STEPS.pt" "$OUT/velocity-$SMALL_STEPS.pt" "$OUT/diffusion-$SMALL_STEPS.pt"
+stage "evaluation: the default model and the velocity baseline at $STEPS steps"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval-$STEPS" \
+  "$OUT/target-$STEPS.pt" "$OUT/velocity-$STEPS.pt"
+stage "sweeps of the default model: solver steps and guidance"
+"${FLOWMOTION[@]}" sweep --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/sweep" \
+  --steps-list "$STEPS_LIST" --guidance-list "$GUIDANCE_LIST" "$OUT/target.pt"
+stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-$STEPS/, $OUT/sweep/"

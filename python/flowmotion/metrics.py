@@ -119,7 +119,10 @@ def scale_kit_jitter(jitter_millimetres: float) -> float:
 
 
 def fid_j(methods: Sequence[Tuple[float, float]], reference: Tuple[float, float]) -> FidJScores:
-    """FID-J of each method's (FID, Jitter) from the real motion's ``reference`` point."""
+    """FID-J of each method's (FID, Jitter) from the real motion's ``reference`` point: the Mahalanobis
+    distance under the covariance of the methods left after outlier removal (Mahalanobis outliers from
+    10 methods on, otherwise a robust z-score of Jitter, |z| > 3). ValueError when fewer than 4 remain:
+    three points fix their own covariance, and each would score exactly 2."""
     points = [(float(fid), float(jitter)) for fid, jitter in methods]
     fid_ref, jitter_ref = reference
     return _native.fid_j(points, (float(fid_ref), float(jitter_ref)))

@@ -55,7 +55,7 @@ def test_bad_arguments_raise_with_the_argument_named():
     with pytest.raises(TypeError, match="real numbers"):
         metrics.frechet_distance(np.array([["a", "b"]] * 3), np.zeros((3, 2)))
     with pytest.raises(ValueError, match="covariance"):
-        metrics.fid_j([(0, 0), (1, 1), (2, 2)], reference=(0, 0))
+        metrics.fid_j([(0, 0), (1, 1), (2, 2), (3, 3)], reference=(0, 0))  # on a line
 
 
 def _standing_body(frames: int, slide_per_frame: float) -> np.ndarray:

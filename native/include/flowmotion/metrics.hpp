@@ -107,13 +107,18 @@ struct FidJScores {
 };
 
 constexpr int kMinMethodsForMahalanobisOutliers = 10;
+// Three points in the plane fix their own covariance: every one lies at Mahalanobis distance exactly 2
+// from each other one (an affine map takes them to an equilateral triangle), so FID-J would say
+// nothing. Four inliers is the least that carries information.
+constexpr int kMinFidJInliers = 4;
 constexpr double kRobustZLimit = 3.0;
 constexpr double kMadToSigma = 1.4826;  // MAD of a normal distribution times this is its sigma
 // The chi-square distribution with 2 degrees of freedom has quantile -2 ln(1 - p).
 constexpr double kMahalanobisOutlierQuantile = 0.975;
 
 // methods: the compared rows (the real motion's own row may be among them, scoring 0). Throws
-// std::invalid_argument when fewer than 3 inliers remain or their covariance is singular.
+// std::invalid_argument when fewer than kMinFidJInliers methods are given or remain after outlier
+// removal, or their covariance is singular.
 FidJScores fid_j(const std::vector<FidJitterPoint>& methods, FidJitterPoint reference);
 
 }  // namespace flowmotion::metrics

@@ -238,9 +238,9 @@ FidJScores fid_j(const std::vector<FidJitterPoint>& methods, FidJitterPoint refe
   for (const auto& m : methods)
     if (!std::isfinite(m.fid) || !std::isfinite(m.jitter))
       throw std::invalid_argument("fid_j: a method's FID or Jitter is not finite");
-  if (methods.size() < 3)
-    throw std::invalid_argument("fid_j: needs at least 3 methods to estimate a covariance, got " +
-                                std::to_string(methods.size()));
+  if (methods.size() < static_cast<size_t>(kMinFidJInliers))
+    throw std::invalid_argument("fid_j: needs at least " + std::to_string(kMinFidJInliers) +
+                                " methods to estimate a covariance, got " + std::to_string(methods.size()));
   FidJScores scores;
   if (static_cast<int>(methods.size()) >= kMinMethodsForMahalanobisOutliers) {
     scores.rule = OutlierRule::mahalanobis;
@@ -250,9 +250,10 @@ FidJScores fid_j(const std::vector<FidJitterPoint>& methods, FidJitterPoint refe
     scores.outlier = robust_z_outliers(methods);
   }
   const auto inliers = std::count(scores.outlier.begin(), scores.outlier.end(), false);
-  if (inliers < 3)
-    throw std::invalid_argument("fid_j: only " + std::to_string(inliers) +
-                                " methods remain after outlier removal; 3 are needed");
+  if (inliers < kMinFidJInliers)
+    throw std::invalid_argument("fid_j: only " + std::to_string(inliers) + " methods remain after outlier removal; " +
+                                std::to_string(kMinFidJInliers) +
+                                " are needed (3 points fix their own covariance: each would score exactly 2)");
   const PlaneStatistics inlier_statistics = plane_statistics(methods, scores.outlier);
   for (const auto& m : methods)
     scores.fid_j.push_back(std::sqrt(

@@ -187,6 +187,8 @@ TEST(Metrics, FidJOfManyMethodsDropsMahalanobisOutliers) {
 }
 
 TEST(Metrics, FidJRejectsTooFewOrCollinearMethods) {
-  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}}, {0, 0}), std::invalid_argument);
-  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {2, 2}}, {0, 0}), std::invalid_argument);
+  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {3, 0}}, {0, 0}), std::invalid_argument);  // 3 only
+  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {2, 2}, {3, 3}}, {0, 0}), std::invalid_argument);  // on a line
+  // Four methods, but the last one's Jitter is an outlier (median 1, MAD 1: z = 99 / 1.48), leaving 3.
+  EXPECT_THROW(mx::fid_j({{0, 0}, {2, 0}, {0, 2}, {2, 100}}, {0, 0}), std::invalid_argument);
 }
