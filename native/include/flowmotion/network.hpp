@@ -76,6 +76,10 @@ torch::Tensor sinusoidal_encoding(const torch::Tensor& positions, int64_t width)
 // the floating type where they differ; no gradient is recorded.
 void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to);
 
+// A new network of `source`'s configuration holding its values in `type`, in the same train/eval
+// mode: the bfloat16 copy that training and sampling run their passes on, beside float32 weights.
+MotionTransformer converted_copy(const MotionTransformer& source, torch::ScalarType type);
+
 // Number of trainable scalars.
 int64_t parameter_count(const torch::nn::Module& module);
 

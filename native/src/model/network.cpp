@@ -143,6 +143,14 @@ void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch
   for (size_t i = 0; i < from.size(); ++i) to[i].copy_(from[i]);
 }
 
+MotionTransformer converted_copy(const MotionTransformer& source, torch::ScalarType type) {
+  MotionTransformer copy(source->config());
+  copy->to(type);
+  copy_values(source->parameters(), copy->parameters());
+  copy->train(source->is_training());
+  return copy;
+}
+
 int64_t parameter_count(const torch::nn::Module& module) {
   int64_t count = 0;
   for (const auto& parameter : module.parameters())

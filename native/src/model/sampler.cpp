@@ -76,12 +76,7 @@ Sampler::Sampler(FlowModel model) : model_(std::move(model)) { model_.network->e
 
 MotionTransformer& Sampler::network(Precision precision) {
   if (precision == Precision::float32) return model_.network;
-  if (!bfloat16_network_) {
-    bfloat16_network_ = MotionTransformer(model_.config.network);
-    bfloat16_network_->to(torch::kBFloat16);
-    copy_values(model_.network->parameters(), bfloat16_network_->parameters());
-    bfloat16_network_->eval();
-  }
+  if (!bfloat16_network_) bfloat16_network_ = converted_copy(model_.network, torch::kBFloat16);
   return bfloat16_network_;
 }
 

@@ -215,11 +215,7 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   const std::vector<torch::Tensor> ema = model.network->parameters();
   // What the forward and backward passes run on: `trained` itself, or its bfloat16 copy.
   MotionTransformer compute = trained;
-  if (options.precision == Precision::bfloat16) {
-    compute = MotionTransformer(config.network);
-    compute->to(scalar_type(options.precision));
-    compute->train();
-  }
+  if (options.precision == Precision::bfloat16) compute = converted_copy(trained, scalar_type(options.precision));
   const std::vector<torch::Tensor> compute_parameters = compute->parameters();
   torch::optim::AdamW optimizer(parameters, torch::optim::AdamWOptions(options.learning_rate)
                                                 .betas({0.9, 0.999})
