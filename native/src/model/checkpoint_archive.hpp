@@ -52,6 +52,47 @@ class Reader {
   Dict dict_;
 };
 
+// One stored field of a configuration struct: its name and its member, an integer or a real.
+template <class Config>
+struct ConfigField {
+  const char* name;
+  int64_t Config::*integer;
+  double Config::*real;
+};
+template <class Config>
+ConfigField<Config> integer_field(const char* name, int64_t Config::*member) {
+  return {name, member, nullptr};
+}
+template <class Config>
+ConfigField<Config> real_field(const char* name, double Config::*member) {
+  return {name, nullptr, member};
+}
+
+// A configuration as a dictionary of its fields, and back. One field list serves both directions,
+// so what is written and what is read cannot drift apart.
+template <class Config>
+Dict config_dict(const Config& config, const std::vector<ConfigField<Config>>& fields) {
+  Dict d = new_dict();
+  for (const auto& field : fields) {
+    if (field.integer)
+      d.insert(field.name, config.*field.integer);
+    else
+      d.insert(field.name, config.*field.real);
+  }
+  return d;
+}
+template <class Config>
+Config read_config(const Reader& stored, const std::vector<ConfigField<Config>>& fields) {
+  Config config;
+  for (const auto& field : fields) {
+    if (field.integer)
+      config.*field.integer = stored.integer(field.name);
+    else
+      config.*field.real = stored.real(field.name);
+  }
+  return config;
+}
+
 // Copies the stored weights into `module`, requiring the same names and shapes; a FormatError lists
 // every difference ("PATH: WHAT weights do not match the stored configuration: ...").
 void assign_weights(torch::nn::Module& module, const Reader& stored, const std::string& what);

@@ -66,31 +66,15 @@ torch::Tensor final_states(torch::nn::GRU& gru, const torch::Tensor& x, const to
   return torch::cat({hidden[0], hidden[1]}, 1);
 }
 
-Dict config_dict(const EvaluatorConfig& c) {
-  Dict d = archive::new_dict();
-  d.insert("motion_features", c.motion_features);
-  d.insert("word_embedding", c.word_embedding);
-  d.insert("text_hidden", c.text_hidden);
-  d.insert("movement_width", c.movement_width);
-  d.insert("motion_hidden", c.motion_hidden);
-  d.insert("embedding", c.embedding);
-  d.insert("max_words", c.max_words);
-  d.insert("dropout", c.dropout);
-  return d;
-}
-
-EvaluatorConfig read_config(const Reader& r) {
-  EvaluatorConfig c;
-  c.motion_features = r.integer("motion_features");
-  c.word_embedding = r.integer("word_embedding");
-  c.text_hidden = r.integer("text_hidden");
-  c.movement_width = r.integer("movement_width");
-  c.motion_hidden = r.integer("motion_hidden");
-  c.embedding = r.integer("embedding");
-  c.max_words = r.integer("max_words");
-  c.dropout = r.real("dropout");
-  return c;
-}
+const std::vector<archive::ConfigField<EvaluatorConfig>> kConfigFields = {
+    archive::integer_field("motion_features", &EvaluatorConfig::motion_features),
+    archive::integer_field("word_embedding", &EvaluatorConfig::word_embedding),
+    archive::integer_field("text_hidden", &EvaluatorConfig::text_hidden),
+    archive::integer_field("movement_width", &EvaluatorConfig::movement_width),
+    archive::integer_field("motion_hidden", &EvaluatorConfig::motion_hidden),
+    archive::integer_field("embedding", &EvaluatorConfig::embedding),
+    archive::integer_field("max_words", &EvaluatorConfig::max_words),
+    archive::real_field("dropout", &EvaluatorConfig::dropout)};
 
 // Symmetric InfoNCE of paired unit rows a, b: [B, E]: the mean of the text->motion and
 // motion->text cross-entropies of the scaled cosine similarities, as one cross-entropy.
@@ -260,7 +244,7 @@ void Evaluator::save(const std::string& path) const {
   Dict root = archive::new_dict();
   root.insert("format", std::string(kEvaluatorFormat));
   root.insert("version", kEvaluatorVersion);
-  root.insert("config", config_dict(config_));
+  root.insert("config", archive::config_dict(config_, kConfigFields));
   root.insert("vocabulary", archive::string_list(vocabulary_.words()));
   root.insert("text_encoder", archive::weights_dict(*text_));
   root.insert("motion_encoder", archive::weights_dict(*motion_));
@@ -271,7 +255,7 @@ void Evaluator::save(const std::string& path) const {
 
 Evaluator Evaluator::load(const std::string& path) {
   const Reader root(path, "", archive::read(path, kEvaluatorFormat, kEvaluatorVersion, "FlowMotion evaluator checkpoint"));
-  const EvaluatorConfig config = read_config(root.dict("config"));
+  const EvaluatorConfig config = archive::read_config(root.dict("config"), kConfigFields);
   EvaluatorVocabulary vocabulary;
   try {
     config.validate();

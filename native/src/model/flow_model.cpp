@@ -10,55 +10,24 @@ using archive::Dict;
 using archive::new_dict;
 using archive::Reader;
 
-Dict network_dict(const NetworkConfig& c) {
-  Dict d = new_dict();
-  d.insert("motion_features", c.motion_features);
-  d.insert("text_features", c.text_features);
-  d.insert("width", c.width);
-  d.insert("layers", c.layers);
-  d.insert("heads", c.heads);
-  d.insert("feedforward", c.feedforward);
-  d.insert("dropout", c.dropout);
-  d.insert("max_frames", c.max_frames);
-  return d;
-}
+const std::vector<archive::ConfigField<NetworkConfig>> kNetworkFields = {
+    archive::integer_field("motion_features", &NetworkConfig::motion_features),
+    archive::integer_field("text_features", &NetworkConfig::text_features),
+    archive::integer_field("width", &NetworkConfig::width),
+    archive::integer_field("layers", &NetworkConfig::layers),
+    archive::integer_field("heads", &NetworkConfig::heads),
+    archive::integer_field("feedforward", &NetworkConfig::feedforward),
+    archive::real_field("dropout", &NetworkConfig::dropout),
+    archive::integer_field("max_frames", &NetworkConfig::max_frames)};
 
-Dict text_dict(const TextEncoderConfig& c) {
-  Dict d = new_dict();
-  d.insert("width", c.width);
-  d.insert("layers", c.layers);
-  d.insert("heads", c.heads);
-  d.insert("feedforward", c.feedforward);
-  d.insert("embedding", c.embedding);
-  d.insert("max_tokens", c.max_tokens);
-  d.insert("dropout", c.dropout);
-  return d;
-}
-
-NetworkConfig read_network(const Reader& r) {
-  NetworkConfig c;
-  c.motion_features = r.integer("motion_features");
-  c.text_features = r.integer("text_features");
-  c.width = r.integer("width");
-  c.layers = r.integer("layers");
-  c.heads = r.integer("heads");
-  c.feedforward = r.integer("feedforward");
-  c.dropout = r.real("dropout");
-  c.max_frames = r.integer("max_frames");
-  return c;
-}
-
-TextEncoderConfig read_text(const Reader& r) {
-  TextEncoderConfig c;
-  c.width = r.integer("width");
-  c.layers = r.integer("layers");
-  c.heads = r.integer("heads");
-  c.feedforward = r.integer("feedforward");
-  c.embedding = r.integer("embedding");
-  c.max_tokens = r.integer("max_tokens");
-  c.dropout = r.real("dropout");
-  return c;
-}
+const std::vector<archive::ConfigField<TextEncoderConfig>> kTextFields = {
+    archive::integer_field("width", &TextEncoderConfig::width),
+    archive::integer_field("layers", &TextEncoderConfig::layers),
+    archive::integer_field("heads", &TextEncoderConfig::heads),
+    archive::integer_field("feedforward", &TextEncoderConfig::feedforward),
+    archive::integer_field("embedding", &TextEncoderConfig::embedding),
+    archive::integer_field("max_tokens", &TextEncoderConfig::max_tokens),
+    archive::real_field("dropout", &TextEncoderConfig::dropout)};
 
 }  // namespace
 
@@ -80,10 +49,10 @@ std::string objective_name(Objective objective) {
 
 void save_checkpoint(const std::string& path, const FlowModel& model, const TrainingState* state) {
   Dict config = new_dict();
-  config.insert("network", network_dict(model.config.network));
+  config.insert("network", archive::config_dict(model.config.network, kNetworkFields));
   config.insert("objective", objective_name(model.config.objective));
   config.insert("sigma_min", model.config.sigma_min);
-  config.insert("text_encoder", text_dict(model.config.text));
+  config.insert("text_encoder", archive::config_dict(model.config.text, kTextFields));
   config.insert("skeleton", model.config.skeleton);
   config.insert("fps", model.config.fps);
 
@@ -115,10 +84,10 @@ FlowModel load_checkpoint(const std::string& path, TrainingState* state) {
 
   FlowModel model;
   const Reader config = root.dict("config");
-  model.config.network = read_network(config.dict("network"));
+  model.config.network = archive::read_config(config.dict("network"), kNetworkFields);
   try {
     model.config.objective = parse_objective(config.text("objective"));
-    model.config.text = read_text(config.dict("text_encoder"));
+    model.config.text = archive::read_config(config.dict("text_encoder"), kTextFields);
     model.config.network.validate();
     model.config.text.validate();
   } catch (const std::invalid_argument& error) {
