@@ -25,10 +25,11 @@ def test_demo_writes_three_actions_on_nla_strips_files_and_contact_sheets(tiny_c
     assert demo.main(["--out", str(tmp_path), "--model", tiny_checkpoint]) == 0
     names = [demo.slug(prompt) for prompt in demo.PROMPTS]
     assert len(set(names)) == 3
-    source_frames = round(demo.SECONDS * 20)
-    for name in names:
+    source_frames = [round(seconds * 20) for seconds in demo.PROMPTS.values()]
+    assert len(set(source_frames)) == 3
+    for name, frames in zip(names, source_frames):
         bvh = io.read_bvh(str(tmp_path / f"{name}.bvh"))
-        assert bvh.joints.shape == (source_frames, 22, 3)
+        assert bvh.joints.shape == (frames, 22, 3)
         assert (tmp_path / f"{name}.exr").stat().st_size > 0
         sheet = bpy.data.images.load(str(tmp_path / f"{name}.png"))
         width, height = demo.SHEET_TILE
@@ -48,5 +49,5 @@ def test_demo_writes_three_actions_on_nla_strips_files_and_contact_sheets(tiny_c
     for first, second in zip(strips, strips[1:]):
         assert second.frame_start == first.frame_end + demo.GAP_FRAMES
     fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
-    expected = addon_support.expected_frames(source_frames, fps)
-    assert all(int(s.action.frame_range[1] - s.action.frame_range[0]) + 1 == expected for s in strips)
+    assert [int(s.action.frame_range[1] - s.action.frame_range[0]) + 1 for s in strips] == [
+        addon_support.expected_frames(frames, fps) for frames in source_frames]

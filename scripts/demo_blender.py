@@ -23,12 +23,13 @@ sys.path[:0] = [os.path.join(REPOSITORY, "python"), os.path.join(REPOSITORY, "ad
 
 from flowmotion_blender import api, jobs, package, properties  # noqa: E402
 
-PROMPTS = (
-    "a person walks forward and waves with the right hand",
-    "a person jumps forward twice",
-    "a person walks in a clockwise circle",
-)
-SECONDS = 6.0
+# Each prompt with the length the corpus's clips of it have (a circle takes 5-9 s, two forward jumps
+# alone 3 s): a model asked to fill a longer span adds actions the prompt never named.
+PROMPTS = {
+    "a person walks forward and waves with the right hand": 6.0,
+    "a person jumps forward twice": 3.0,
+    "a person walks in a clockwise circle": 7.0,
+}
 SEED = 0
 QUALITY = "STANDARD"
 GAP_FRAMES = 12  # between consecutive NLA strips
@@ -163,9 +164,9 @@ def main(argv) -> int:
     steps, solver = properties.QUALITY_PRESETS[QUALITY]
 
     written, actions = [], []
-    for prompt in PROMPTS:
+    for prompt, seconds in PROMPTS.items():
         name = slug(prompt)
-        request = jobs.GenerationRequest(prompt=prompt, seconds=SECONDS, seed=SEED, variations=1, guidance=2.5,
+        request = jobs.GenerationRequest(prompt=prompt, seconds=seconds, seed=SEED, variations=1, guidance=2.5,
                                          steps=steps, solver=solver)
         motion = timings.run(f"generate: {name}", lambda: jobs.GenerationJob(generator, request).run().result()[0])
         contacts = jobs.contacts_of(motion, skeleton)

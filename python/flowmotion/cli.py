@@ -431,12 +431,17 @@ def _run_sweep(args: argparse.Namespace) -> int:
     steps = [evaluate.Variant(f"steps={s}", args.checkpoint, s, protocol.guidance) for s in args.steps_list or []]
     guidance = [evaluate.Variant(f"guidance={g:g}", args.checkpoint, protocol.steps, g)
                 for g in args.guidance_list or []]
-    result = evaluate.evaluate(steps + guidance, args.evaluator, args.data, split=args.split, protocol=protocol,
-                               progress=_evaluation_progress())
+    # The setting both sweeps hold (the protocol's steps and guidance) is evaluated once, for both tables.
+    evaluated = {}
+    for variant in steps + guidance:
+        evaluated.setdefault((variant.steps, variant.guidance), variant)
+    result = evaluate.evaluate(list(evaluated.values()), args.evaluator, args.data, split=args.split,
+                               protocol=protocol, progress=_evaluation_progress())
     paths = []
     for parameter, variants in (("steps", steps), ("guidance", guidance)):
         if variants:
-            subset = eval_report.sweep_subset(result, [v.label for v in variants])
+            subset = eval_report.sweep_subset(
+                result, {v.label: evaluated[(v.steps, v.guidance)].label for v in variants})
             paths += eval_report.write_report(subset, args.out, f"sweep_{parameter}", f"{parameter} sweep",
                                               sweep=parameter)
             print(eval_report.markdown_table(subset, f"{parameter} sweep"))

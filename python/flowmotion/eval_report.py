@@ -5,7 +5,7 @@ Fig. 1-style scatter of FID against |Jitter - Jitter_real|. Plots use matplotlib
 from __future__ import annotations
 
 import os
-from typing import List, Optional, Sequence
+from typing import List, Mapping, Optional
 
 from .evaluate import save_json
 
@@ -155,7 +155,9 @@ def write_report(result: dict, out_dir: str | os.PathLike, stem: str, title: str
     return written
 
 
-def sweep_subset(result: dict, labels: Sequence[str]) -> dict:
-    """The result restricted to the real row and the rows named, FID-J as computed over all."""
-    keep = {result["rows"][0]["label"], *labels}
-    return {**result, "rows": [row for row in result["rows"] if row["label"] in keep]}
+def sweep_subset(result: dict, labels: Mapping[str, str]) -> dict:
+    """The real row, then one row per entry of `labels` (the label to show -> the label of the evaluated
+    row to show under it: a setting two sweeps share is evaluated once), FID-J as computed over all."""
+    evaluated = {row["label"]: row for row in result["rows"]}
+    rows = [{**evaluated[source], "label": shown} for shown, source in labels.items()]
+    return {**result, "rows": [result["rows"][0], *rows]}

@@ -95,8 +95,8 @@ def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
     evaluator, generator, _ = models
     out = tmp_path / "sweep"
     code = cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
-                     "--samples", "32", "--out", str(out), str(generator), "--steps-list", "1,2",
-                     "--guidance-list", "0.5,3"])
+                     "--samples", "32", "--out", str(out), str(generator), "--steps", "2", "--steps-list", "1,2",
+                     "--guidance-list", "0.5,2.5"])
     assert code == cli.EXIT_OK
     steps = json.loads((out / "sweep_steps.json").read_text())
     assert [row["label"] for row in steps["rows"]] == [evaluate.REAL_ROW, "steps=1", "steps=2"]
@@ -104,7 +104,10 @@ def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
     # Five rows give FID-J; the real row is the reference point itself.
     assert steps["rows"][0]["fid_j"] == pytest.approx(0.0, abs=1e-12)
     guidance = json.loads((out / "sweep_guidance.json").read_text())
-    assert [row["guidance"] for row in guidance["rows"][1:]] == [0.5, 3.0]
+    assert [row["label"] for row in guidance["rows"]] == [evaluate.REAL_ROW, "guidance=0.5", "guidance=2.5"]
+    assert [row["guidance"] for row in guidance["rows"][1:]] == [0.5, 2.5]
+    # 2 steps at guidance 2.5 is in both sweeps: evaluated once, so even its timing is the same in both.
+    assert guidance["rows"][2]["metrics"] == steps["rows"][2]["metrics"]
     for name in ("sweep_steps.png", "sweep_guidance.png", "sweep_steps_fid_jitter.png"):
         assert (out / name).read_bytes().startswith(PNG_MAGIC)
     assert "QUICK" in (out / "sweep_guidance.md").read_text()
