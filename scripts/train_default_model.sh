@@ -4,9 +4,10 @@
 # 1. the procedural corpus (seed 0); 2. the text encoder, pre-trained once; 3. the three methods at the
 # same small budget, sharing that text encoder, one thread each, side by side: the target objective
 # (FlowMotion), the velocity objective (MFM) and the diffusion baseline (MDM-style); 4. the target and
-# velocity runs resumed to the full budget (the learning rate is constant, so this equals one longer
-# run); 5. generation-only copies; 6. the evaluator; 7. the metrics of the three methods at the small
-# budget and of the default model against the velocity baseline at the full one.
+# velocity runs resumed to the full budget, the learning rate constant until its last DECAY_STEPS
+# steps, which lower it linearly to 0 (the resumed run equals one run with those options); 5.
+# generation-only copies; 6. the evaluator; 7. the metrics of the three methods at the small budget
+# and of the default model against the velocity baseline at the full one.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -15,9 +16,9 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=5000 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
 EVAL=(--quick)  # the full protocol takes hours here
@@ -41,10 +42,10 @@ wait
 for objective in target velocity diffusion; do
   "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$SMALL_STEPS.pt"
 done
-stage "target and velocity objectives: resumed to $STEPS steps, side by side"
+stage "target and velocity objectives: resumed to $STEPS steps (the last $DECAY_STEPS decaying), side by side"
 for objective in target velocity; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --resume "$OUT/$objective-training.pt" \
-    --steps "$STEPS" "${GENERATOR[@]}" &
+    --steps "$STEPS" --decay-steps "$DECAY_STEPS" "${GENERATOR[@]}" &
 done
 wait
 for objective in target velocity; do

@@ -52,6 +52,7 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "steps") o.steps = value.cast<int64_t>();
     else if (name == "batch_size") o.batch_size = value.cast<int64_t>();
     else if (name == "learning_rate") o.learning_rate = value.cast<double>();
+    else if (name == "decay_steps") o.decay_steps = value.cast<int64_t>();
     else if (name == "weight_decay") o.weight_decay = value.cast<double>();
     else if (name == "clip_norm") o.clip_norm = value.cast<double>();
     else if (name == "ema_decay") o.ema_decay = value.cast<double>();

@@ -60,6 +60,8 @@ def _add_train(subparsers) -> Runner:
     p.add_argument("--steps", type=int, default=10000)
     p.add_argument("--batch-size", type=int, default=64)
     p.add_argument("--learning-rate", type=float, default=1e-4)
+    p.add_argument("--decay-steps", type=int, default=0,
+                   help="lower the learning rate linearly to 0 over the last N steps (0: constant)")
     p.add_argument("--ema-decay", type=float, default=0.0)
     p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
                    help="arithmetic of the network's passes (bfloat16: float32 master weights)")
@@ -81,7 +83,7 @@ def _run_train(args: argparse.Namespace) -> int:
 
     result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
                    batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
-                   ema_decay=args.ema_decay, text_steps=args.text_steps, text_batch_size=args.text_batch_size,
+                   decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps, text_batch_size=args.text_batch_size,
                    text_encoder_from=args.text_encoder_from, checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, progress=None if args.json else _training_progress)
     if args.json:

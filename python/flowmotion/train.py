@@ -19,7 +19,7 @@ CancelToken = _native.model.CancelToken
 # Keyword options passed through to the core as they are (see native/include/flowmotion/trainer.hpp).
 _INT_OPTIONS = ("width", "layers", "heads", "feedforward", "text_width", "text_layers", "text_heads",
                 "text_feedforward", "text_embedding", "text_max_tokens", "text_steps", "text_batch_size",
-                "checkpoint_every", "log_every", "seed", "threads")
+                "decay_steps", "checkpoint_every", "log_every", "seed", "threads")
 _FLOAT_OPTIONS = ("sigma_min", "dropout", "learning_rate", "weight_decay", "clip_norm", "ema_decay",
                   "condition_dropout")
 

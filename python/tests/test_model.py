@@ -145,6 +145,15 @@ def test_train_rejects_bad_options(tmp_path):
         flowmotion.train(data, tmp_path / "m.pt", precision="float16")
     with pytest.raises(FileNotFoundError, match="text encoder"):
         flowmotion.train(data, tmp_path / "m.pt", text_encoder_from=tmp_path / "absent.pt")
+    with pytest.raises(ValueError, match="decay_steps must be between 0 and steps"):
+        flowmotion.train(data, tmp_path / "m.pt", steps=3, decay_steps=4)
+
+
+def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):
+    data = write_dataset(tmp_path / "data")
+    args = ["train", str(data), "--out", str(tmp_path / "m.pt"), "--steps", "3", "--decay-steps", "4"]
+    assert cli.main(args) == cli.EXIT_BAD_INPUT
+    assert "decay_steps must be between 0 and steps (3), got 4" in capsys.readouterr().err
 
 
 def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):

@@ -36,6 +36,9 @@ struct TrainOptions {
   int64_t steps = 10000;       // total, counting the steps of a resumed run
   int64_t batch_size = 64;
   double learning_rate = 1e-4;
+  // The last decay_steps steps lower the learning rate linearly towards 0 (learning_rate_at); 0: a
+  // constant rate. Runs resumed to the same `steps` with the same decay follow the same schedule.
+  int64_t decay_steps = 0;
   double weight_decay = 0.0;
   double clip_norm = 1.0;      // <= 0: no clipping
   double ema_decay = 0.0;      // 0: no EMA
@@ -49,6 +52,13 @@ struct TrainOptions {
   // Throws std::invalid_argument naming the option that is out of range.
   void validate() const;
 };
+
+// The learning rate of update `step` (0-based: the steps completed before it):
+//   lr(step) = learning_rate * min(1, (steps - step) / decay_steps)
+// constant until the decay begins at steps - decay_steps, then falling linearly to
+// learning_rate / decay_steps at the last update.
+double learning_rate_at(const TrainOptions& options, int64_t step);
+
 
 struct TrainProgress {
   std::string phase;  // "text" (text-encoder pre-training) or "generator"

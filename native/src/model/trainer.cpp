@@ -127,12 +127,20 @@ void crop_to_shortest(Batch& batch) {
 
 }  // namespace
 
+double learning_rate_at(const TrainOptions& options, int64_t step) {
+  if (options.decay_steps == 0) return options.learning_rate;
+  const double remaining = static_cast<double>(options.steps - step) / static_cast<double>(options.decay_steps);
+  return options.learning_rate * std::min(1.0, remaining);
+}
+
 void TrainOptions::validate() const {
   require(!data_dir.empty(), "training needs a data directory");
   require(!out.empty(), "training needs an output checkpoint path");
   require(steps >= 1, "steps must be at least 1, got " + std::to_string(steps));
   require(batch_size >= 1, "batch_size must be at least 1, got " + std::to_string(batch_size));
   require(learning_rate > 0, "learning_rate must be positive");
+  require(decay_steps >= 0 && decay_steps <= steps,
+          "decay_steps must be between 0 and steps (" + std::to_string(steps) + "), got " + std::to_string(decay_steps));
   require(weight_decay >= 0, "weight_decay must not be negative");
   require(ema_decay >= 0 && ema_decay < 1, "ema_decay must be in [0, 1)");
   require(condition_dropout >= 0 && condition_dropout <= 1, "condition_dropout must be in [0, 1]");
@@ -266,6 +274,8 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
       for (size_t i = 0; i < parameters.size(); ++i)
         parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
     if (options.clip_norm > 0) torch::nn::utils::clip_grad_norm_(parameters, options.clip_norm);
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate_at(options, step));
     optimizer.step();
     if (keep_ema) {
       torch::NoGradGuard no_grad;

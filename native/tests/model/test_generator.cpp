@@ -192,6 +192,49 @@ TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {
   }
 }
 
+TEST(Generator, LearningRateIsConstantThenFallsLinearlyOverTheDecaySteps) {
+  TrainOptions o;
+  o.steps = 10;
+  o.learning_rate = 1e-3;
+  for (int64_t step : {0, 5, 9}) EXPECT_DOUBLE_EQ(learning_rate_at(o, step), 1e-3);
+  o.decay_steps = 4;  // updates 6..9 decay: 4/4, 3/4, 2/4, 1/4 of the rate
+  const double expected[] = {1e-3, 1e-3, 1e-3, 0.75e-3, 0.5e-3, 0.25e-3};
+  for (int64_t step = 4; step < 10; ++step) EXPECT_NEAR(learning_rate_at(o, step), expected[step - 4], 1e-15) << step;
+  o.data_dir = "data";
+  o.out = "out.pt";
+  EXPECT_NO_THROW(o.validate());
+  o.decay_steps = 11;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o.decay_steps = -1;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
+TEST(Generator, DecayChangesTheUpdatesAndResumesBitIdentically) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path data = write_clips(dir / "data");
+  auto constant = tiny_training(data, dir / "constant.pt", 6);
+  train(constant);
+  auto straight = tiny_training(data, dir / "straight.pt", 6);
+  straight.decay_steps = 4;
+  train(straight);
+  auto first = tiny_training(data, dir / "part.pt", 3);  // steps 0-2 lie before the decay
+  train(first);
+  auto second = tiny_training(data, dir / "resumed.pt", 6);
+  second.decay_steps = 4;
+  second.resume = first.out;
+  train(second);
+
+  const auto pc = load_checkpoint(constant.out).network->parameters();
+  const auto ps = load_checkpoint(straight.out).network->parameters();
+  const auto pr = load_checkpoint(second.out).network->parameters();
+  bool any_differs = false;
+  for (size_t i = 0; i < ps.size(); ++i) {
+    EXPECT_TRUE(torch::equal(ps[i], pr[i])) << "tensor " << i;
+    any_differs = any_differs || !torch::equal(ps[i], pc[i]);
+  }
+  EXPECT_TRUE(any_differs) << "the decayed run trained exactly as the constant one";
+}
+
 TEST(Generator, CancellationLeavesAValidCheckpointAndTheLogHasEveryStep) {
   const fs::path dir = flowmotion::testing::scratch_dir();
   const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 50);
