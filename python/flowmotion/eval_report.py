@@ -25,6 +25,8 @@ COLUMNS = (
     ("foot_skating", "Foot skating ↓", 3, 1.0),
     ("penetration", "Penetration (cm) ↓", 2, 100.0),
     ("label_accuracy", "Label acc. ↑", 3, 1.0),
+    ("label_accuracy_single", "1 action ↑", 3, 1.0),
+    ("label_accuracy_sequence", "2-3 actions ↑", 3, 1.0),
 )
 
 

@@ -5,7 +5,8 @@ Per replication (20 by default): a shuffled draw of the split's items, each with
 window (the loader's crop, lengths a multiple of 4); one motion generated per caption at the real
 clip's length; texts, real and generated motions embedded with the evaluator; then FID against the
 real motions of the whole split (drawn with another seed), Diversity, R-precision top 1-3 and
-MM-Dist, Jitter, foot skating, floor penetration, label accuracy and seconds per sample.
+MM-Dist, Jitter, foot skating, floor penetration, label accuracy (all clips, one-action clips,
+sequences) and seconds per sample.
 MultiModality once per row (100 prompts x 30 generations). Every replicated metric is reported as
 mean and 95% interval; the real motion itself is the reference row; FID-J compares the rows' (FID,
 Jitter) points. The heavy work (generation, embedding, metrics, joint recovery) runs in the C++ core.
@@ -165,13 +166,21 @@ def _motion_measures(motions: Sequence[np.ndarray], skeleton: str, fps: float) -
             "penetration": float(np.mean(penetration)), "joints": joints}
 
 
-def _label_accuracy(split: _Split, ids: Sequence[str], joints: Sequence[np.ndarray]) -> Optional[float]:
+def _label_accuracy(split: _Split, ids: Sequence[str], joints: Sequence[np.ndarray]) -> Dict[str, Optional[float]]:
+    """The share of label checks passed: over all clips, over the clips of one action, and over the
+    sequences of two or three (whose actions are each checked on their labelled window, so the
+    sequence's timing counts as well as its order). None where there is nothing to check."""
     pairs = [(j, split.labels(i)) for i, j in zip(ids, joints)]
     pairs = [(j, labels) for j, labels in pairs if labels is not None]
-    if not pairs:
-        return None
-    result = metrics.label_accuracy([j for j, _ in pairs], [labels for _, labels in pairs])
-    return float(result["accuracy"]) if result["total"] else None
+    checks = metrics.label_accuracy([j for j, _ in pairs], [labels for _, labels in pairs])["checks"] if pairs else []
+    actions = [len(labels["actions"]) for _, labels in pairs]
+
+    def share(keep) -> Optional[float]:
+        kept = [c["passed"] for c in checks if keep(actions[c["motion"]])]
+        return float(np.mean(kept)) if kept else None
+
+    return {"label_accuracy": share(lambda n: True), "label_accuracy_single": share(lambda n: n == 1),
+            "label_accuracy_sequence": share(lambda n: n > 1)}
 
 
 def _scores(texts: np.ndarray, motions: np.ndarray, reference: np.ndarray, seed: int, protocol: Protocol) -> dict:
@@ -233,7 +242,7 @@ def _measure_row(split: _Split, ids: Sequence[str], motions: Sequence[np.ndarray
     row = _scores(texts, evaluator.embed_motions(motions), reference, seed, protocol)
     measured = _motion_measures(motions, split.dataset.name, split.dataset.fps)
     row.update(jitter=measured["jitter"], foot_skating=measured["foot_skating"], penetration=measured["penetration"],
-               label_accuracy=_label_accuracy(split, ids, measured["joints"]))
+               **_label_accuracy(split, ids, measured["joints"]))
     return row
 
 

@@ -83,12 +83,44 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
         assert row["metrics"]["label_accuracy"] is not None
     assert model["multimodality"] > 0 and model["parameters"] > 0
     assert model["metrics"]["seconds_per_sample"]["mean"] > 0
-    # The corpus's own motion does what its labels say far more often than a 2-step generator.
-    assert real["metrics"]["label_accuracy"]["mean"] > 0.8
+    # The corpus's own motion does what its labels say far more often than a 2-step generator, alone
+    # and in sequences.
+    for key in ("label_accuracy", "label_accuracy_single", "label_accuracy_sequence"):
+        assert real["metrics"][key]["mean"] > 0.8, key
     assert model["fid_j"] is None and any("FID-J" in note for note in result["notes"])  # two rows only
     markdown = (out / "table.md").read_text()
     assert markdown.startswith("# QUICK Evaluation") and "| Real motion |" in markdown
+    assert "| Label acc. ↑ | 1 action ↑ | 2-3 actions ↑ |" in markdown
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
+
+
+class _Labelled:
+    """The one part of an evaluated split that label accuracy reads: labels by clip id."""
+
+    def __init__(self, labels):
+        self._labels = labels
+
+    def labels(self, clip_id):
+        return self._labels[clip_id]
+
+
+def test_label_accuracy_is_split_between_single_actions_and_sequences():
+    from test_metrics import _walk
+
+    def action(family, direction, start, end):
+        return {"family": family, "direction": direction, "start_seconds": start, "end_seconds": end}
+
+    split = _Labelled({
+        "single": {"frames": 40, "fps": 20.0, "actions": [action("walk_forward", "forward", 0.0, 2.0)]},
+        # The motion walks forward throughout: its first action passes, its second (backward) fails.
+        "sequence": {"frames": 40, "fps": 20.0, "actions": [action("walk_forward", "forward", 0.0, 1.0),
+                                                            action("walk_backward", "backward", 1.0, 2.0)]},
+        "unlabelled": None})
+    shares = evaluate._label_accuracy(split, ["single", "sequence", "unlabelled"], [_walk(40, 2.0)] * 3)
+    assert shares == {"label_accuracy": pytest.approx(2 / 3), "label_accuracy_single": 1.0,
+                      "label_accuracy_sequence": 0.5}
+    assert evaluate._label_accuracy(split, ["unlabelled"], [_walk(40, 2.0)]) == {
+        "label_accuracy": None, "label_accuracy_single": None, "label_accuracy_sequence": None}
 
 
 def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
