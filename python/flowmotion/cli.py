@@ -83,8 +83,9 @@ def _run_train(args: argparse.Namespace) -> int:
 
     result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
                    batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
-                   decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps, text_batch_size=args.text_batch_size,
-                   text_encoder_from=args.text_encoder_from, checkpoint_every=args.checkpoint_every,
+                   decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
+                   text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
+                   checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, progress=None if args.json else _training_progress)
     if args.json:
         print(json.dumps(result))

@@ -59,7 +59,6 @@ struct TrainOptions {
 // learning_rate / decay_steps at the last update.
 double learning_rate_at(const TrainOptions& options, int64_t step);
 
-
 struct TrainProgress {
   std::string phase;  // "text" (text-encoder pre-training) or "generator"
   int64_t step = 0;   // completed steps of the phase
