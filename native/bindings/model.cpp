@@ -33,6 +33,8 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "resume") o.resume = value.cast<std::string>();
     else if (name == "log") o.log = value.cast<std::string>();
     else if (name == "text_encoder_from") o.text_encoder_from = value.cast<std::string>();
+    else if (name == "init_from") o.init_from = value.cast<std::string>();
+    else if (name == "word_tokens") o.word_tokens = value.cast<bool>();
     else if (name == "objective") o.objective = parse_objective(value.cast<std::string>());
     else if (name == "precision") o.precision = parse_precision(value.cast<std::string>());
     else if (name == "sigma_min") o.sigma_min = value.cast<double>();

@@ -68,6 +68,10 @@ def _add_train(subparsers) -> Runner:
     p.add_argument("--text-steps", type=int, default=2000, help="text-encoder pre-training steps")
     p.add_argument("--text-batch-size", type=int, default=64, help="text-encoder pre-training batch size")
     p.add_argument("--text-encoder-from", help="reuse the frozen text encoder of this checkpoint (no pre-training)")
+    p.add_argument("--init-from", help="start from this checkpoint's weights where names and shapes match "
+                                       "(its text encoder too); a new run, not a resume")
+    p.add_argument("--word-tokens", action="store_true",
+                   help="condition on the text encoder's per-word features as well as the sentence embedding")
     p.add_argument("--checkpoint-every", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0 = all cores)")
@@ -85,6 +89,7 @@ def _run_train(args: argparse.Namespace) -> int:
                    batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
+                   init_from=args.init_from, word_tokens=args.word_tokens,
                    checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, progress=None if args.json else _training_progress)
     if args.json:

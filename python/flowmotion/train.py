@@ -35,6 +35,8 @@ def train(
     resume: str | os.PathLike | None = None,
     log: str | os.PathLike | None = None,
     text_encoder_from: str | os.PathLike | None = None,
+    init_from: str | os.PathLike | None = None,
+    word_tokens: bool = False,
     progress: Optional[Callable[[dict], None]] = None,
     cancel: Optional[CancelToken] = None,
     **options,
@@ -49,7 +51,10 @@ def train(
     eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
     after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
     encoder of another checkpoint instead of pre-training one (models to be compared should share
-    it). Further keyword options: the names in _INT_OPTIONS and
+    it). `word_tokens=True` conditions the network on the text encoder's per-word features as well as
+    its sentence embedding. `init_from` warm-starts from another checkpoint of the same objective and
+    data: its text encoder, and every generator parameter of the same name and shape (the others, such
+    as the word projection it lacks, start fresh); optimiser and step count start anew. Further keyword options: the names in _INT_OPTIONS and
     _FLOAT_OPTIONS (network and text-encoder sizes, optimiser, EMA, checkpoint interval, seed, threads).
     Returns a dict with step, cancelled, last_loss and checkpoint.
     """
@@ -74,6 +79,13 @@ def train(
         if not os.path.isfile(text_encoder_from):
             raise FileNotFoundError(f"text encoder checkpoint not found: {text_encoder_from}")
         given["text_encoder_from"] = os.fspath(text_encoder_from)
+    if init_from is not None:
+        if not os.path.isfile(init_from):
+            raise FileNotFoundError(f"checkpoint to start from not found: {init_from}")
+        given["init_from"] = os.fspath(init_from)
+    if not isinstance(word_tokens, bool):
+        raise TypeError(f"word_tokens must be a bool, got {type(word_tokens).__name__}")
+    given["word_tokens"] = word_tokens
     given.update(_checks.typed_options(options, _INT_OPTIONS, _FLOAT_OPTIONS, "train"))
     return dict(_native.model.train(given, progress, cancel))
 

@@ -147,6 +147,26 @@ def test_train_rejects_bad_options(tmp_path):
         flowmotion.train(data, tmp_path / "m.pt", text_encoder_from=tmp_path / "absent.pt")
     with pytest.raises(ValueError, match="decay_steps must be between 0 and steps"):
         flowmotion.train(data, tmp_path / "m.pt", steps=3, decay_steps=4)
+    with pytest.raises(FileNotFoundError, match="start from"):
+        flowmotion.train(data, tmp_path / "m.pt", init_from=tmp_path / "absent.pt")
+    with pytest.raises(TypeError, match="word_tokens must be a bool"):
+        flowmotion.train(data, tmp_path / "m.pt", word_tokens=1)
+
+
+def test_cli_warm_start_adds_word_tokens_to_a_trained_model(checkpoint, tmp_path, capsys):
+    data = write_dataset(tmp_path / "data")
+    out = tmp_path / "words.pt"
+    args = ["train", str(data), "--out", str(out), "--steps", "2", "--batch-size", "4", "--threads", "1",
+            "--init-from", str(checkpoint), "--word-tokens", "--json"]
+    assert cli.main(args) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out)["step"] == 2
+    plain, worded = flowmotion.Generator.load(checkpoint), flowmotion.Generator.load(out)
+    # The word projection: text width 16 -> network width 16, weights and biases.
+    assert worded.parameters == plain.parameters + 16 * 16 + 16
+    motion = worded.generate("a person walks forward", seconds=1.0, steps=2)[0]
+    assert np.isfinite(motion.features).all()
+    assert cli.main(args + ["--resume", str(out)]) == cli.EXIT_BAD_INPUT
+    assert "give one of them" in capsys.readouterr().err
 
 
 def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):

@@ -4,6 +4,11 @@
 // positional encoding; a post-norm Transformer encoder with GELU; a linear head back to the features.
 // Padded frames are masked out of attention. The empty condition (for classifier-free guidance) is an
 // all-zero text embedding, as in MDM.
+// Optionally (word_features > 0) the text encoder's per-word features, projected to d, follow the
+// condition token as further tokens that the frames attend to, as MotionDiffuse and MLD-style models
+// condition on CLIP's word tokens: one pooled vector has to carry an ordered list of actions ("walks,
+// then waves") in its geometry, while word tokens let attention find each action word and its place.
+// The empty condition then has no word at all.
 #pragma once
 
 #include <torch/torch.h>
@@ -24,6 +29,7 @@ torch::ScalarType scalar_type(Precision precision);
 struct NetworkConfig {
   int64_t motion_features = 263;  // D: 263 for HumanML3D, 251 for KIT-ML
   int64_t text_features = 512;    // E: width of the text encoder's embedding
+  int64_t word_features = 0;      // W: width of its per-word features; 0: the embedding alone (MDM)
   int64_t width = 512;            // d
   int64_t layers = 8;
   int64_t heads = 4;
@@ -46,10 +52,12 @@ struct MotionTransformerImpl : torch::nn::Module {
   explicit MotionTransformerImpl(const NetworkConfig& config);
 
   // x: [B, F, D] noisy motion; t: [B] times in [0, 1]; text: [B, E] (zeros = empty condition);
-  // valid: [B, F] bool, true for real frames -> [B, F, D], in the weights' floating type (inputs are
-  // converted to it).
+  // valid: [B, F] bool, true for real frames; with word_features > 0 also words: [B, L, W] and
+  // word_valid: [B, L] bool (no valid word = empty condition) -> [B, F, D], in the weights' floating
+  // type (inputs are converted to it).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
-                        const torch::Tensor& valid);
+                        const torch::Tensor& valid, const torch::Tensor& words = {},
+                        const torch::Tensor& word_valid = {});
 
   const NetworkConfig& config() const { return config_; }
 
@@ -60,6 +68,7 @@ struct MotionTransformerImpl : torch::nn::Module {
   NetworkConfig config_;
   torch::nn::Linear input_projection{nullptr};   // D -> d
   torch::nn::Linear text_projection{nullptr};    // E -> d
+  torch::nn::Linear word_projection{nullptr};    // W -> d, when word_features > 0
   torch::nn::Sequential time_mlp{nullptr};       // d -> d -> d
   torch::nn::Dropout input_dropout{nullptr};
   torch::nn::TransformerEncoder encoder{nullptr};
@@ -67,6 +76,13 @@ struct MotionTransformerImpl : torch::nn::Module {
   torch::Tensor positions_;                      // [max_frames + 1, d] buffer, sinusoidal
 };
 TORCH_MODULE(MotionTransformer);
+
+// LibTorch's post-norm Transformer encoder (its layers' own weights, GELU) computed with an additive
+// attention mask per sample and head. LibTorch 1.13 takes only one [S, S] mask for the whole batch,
+// and its key-padding mask has no bfloat16 kernel.  x: [S, B, d]; mask: [B * heads, S, S] added to the
+// attention logits (-inf: not attended), or undefined -> [S, B, d].
+torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x,
+                               const torch::Tensor& mask, int64_t heads);
 
 // Transformer sinusoids (Vaswani et al. 2017): even channels sin(p w_k), odd channels cos(p w_k),
 // w_k = 10000^(-2k/d).  positions: [N] -> [N, d] float32; d even.
@@ -79,6 +95,11 @@ void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch
 // A new network of `source`'s configuration holding its values in `type`, in the same train/eval
 // mode: the bfloat16 copy that training and sampling run their passes on, beside float32 weights.
 MotionTransformer converted_copy(const MotionTransformer& source, torch::ScalarType type);
+
+// Copies every parameter of `from` into the parameter of `to` with the same name and shape (a warm
+// start from a related network); the others keep their values. Returns the names of `to`'s
+// parameters that were not copied.
+std::vector<std::string> copy_matching_parameters(const torch::nn::Module& from, torch::nn::Module& to);
 
 // Number of trainable scalars.
 int64_t parameter_count(const torch::nn::Module& module);

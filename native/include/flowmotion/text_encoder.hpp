@@ -20,16 +20,19 @@ namespace flowmotion {
 class MotionDataset;
 
 struct TextEncoding {
-  torch::Tensor embeddings;           // [N, E]
+  torch::Tensor embeddings;           // [N, E] the sentence embedding, unit length
+  torch::Tensor words;                // [N, L, W] contextual features of each word (zeros past the end)
+  torch::Tensor word_valid;           // [N, L] bool, true for real words
   std::vector<std::string> warnings;  // unknown words, truncation
 };
 
 class TextEncoder {
  public:
   virtual ~TextEncoder() = default;
-  virtual int64_t dim() const = 0;  // E
-  // sentences: N non-empty texts -> [N, E] without gradients. Throws std::invalid_argument for a
-  // text holding no word.
+  virtual int64_t dim() const = 0;       // E
+  virtual int64_t word_dim() const = 0;  // W
+  // sentences: N non-empty texts -> their embeddings and word features, without gradients. Throws
+  // std::invalid_argument for a text holding no word.
   virtual TextEncoding encode(const std::vector<std::string>& sentences) = 0;
 };
 
@@ -50,6 +53,10 @@ struct TextEncoderConfig {
 struct SequenceEncoderImpl : torch::nn::Module {
   SequenceEncoderImpl(const TextEncoderConfig& config, int64_t max_length);
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& valid);
+  // The Transformer's output at every position, before pooling: [B, L, width].
+  torch::Tensor contextual(const torch::Tensor& x, const torch::Tensor& valid);
+  // Pooled, projected, unit length: [B, L, width] -> [B, output].
+  torch::Tensor pool(const torch::Tensor& contextual, const torch::Tensor& valid);
 
  private:
   torch::nn::TransformerEncoder encoder{nullptr};
@@ -62,6 +69,8 @@ TORCH_MODULE(SequenceEncoder);
 struct TextTransformerImpl : torch::nn::Module {
   TextTransformerImpl(int64_t vocabulary_size, const TextEncoderConfig& config);
   torch::Tensor forward(const torch::Tensor& ids, const torch::Tensor& valid);
+  // The per-word features and the sentence embedding of one pass: [B, L, width], [B, E].
+  std::pair<torch::Tensor, torch::Tensor> words_and_embedding(const torch::Tensor& ids, const torch::Tensor& valid);
 
  private:
   torch::nn::Embedding embedding{nullptr};
@@ -86,6 +95,9 @@ class BuiltinTextEncoder : public TextEncoder {
   BuiltinTextEncoder(Vocabulary vocabulary, const TextEncoderConfig& config);
 
   int64_t dim() const override { return config_.embedding; }
+  // The Transformer's width: the word features are its contextual outputs, which the pre-training
+  // shaped only through their mean, so the generator learns its own projection of them.
+  int64_t word_dim() const override { return config_.width; }
   TextEncoding encode(const std::vector<std::string>& sentences) override;
 
   const Vocabulary& vocabulary() const { return vocabulary_; }

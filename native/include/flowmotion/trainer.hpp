@@ -18,8 +18,10 @@ namespace flowmotion {
 // Precision (network.hpp) of the forward and backward passes. bfloat16 keeps float32 master weights,
 // optimiser state and loss, and runs the network on a bfloat16 copy of the weights refreshed every
 // step: on this AVX-512-BF16 CPU a training step of the cpu preset ran 1.7 times faster (under load),
-// and the weights' updates keep float32 precision. LibTorch 1.13 cannot mask padding in bfloat16
-// attention, so each bfloat16 batch is cut to its shortest sample's length.
+// and the weights' updates keep float32 precision. Each bfloat16 batch is cut to its shortest sample's
+// length (crop_to_shortest): the default model was trained so, from when the network could not yet
+// mask padding in bfloat16; it can now (encode_with_mask), but changing the crop would change what
+// the recipe reproduces.
 struct TrainOptions {
   std::string data_dir;
   std::string out;     // checkpoint path
@@ -28,6 +30,13 @@ struct TrainOptions {
   // A checkpoint whose frozen text encoder (and vocabulary) to reuse instead of pre-training one, so
   // that models compared with each other share their text encoder ("" = pre-train a new one).
   std::string text_encoder_from;
+  // A checkpoint to start the generator from (a warm start, e.g. to add word tokens): its text encoder
+  // and network configuration are kept (`network` is ignored; `word_tokens` applies), and each of its
+  // parameters whose name and shape the new network shares is copied; the rest start fresh. Optimiser,
+  // EMA and step count start anew. "" = random start.
+  std::string init_from;
+  // Condition the network on the text encoder's per-word features as well (network.hpp).
+  bool word_tokens = false;
   NetworkConfig network = NetworkConfig::preset("cpu");  // text_features is set from the text encoder
   Objective objective = Objective::target;
   double sigma_min = 0.0;

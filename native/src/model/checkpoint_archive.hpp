@@ -52,16 +52,23 @@ class Reader {
   Dict dict_;
 };
 
-// One stored field of a configuration struct: its name and its member, an integer or a real.
+// One stored field of a configuration struct: its name and its member, an integer or a real. A field
+// added after files were written is optional: where it is missing, reading gives `absent`.
 template <class Config>
 struct ConfigField {
   const char* name;
   int64_t Config::*integer;
   double Config::*real;
+  bool optional = false;
+  int64_t absent = 0;
 };
 template <class Config>
 ConfigField<Config> integer_field(const char* name, int64_t Config::*member) {
   return {name, member, nullptr};
+}
+template <class Config>
+ConfigField<Config> optional_integer_field(const char* name, int64_t Config::*member, int64_t absent) {
+  return {name, member, nullptr, true, absent};
 }
 template <class Config>
 ConfigField<Config> real_field(const char* name, double Config::*member) {
@@ -85,7 +92,9 @@ template <class Config>
 Config read_config(const Reader& stored, const std::vector<ConfigField<Config>>& fields) {
   Config config;
   for (const auto& field : fields) {
-    if (field.integer)
+    if (field.optional && !stored.has(field.name))
+      config.*field.integer = field.absent;
+    else if (field.integer)
       config.*field.integer = stored.integer(field.name);
     else
       config.*field.real = stored.real(field.name);

@@ -13,6 +13,8 @@ using archive::Reader;
 const std::vector<archive::ConfigField<NetworkConfig>> kNetworkFields = {
     archive::integer_field("motion_features", &NetworkConfig::motion_features),
     archive::integer_field("text_features", &NetworkConfig::text_features),
+    // Checkpoints written before word conditioning existed have none.
+    archive::optional_integer_field("word_features", &NetworkConfig::word_features, 0),
     archive::integer_field("width", &NetworkConfig::width),
     archive::integer_field("layers", &NetworkConfig::layers),
     archive::integer_field("heads", &NetworkConfig::heads),
@@ -108,6 +110,9 @@ FlowModel load_checkpoint(const std::string& path, TrainingState* state) {
   if (model.config.network.text_features != model.text_encoder->dim())
     throw FormatError(path + ": network expects text embeddings of " + std::to_string(model.config.network.text_features) +
                       ", the text encoder gives " + std::to_string(model.text_encoder->dim()));
+  if (model.config.network.word_features != 0 && model.config.network.word_features != model.text_encoder->word_dim())
+    throw FormatError(path + ": network expects word features of " + std::to_string(model.config.network.word_features) +
+                      ", the text encoder gives " + std::to_string(model.text_encoder->word_dim()));
   model.network = MotionTransformer(model.config.network);
   archive::assign_weights(*model.network, root.dict("network"), "generator");
   model.network->eval();

@@ -1,6 +1,7 @@
 #include "flowmotion/network.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace flowmotion {
@@ -27,6 +28,35 @@ Precision parse_precision(const std::string& name) {
 
 torch::ScalarType scalar_type(Precision precision) {
   return precision == Precision::bfloat16 ? torch::kBFloat16 : torch::kFloat32;
+}
+
+torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x,
+                               const torch::Tensor& mask, int64_t heads) {
+  namespace fn = torch::nn::functional;
+  const int64_t S = x.size(0), B = x.size(1), d = x.size(2), head_width = d / heads;
+  // [S, B, d] -> [B * heads, S, head_width], LibTorch's head layout.
+  const auto split_heads = [&](const torch::Tensor& t) {
+    return t.contiguous().view({S, B * heads, head_width}).transpose(0, 1);
+  };
+  torch::Tensor h = x;
+  for (size_t i = 0; i < encoder->layers->size(); ++i) {
+    auto& layer = *encoder->layers->ptr<torch::nn::TransformerEncoderLayerImpl>(i);
+    auto& attention = *layer.self_attn;
+    const bool training = layer.is_training();
+    const std::vector<torch::Tensor> qkv =
+        torch::linear(h, attention.in_proj_weight, attention.in_proj_bias).chunk(3, -1);  // 3 x [S, B, d]
+    const torch::Tensor q = split_heads(qkv[0]) / std::sqrt(static_cast<double>(head_width));
+    torch::Tensor logits = torch::bmm(q, split_heads(qkv[1]).transpose(1, 2));  // [B * heads, S, S]
+    if (mask.defined()) logits = logits + mask;
+    const torch::Tensor weights = fn::dropout(fn::softmax(logits, fn::SoftmaxFuncOptions(-1)),
+                                              fn::DropoutFuncOptions().p(attention.options.dropout()).training(training));
+    const torch::Tensor attended =
+        attention.out_proj->forward(torch::bmm(weights, split_heads(qkv[2])).transpose(0, 1).contiguous().view({S, B, d}));
+    h = layer.norm1->forward(h + layer.dropout1->forward(attended));
+    const torch::Tensor fed = layer.linear2->forward(layer.dropout->forward(torch::gelu(layer.linear1->forward(h))));
+    h = layer.norm2->forward(h + layer.dropout2->forward(fed));
+  }
+  return h;
 }
 
 torch::Tensor sinusoidal_encoding(const torch::Tensor& positions, int64_t width) {
@@ -62,6 +92,9 @@ void NetworkConfig::validate() const {
   require_positive(heads, "heads");
   require_positive(feedforward, "feedforward");
   require_positive(max_frames, "max_frames");
+  if (word_features < 0)
+    throw std::invalid_argument("network word_features must be 0 (none) or positive, got " +
+                                std::to_string(word_features));
   if (width % heads != 0)
     throw std::invalid_argument("network width " + std::to_string(width) +
                                 " must be a multiple of heads " + std::to_string(heads));
@@ -74,7 +107,7 @@ void NetworkConfig::validate() const {
 
 bool NetworkConfig::operator==(const NetworkConfig& other) const {
   return motion_features == other.motion_features && text_features == other.text_features &&
-         width == other.width && layers == other.layers && heads == other.heads &&
+         word_features == other.word_features && width == other.width && layers == other.layers && heads == other.heads &&
          feedforward == other.feedforward && dropout == other.dropout && max_frames == other.max_frames;
 }
 
@@ -83,6 +116,8 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
   const int64_t d = config_.width;
   input_projection = register_module("input_projection", torch::nn::Linear(config_.motion_features, d));
   text_projection = register_module("text_projection", torch::nn::Linear(config_.text_features, d));
+  if (config_.word_features > 0)
+    word_projection = register_module("word_projection", torch::nn::Linear(config_.word_features, d));
   time_mlp = register_module("time_mlp", torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(),
                                                                torch::nn::Linear(d, d)));
   input_dropout = register_module("input_dropout", torch::nn::Dropout(config_.dropout));
@@ -104,7 +139,8 @@ torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
 }
 
 torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t,
-                                             const torch::Tensor& text, const torch::Tensor& valid) {
+                                             const torch::Tensor& text, const torch::Tensor& valid,
+                                             const torch::Tensor& words, const torch::Tensor& word_valid) {
   if (x.dim() != 3 || x.size(2) != config_.motion_features)
     throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) +
                                 "]");
@@ -118,23 +154,48 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
                                 "]");
   if (valid.dim() != 2 || valid.size(0) != batch || valid.size(1) != frames)
     throw std::invalid_argument("network mask must be [B, F]");
+  const bool with_words = config_.word_features > 0;
+  if (with_words != words.defined())
+    throw std::invalid_argument(with_words ? "this network is conditioned on word features: pass words and word_valid"
+                                           : "this network takes no word features");
+  if (with_words &&
+      (words.dim() != 3 || words.size(0) != batch || words.size(2) != config_.word_features || !word_valid.defined() ||
+       word_valid.dim() != 2 || word_valid.size(0) != batch || word_valid.size(1) != words.size(1)))
+    throw std::invalid_argument("network word features must be [B, L, " + std::to_string(config_.word_features) +
+                                "] with a [B, L] mask");
+  const int64_t word_count = with_words ? words.size(1) : 0;
 
   // Inputs follow the weights' type, so a bfloat16 copy of the network computes in bfloat16.
   const auto dtype = input_projection->weight.scalar_type();
   const torch::Tensor condition = text_projection->forward(text.to(dtype)) + embed_time(t);  // [B, d]
-  torch::Tensor tokens = torch::cat({condition.unsqueeze(1), input_projection->forward(x.to(dtype))}, 1);  // [B, F+1, d]
-  tokens = input_dropout->forward(tokens + positions_.slice(0, 0, frames + 1).unsqueeze(0));
-  // The condition token is always attended to; padded frames never are. Without padding no mask is
-  // passed: LibTorch 1.13's key-padding mask (a masked_fill) is not implemented for bfloat16.
-  torch::Tensor ignored;
-  if (!valid.all().item<bool>()) {
-    if (dtype == torch::kBFloat16)
-      throw std::invalid_argument("a bfloat16 network takes only unpadded batches (every frame valid)");
-    ignored = torch::cat({torch::zeros({batch, 1}, valid.options().dtype(torch::kBool)), valid.logical_not()}, 1);
+  // Sequence: the condition token and the frames at positions 0..F; word tokens in between carry the
+  // text encoder's own positions.
+  const torch::Tensor frame_tokens = input_projection->forward(x.to(dtype)) +
+                                     positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
+  std::vector<torch::Tensor> parts = {(condition + positions_[0].to(dtype)).unsqueeze(1)};
+  if (with_words) parts.push_back(word_projection->forward(words.to(dtype)));  // [B, L, d]
+  parts.push_back(frame_tokens);
+  const torch::Tensor tokens = input_dropout->forward(torch::cat(parts, 1));  // [B, 1+L+F, d]
+
+  // The condition token is always attended to; padded frames and missing words never are.
+  const auto bool_options = valid.options().dtype(torch::kBool);
+  std::vector<torch::Tensor> ignored_parts = {torch::zeros({batch, 1}, bool_options)};
+  if (with_words) ignored_parts.push_back(word_valid.to(torch::kBool).logical_not());
+  ignored_parts.push_back(valid.logical_not());
+  const torch::Tensor ignored = torch::cat(ignored_parts, 1);  // [B, S]
+  torch::Tensor attention_mask;
+  if (ignored.any().item<bool>()) {
+    const int64_t S = ignored.size(1);
+    attention_mask = torch::zeros({batch, S}, torch::kFloat32)
+                         .masked_fill(ignored, -std::numeric_limits<float>::infinity())
+                         .to(dtype)
+                         .unsqueeze(1)
+                         .expand({batch, S, S})
+                         .repeat_interleave(config_.heads, 0);  // [B * heads, S, S]
   }
-  // LibTorch's encoder is sequence-first: [F+1, B, d].
-  const torch::Tensor encoded = encoder->forward(tokens.transpose(0, 1), {}, ignored);
-  return output_projection->forward(encoded.slice(0, 1).transpose(0, 1));  // [B, F, D]
+  // LibTorch's encoder is sequence-first: [S, B, d].
+  const torch::Tensor encoded = encode_with_mask(encoder, tokens.transpose(0, 1), attention_mask, config_.heads);
+  return output_projection->forward(encoded.slice(0, 1 + word_count).transpose(0, 1));  // [B, F, D]
 }
 
 void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to) {
@@ -149,6 +210,20 @@ MotionTransformer converted_copy(const MotionTransformer& source, torch::ScalarT
   copy_values(source->parameters(), copy->parameters());
   copy->train(source->is_training());
   return copy;
+}
+
+std::vector<std::string> copy_matching_parameters(const torch::nn::Module& from, torch::nn::Module& to) {
+  const auto source = from.named_parameters();
+  std::vector<std::string> not_copied;
+  torch::NoGradGuard no_grad;
+  for (auto& item : to.named_parameters()) {
+    const torch::Tensor* match = source.find(item.key());
+    if (match && match->sizes() == item.value().sizes())
+      item.value().copy_(*match);
+    else
+      not_copied.push_back(item.key());
+  }
+  return not_copied;
 }
 
 int64_t parameter_count(const torch::nn::Module& module) {

@@ -100,10 +100,15 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   out.warnings = std::move(encoded.warnings);
   const int64_t P = static_cast<int64_t>(prompts.size()), N = P * options.per_prompt, F = options.frames;
   const int64_t D = net.motion_features;
+  // Conditional rows first, then the empty condition (a zero embedding, no word): one batch of 2N.
   const torch::Tensor text = encoded.embeddings.repeat_interleave(options.per_prompt, 0);  // [N, E]
-  // Conditional rows first, then the empty condition: one batch of 2N.
   const torch::Tensor both_text = torch::cat({text, torch::zeros_like(text)});
+  const torch::Tensor words = encoded.words.repeat_interleave(options.per_prompt, 0);  // [N, L, W]
+  const torch::Tensor both_words = torch::cat({words, torch::zeros_like(words)});
+  const torch::Tensor word_valid = encoded.word_valid.repeat_interleave(options.per_prompt, 0);  // [N, L]
+  const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
   const torch::Tensor both_valid = torch::ones({2 * N, F}, torch::kBool);
+  const bool with_words = net.word_features > 0;
 
   // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
   // depend on what it is batched with.
@@ -123,8 +128,10 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   // The network's guided output at network time `time` in [0, 1].  x: [N, F, D] -> [N, F, D] float32.
   MotionTransformer& network_in_use = network(options.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
+    const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * N}, time);
     const torch::Tensor both =
-        network_in_use->forward(torch::cat({x, x}), torch::full({2 * N}, time), both_text, both_valid)
+        (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
+                    : network_in_use->forward(x2, t2, both_text, both_valid))
             .to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
     return unconditional + options.guidance * (conditional - unconditional);

@@ -1,6 +1,7 @@
 #include "flowmotion/text_encoder.hpp"
 
 #include <stdexcept>
+#include <tuple>
 
 #include "flowmotion/dataset.hpp"
 #include "flowmotion/network.hpp"
@@ -64,15 +65,21 @@ SequenceEncoderImpl::SequenceEncoderImpl(const TextEncoderConfig& config, int64_
 }
 
 torch::Tensor SequenceEncoderImpl::forward(const torch::Tensor& x, const torch::Tensor& valid) {
+  return pool(contextual(x, valid), valid);
+}
+
+torch::Tensor SequenceEncoderImpl::contextual(const torch::Tensor& x, const torch::Tensor& valid) {
   const int64_t length = x.size(1);
   if (length > positions_.size(0))
     throw std::invalid_argument("sequence of " + std::to_string(length) + " exceeds the encoder's " +
                                 std::to_string(positions_.size(0)));
-  const torch::Tensor encoded =
-      encoder->forward((x + positions_.slice(0, 0, length).unsqueeze(0)).transpose(0, 1), {}, valid.logical_not())
-          .transpose(0, 1);                                              // [B, L, w]
-  const torch::Tensor weights = valid.to(encoded.dtype()).unsqueeze(2);  // [B, L, 1]
-  const torch::Tensor pooled = (encoded * weights).sum(1) / weights.sum(1).clamp_min(1.0);
+  return encoder->forward((x + positions_.slice(0, 0, length).unsqueeze(0)).transpose(0, 1), {}, valid.logical_not())
+      .transpose(0, 1);  // [B, L, w]
+}
+
+torch::Tensor SequenceEncoderImpl::pool(const torch::Tensor& contextual, const torch::Tensor& valid) {
+  const torch::Tensor weights = valid.to(contextual.dtype()).unsqueeze(2);  // [B, L, 1]
+  const torch::Tensor pooled = (contextual * weights).sum(1) / weights.sum(1).clamp_min(1.0);
   return torch::nn::functional::normalize(projection->forward(pooled),
                                           torch::nn::functional::NormalizeFuncOptions().dim(1));
 }
@@ -84,6 +91,12 @@ TextTransformerImpl::TextTransformerImpl(int64_t vocabulary_size, const TextEnco
 
 torch::Tensor TextTransformerImpl::forward(const torch::Tensor& ids, const torch::Tensor& valid) {
   return encoder->forward(embedding->forward(ids), valid);
+}
+
+std::pair<torch::Tensor, torch::Tensor> TextTransformerImpl::words_and_embedding(const torch::Tensor& ids,
+                                                                                 const torch::Tensor& valid) {
+  const torch::Tensor words = encoder->contextual(embedding->forward(ids), valid);  // [B, L, w]
+  return {words * valid.unsqueeze(2).to(words.dtype()), encoder->pool(words, valid)};
 }
 
 MotionEncoderImpl::MotionEncoderImpl(int64_t motion_features, const TextEncoderConfig& config, int64_t max_units) {
@@ -139,7 +152,8 @@ TextEncoding BuiltinTextEncoder::encode(const std::vector<std::string>& sentence
   auto [ids, valid] = tokenize(sentences, &out.warnings);
   torch::NoGradGuard no_grad;
   module_->eval();
-  out.embeddings = module_->forward(ids, valid);
+  std::tie(out.words, out.embeddings) = module_->words_and_embedding(ids, valid);
+  out.word_valid = valid;
   return out;
 }
 

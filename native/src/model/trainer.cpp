@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <unordered_map>
 
 #include "flowmotion/dataset.hpp"
@@ -125,6 +126,53 @@ void crop_to_shortest(Batch& batch) {
   std::fill(batch.lengths.begin(), batch.lengths.end(), shortest);
 }
 
+// The resumed or warm-started checkpoint `path` must be for the dataset's skeleton and statistics.
+void require_same_data(const FlowModel& model, const MotionDataset& dataset, const std::string& path,
+                       const std::string& data_dir) {
+  const DatasetFormat& format = dataset.format();
+  if (model.config.skeleton != format.name || model.config.network.motion_features != format.features)
+    throw std::invalid_argument("checkpoint " + path + " is for the " + model.config.skeleton + " skeleton (" +
+                                std::to_string(model.config.network.motion_features) + " features), the data in " +
+                                data_dir + " is " + format.name + " (" + std::to_string(format.features) +
+                                " features)");
+  if (!torch::allclose(model.mean, torch::tensor(dataset.mean().data)) ||
+      !torch::allclose(model.std_dev, torch::tensor(dataset.std_dev().data)))
+    throw std::invalid_argument("checkpoint " + path + " was trained on data with another Mean/Std than " +
+                                data_dir + ": use the same dataset");
+}
+
+// One caption's condition, encoded alone so that it does not depend on what it is batched with.
+struct EncodedCaption {
+  torch::Tensor embedding;  // [E]
+  torch::Tensor words;      // [L, W]
+};
+
+// A batch's condition; rows whose `keep` is 0 get the empty one (a zero embedding, no word).
+struct BatchCondition {
+  torch::Tensor text;        // [B, E]
+  torch::Tensor words;       // [B, L, W], L the batch's longest caption
+  torch::Tensor word_valid;  // [B, L]
+};
+
+BatchCondition batch_condition(const std::vector<const EncodedCaption*>& captions, const torch::Tensor& keep) {
+  const auto B = static_cast<int64_t>(captions.size());
+  int64_t longest = 0;
+  for (const auto* caption : captions) longest = std::max(longest, caption->words.size(0));
+  const int64_t W = captions[0]->words.size(1);
+  BatchCondition out{torch::empty({B, captions[0]->embedding.size(0)}), torch::zeros({B, longest, W}),
+                     torch::zeros({B, longest}, torch::kBool)};
+  for (int64_t i = 0; i < B; ++i) {
+    const EncodedCaption& caption = *captions[static_cast<size_t>(i)];
+    const int64_t length = caption.words.size(0);
+    out.text[i].copy_(caption.embedding);
+    out.words[i].slice(0, 0, length).copy_(caption.words);
+    out.word_valid[i].slice(0, 0, length).fill_(true);
+  }
+  out.text *= keep.unsqueeze(1);
+  out.word_valid.logical_and_(keep.unsqueeze(1).to(torch::kBool));
+  return out;
+}
+
 }  // namespace
 
 double learning_rate_at(const TrainOptions& options, int64_t step) {
@@ -148,6 +196,10 @@ void TrainOptions::validate() const {
   require(checkpoint_every >= 1, "checkpoint_every must be at least 1");
   require(log_every >= 1, "log_every must be at least 1");
   require(threads >= 0, "threads must be 0 (all cores) or positive");
+  require(init_from.empty() || resume.empty(), "init_from starts a new run from another model's weights; resume "
+                                               "continues a run: give one of them");
+  require(init_from.empty() || text_encoder_from.empty(),
+          "init_from already reuses its checkpoint's text encoder: do not give text_encoder_from as well");
   network.validate();
   text.validate();
 }
@@ -167,15 +219,7 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   TrainingState state;
   if (resuming) {
     model = load_checkpoint(options.resume, &state);
-    if (model.config.skeleton != format.name || model.config.network.motion_features != format.features)
-      throw std::invalid_argument("checkpoint " + options.resume + " is for the " + model.config.skeleton + " skeleton (" +
-                                  std::to_string(model.config.network.motion_features) + " features), the data in " +
-                                  options.data_dir + " is " + format.name + " (" + std::to_string(format.features) +
-                                  " features)");
-    if (!torch::allclose(model.mean, torch::tensor(dataset.mean().data)) ||
-        !torch::allclose(model.std_dev, torch::tensor(dataset.std_dev().data)))
-      throw std::invalid_argument("checkpoint " + options.resume + " was trained on data with another Mean/Std than " +
-                                  options.data_dir + ": resume on the same dataset");
+    require_same_data(model, dataset, options.resume, options.data_dir);
   } else {
     state.seed = options.seed;
     torch::manual_seed(options.seed);
@@ -189,7 +233,17 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     model.config.fps = format.fps;
     model.mean = torch::tensor(dataset.mean().data);
     model.std_dev = torch::tensor(dataset.std_dev().data);
-    if (options.text_encoder_from.empty()) {
+    std::unique_ptr<FlowModel> warm_start;
+    if (!options.init_from.empty()) {
+      warm_start = std::make_unique<FlowModel>(load_checkpoint(options.init_from));
+      require_same_data(*warm_start, dataset, options.init_from, options.data_dir);
+      if (warm_start->config.objective != options.objective)
+        throw std::invalid_argument("checkpoint " + options.init_from + " was trained with the " +
+                                    objective_name(warm_start->config.objective) + " objective, not " +
+                                    objective_name(options.objective));
+    }
+    const std::string& text_donor = warm_start ? options.init_from : options.text_encoder_from;
+    if (text_donor.empty()) {
       model.text_encoder = std::make_shared<BuiltinTextEncoder>(Vocabulary::build(dataset.captions()), options.text);
       PretrainOptions pretrain = options.text_pretrain;
       pretrain.seed = options.seed;
@@ -202,12 +256,15 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
         return !cancelled();
       });
     } else {
-      const FlowModel donor = load_checkpoint(options.text_encoder_from);
+      const FlowModel donor = warm_start ? *warm_start : load_checkpoint(text_donor);
       model.text_encoder = donor.text_encoder;
       model.config.text = donor.config.text;
       model.config.network.text_features = donor.config.text.embedding;
+      if (warm_start) model.config.network = donor.config.network;  // the architecture continues
     }
+    model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
     model.network = MotionTransformer(model.config.network);
+    if (warm_start) copy_matching_parameters(*warm_start->network, *model.network);
   }
   const FlowModelConfig& config = model.config;
 
@@ -237,18 +294,20 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     save_checkpoint(options.out, model, &state);
   };
 
-  // Each caption is encoded alone, once, so its embedding does not depend on what it was batched with.
-  std::unordered_map<std::string, torch::Tensor> text_cache;
-  auto embed = [&](const std::vector<std::string>& captions) {
-    std::vector<torch::Tensor> rows;
+  std::unordered_map<std::string, EncodedCaption> text_cache;
+  auto condition = [&](const std::vector<std::string>& captions, const torch::Tensor& keep) {
+    std::vector<const EncodedCaption*> rows;
     for (const auto& caption : captions) {
       auto found = text_cache.find(caption);
-      if (found == text_cache.end())
-        found = text_cache.emplace(caption, model.text_encoder->encode({caption}).embeddings[0]).first;
-      rows.push_back(found->second);
+      if (found == text_cache.end()) {
+        const TextEncoding encoded = model.text_encoder->encode({caption});
+        found = text_cache.emplace(caption, EncodedCaption{encoded.embeddings[0], encoded.words[0]}).first;
+      }
+      rows.push_back(&found->second);
     }
-    return torch::stack(rows);  // [B, E]
+    return batch_condition(rows, keep);
   };
+  const bool with_words = config.network.word_features > 0;
 
   TrainResult result;
   Throughput speed(options.batch_size);
@@ -260,11 +319,13 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     if (options.precision == Precision::bfloat16) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
-    const torch::Tensor text = embed(batch.captions) * keep.unsqueeze(1);  // dropped rows: the empty condition
+    const BatchCondition text = condition(batch.captions, keep);  // dropped rows: the empty condition
     const flow::TrainingExample example = training_example(config, batch.motion);
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction =
-        compute->forward(example.x_t, example.time, text, batch.valid).to(torch::kFloat32);
+        (with_words ? compute->forward(example.x_t, example.time, text.text, batch.valid, text.words, text.word_valid)
+                    : compute->forward(example.x_t, example.time, text.text, batch.valid))
+            .to(torch::kFloat32);
     const torch::Tensor loss = flow::masked_squared_error(prediction, example.target, batch.valid);
 
     optimizer.zero_grad();

@@ -31,7 +31,7 @@ double distance_to_clip(const torch::Tensor& motion, int clip) {
 
 // Trains on the four clips until the model has them by heart, then samples each caption: the
 // motion must be its own clip, not another one nor their average.
-void overfit_then_sample(Objective objective, Precision precision = Precision::float32) {
+void overfit_then_sample(Objective objective, Precision precision = Precision::float32, bool word_tokens = false) {
   constexpr int64_t kSteps = 2000;
   const fs::path dir = flowmotion::testing::scratch_dir();
   TrainOptions options = tiny_training(write_clips(dir / "data"), dir / "model.pt", kSteps);
@@ -41,6 +41,7 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
   options.network.layers = 2;
   options.objective = objective;
   options.precision = precision;
+  options.word_tokens = word_tokens;
   std::vector<double> losses;
   const auto result = train(options, {[&](const TrainProgress& p) {
                                         if (p.phase == "generator") losses.push_back(p.loss);
@@ -98,12 +99,18 @@ TEST(Generator, BFloat16TrainingKeepsFloat32WeightsAndRejectsPadding) {
   train(options);
   const FlowModel model = load_checkpoint(options.out);
   for (const auto& parameter : model.network->parameters()) EXPECT_EQ(parameter.scalar_type(), torch::kFloat32);
-  // A bfloat16 copy of the network refuses padded batches instead of attending to padding.
-  MotionTransformer half(model.config.network);
-  half->to(torch::kBFloat16);
-  const torch::Tensor valid = torch::ones({1, 8}, torch::kBool).index_put_({0, 7}, false);
-  EXPECT_THROW(half->forward(torch::zeros({1, 8, 263}), torch::zeros({1}), torch::zeros({1, 8}), valid),
-               std::invalid_argument);
+  // A bfloat16 copy of the network masks padding: the real frames come out as without it.
+  MotionTransformer half = converted_copy(model.network, torch::kBFloat16);
+  const torch::Tensor x = torch::randn({1, 8, 263});
+  const torch::Tensor text = model.text_encoder->encode({"a person walks"}).embeddings;
+  const torch::Tensor padded_valid = torch::ones({1, 8}, torch::kBool).index_put_({0, 7}, false);
+  const torch::Tensor padded = half->forward(x, torch::full({1}, 0.5), text, padded_valid).to(torch::kFloat32);
+  const torch::Tensor cropped = half->forward(x.slice(1, 0, 7), torch::full({1}, 0.5), text,
+                                              torch::ones({1, 7}, torch::kBool)).to(torch::kFloat32);
+  EXPECT_LT((padded.slice(1, 0, 7) - cropped).abs().max().item<float>(), 0.05f);
+  x[0][7].fill_(100.0);
+  EXPECT_TRUE(half->forward(x, torch::full({1}, 0.5), text, padded_valid).slice(1, 0, 7).equal(
+      padded.slice(1, 0, 7).to(torch::kBFloat16)));
   EXPECT_THROW(parse_precision("float16"), std::invalid_argument);
 }
 
@@ -128,6 +135,65 @@ TEST(Generator, BFloat16SamplingIsSeededAndCloseToFloat32) {
   EXPECT_GT(relative, 0.0);
 }
 
+TEST(Generator, WordTokenTrainingInBFloat16ReproducesTheClips) {
+  overfit_then_sample(Objective::target, Precision::bfloat16, true);
+}
+
+TEST(Generator, AWarmStartCopiesTheSharedWeightsAndAddsWordTokens) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path data = write_clips(dir / "data");
+  const auto donor_options = tiny_training(data, dir / "donor.pt", 3);
+  train(donor_options);
+  auto warm = tiny_training(data, dir / "warm.pt", 1);
+  warm.init_from = donor_options.out;
+  warm.word_tokens = true;
+  warm.learning_rate = 1e-9;  // one step barely moves the weights: they must be the donor's
+  warm.seed = 7;
+  warm.network.width = 48;  // ignored: the donor's architecture continues
+  int text_steps = 0;
+  const TrainResult result = train(warm, {[&](const TrainProgress& p) { text_steps += p.phase == "text"; }});
+  EXPECT_EQ(result.step, 1);  // a new run: the donor's 3 steps are not counted
+  EXPECT_EQ(text_steps, 0);   // the donor's text encoder is reused
+  const FlowModel donor = load_checkpoint(donor_options.out), started = load_checkpoint(warm.out);
+  EXPECT_EQ(donor.config.network.word_features, 0);
+  NetworkConfig expected = donor.config.network;
+  expected.word_features = donor_options.text.width;
+  EXPECT_TRUE(started.config.network == expected);
+  const auto from = donor.network->named_parameters();
+  int copied = 0;
+  for (const auto& item : started.network->named_parameters()) {
+    if (!from.contains(item.key())) continue;
+    EXPECT_LT((item.value() - from[item.key()]).abs().max().item<float>(), 1e-6f) << item.key();
+    ++copied;
+  }
+  EXPECT_EQ(copied, static_cast<int>(from.size()));
+  EXPECT_TRUE(started.network->named_parameters().contains("word_projection.weight"));
+  const auto pa = donor.text_encoder->module()->parameters(), pb = started.text_encoder->module()->parameters();
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "text tensor " << i;
+
+  // The warm-started model samples; it cannot be combined with resuming, a second text-encoder donor,
+  // or another objective.
+  SampleOptions sample;
+  sample.frames = 12;
+  sample.steps = 2;
+  EXPECT_EQ(Sampler::load(warm.out).generate({kCaptions[0]}, sample).features.shape,
+            (std::vector<int64_t>{1, 12, 263}));
+  auto both = warm;
+  both.resume = warm.out;
+  EXPECT_THROW(train(both), std::invalid_argument);
+  both = warm;
+  both.text_encoder_from = donor_options.out;
+  EXPECT_THROW(train(both), std::invalid_argument);
+  both = warm;
+  both.objective = Objective::velocity;
+  try {
+    train(both);
+    ADD_FAILURE() << "another objective was accepted";
+  } catch (const std::invalid_argument& error) {
+    EXPECT_NE(std::string(error.what()).find("target objective"), std::string::npos) << error.what();
+  }
+}
+
 TEST(Generator, ATextEncoderCanBeSharedBetweenModels) {
   const fs::path dir = flowmotion::testing::scratch_dir();
   const fs::path data = write_clips(dir / "data");
@@ -149,17 +215,29 @@ TEST(Generator, ATextEncoderCanBeSharedBetweenModels) {
   for (size_t i = 0; i < pa.size(); ++i) EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "tensor " << i;
 }
 
+namespace {
+
+// The same Euler integration written out (s = 0).
+torch::Tensor four_euler_steps(const Branch& branch, torch::Tensor x) {
+  for (int i = 0; i < 4; ++i) {
+    const double t = i / 4.0;
+    x = x + 0.25 * (branch(x, t) - x) / (1.0 - t);
+  }
+  return x;
+}
+
+}  // namespace
+
 TEST(Generator, GuidanceOneEqualsThePlainConditionalModel) {
   const fs::path dir = flowmotion::testing::scratch_dir();
-  expect_guidance_ends(tiny_training(write_clips(dir / "data"), dir / "model.pt", 5), "euler",
-                       [](const Branch& branch, torch::Tensor x) {
-                         // The same Euler integration written out (s = 0).
-                         for (int i = 0; i < 4; ++i) {
-                           const double t = i / 4.0;
-                           x = x + 0.25 * (branch(x, t) - x) / (1.0 - t);
-                         }
-                         return x;
-                       });
+  expect_guidance_ends(tiny_training(write_clips(dir / "data"), dir / "model.pt", 5), "euler", four_euler_steps);
+}
+
+TEST(Generator, GuidanceEndsHoldWithWordTokens) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 5);
+  options.word_tokens = true;
+  expect_guidance_ends(options, "euler", four_euler_steps);
 }
 
 TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {

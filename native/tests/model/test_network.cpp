@@ -99,3 +99,71 @@ TEST(Network, BadConfigurationsAndInputsAreRejected) {
                             torch::ones({1, 41}, torch::kBool)),
                std::invalid_argument);
 }
+
+TEST(Network, MaskedEncoderEqualsLibTorchsEncoderWithItsKeyPaddingMask) {
+  torch::manual_seed(2);
+  auto layer = torch::nn::TransformerEncoderLayer(
+      torch::nn::TransformerEncoderLayerOptions(16, 4).dim_feedforward(32).dropout(0.1).activation(torch::kGELU));
+  torch::nn::TransformerEncoder encoder(torch::nn::TransformerEncoderOptions(layer, 2));
+  encoder->eval();
+  const auto x = torch::randn({9, 3, 16});  // [S, B, d]
+  EXPECT_LT((flowmotion::encode_with_mask(encoder, x, {}, 4) - encoder->forward(x)).abs().max().item<float>(), 1e-5f);
+
+  auto ignored = torch::zeros({3, 9}, torch::kBool);
+  ignored[0].slice(0, 5).fill_(true);
+  ignored[2][3] = true;
+  const auto mask = torch::zeros({3, 9}).masked_fill(ignored, -INFINITY).unsqueeze(1).expand({3, 9, 9}).repeat_interleave(4, 0);
+  EXPECT_LT((flowmotion::encode_with_mask(encoder, x, mask, 4) - encoder->forward(x, {}, ignored)).abs().max().item<float>(),
+            1e-5f);
+}
+
+TEST(Network, WordTokensConditionTheOutputAndMissingWordsAreIgnored) {
+  torch::manual_seed(3);
+  auto config = tiny();
+  config.word_features = 6;
+  MotionTransformer net(config);
+  net->eval();
+  EXPECT_EQ(flowmotion::parameter_count(*net), expected_parameters(7, 5, 16, 2, 32) + linear(6, 16));
+  const auto x = torch::randn({2, 8, 7});
+  const auto t = torch::tensor({0.2f, 0.7f});
+  const auto text = torch::randn({2, 5});
+  const auto valid = torch::ones({2, 8}, torch::kBool);
+  auto words = torch::randn({2, 4, 6});
+  auto word_valid = torch::ones({2, 4}, torch::kBool);
+  word_valid[1].slice(0, 2).fill_(false);  // sentence 1 has two words
+  const auto out = net->forward(x, t, text, valid, words, word_valid);
+  ASSERT_EQ(out.sizes(), (std::vector<int64_t>{2, 8, 7}));
+
+  // The words matter ...
+  auto other_words = words.clone();
+  other_words[0][1].add_(1.0f);
+  EXPECT_GT((net->forward(x, t, text, valid, other_words, word_valid)[0] - out[0]).abs().max().item<float>(), 1e-4f);
+  // ... but not past a sentence's end, and a sentence equals itself batched without padding.
+  other_words = words.clone();
+  other_words[1].slice(0, 2).fill_(1000.0f);
+  EXPECT_LT((net->forward(x, t, text, valid, other_words, word_valid) - out).abs().max().item<float>(), 1e-5f);
+  const auto alone = net->forward(x.slice(0, 1, 2), t.slice(0, 1, 2), text.slice(0, 1, 2), valid.slice(0, 1, 2),
+                                  words.slice(0, 1, 2).slice(1, 0, 2), torch::ones({1, 2}, torch::kBool));
+  EXPECT_LT((alone[0] - out[1]).abs().max().item<float>(), 1e-5f);
+
+  // A network with word tokens requires them; one without refuses them.
+  EXPECT_THROW(net->forward(x, t, text, valid), std::invalid_argument);
+  EXPECT_THROW(net->forward(x, t, text, valid, torch::randn({2, 4, 5}), word_valid), std::invalid_argument);
+  MotionTransformer plain(tiny());
+  EXPECT_THROW(plain->forward(x, t, text, valid, words, word_valid), std::invalid_argument);
+}
+
+TEST(Network, WarmStartCopiesTheParametersBothNetworksShare) {
+  torch::manual_seed(4);
+  MotionTransformer plain(tiny());
+  auto config = tiny();
+  config.word_features = 6;
+  MotionTransformer worded(config);
+  const auto fresh_words = worded->named_parameters()["word_projection.weight"].clone();
+  const auto not_copied = flowmotion::copy_matching_parameters(*plain, *worded);
+  EXPECT_EQ(not_copied, (std::vector<std::string>{"word_projection.weight", "word_projection.bias"}));
+  const auto from = plain->named_parameters();
+  for (const auto& item : worded->named_parameters())
+    if (item.key().rfind("word_projection", 0) != 0) EXPECT_TRUE(item.value().equal(from[item.key()])) << item.key();
+  EXPECT_TRUE(worded->named_parameters()["word_projection.weight"].equal(fresh_words));
+}

@@ -81,6 +81,27 @@ TEST(TextEncoder, EmbeddingsAreUnitLengthFrozenAndPaddingIndependent) {
   EXPECT_GT((both.embeddings[0] - both.embeddings[1]).abs().max().item<float>(), 1e-3f);
 }
 
+TEST(TextEncoder, WordFeaturesAreTheContextualOutputsOfEachWordAndZeroPastTheEnd) {
+  torch::manual_seed(1);
+  flowmotion::BuiltinTextEncoder encoder(Vocabulary::build({"a person walks forward", "a person jumps"}), tiny_text());
+  const auto both = encoder.encode({"a person walks forward", "jumps"});
+  const int64_t width = tiny_text().width;
+  EXPECT_EQ(encoder.word_dim(), width);
+  ASSERT_EQ(both.words.sizes(), (std::vector<int64_t>{2, 4, width}));
+  EXPECT_TRUE(both.word_valid.equal(torch::tensor({{true, true, true, true}, {true, false, false, false}})));
+  EXPECT_EQ(both.words[1].slice(0, 1).abs().max().item<float>(), 0.0f);
+  EXPECT_FALSE(both.words.requires_grad());
+  // Contextual: the same word differs by its sentence; padding changes nothing.
+  const auto alone = encoder.encode({"jumps"});
+  EXPECT_LT((alone.words[0][0] - both.words[1][0]).abs().max().item<float>(), 1e-5f);
+  const auto other = encoder.encode({"a person jumps"});
+  EXPECT_GT((other.words[0][2] - alone.words[0][0]).abs().max().item<float>(), 1e-3f);
+  // The sentence embedding is the pooled, projected, normalised mean of the word features.
+  const auto pooled = encoder.module()->forward(std::get<0>(encoder.tokenize({"a person walks forward"}, nullptr)),
+                                                torch::ones({1, 4}, torch::kBool));
+  EXPECT_LT((pooled[0] - both.embeddings[0]).abs().max().item<float>(), 1e-5f);
+}
+
 TEST(TextEncoder, ContrastivePretrainingLowersTheLossAndAlignsPairs) {
   // Four clips with distinct constant features and distinct captions.
   flowmotion::testing::TinyDataset data(flowmotion::testing::scratch_dir(), 263, 0.0f, 1.0f);

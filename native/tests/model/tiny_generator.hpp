@@ -78,7 +78,8 @@ using ConditionalSampling = std::function<torch::Tensor(const Branch& branch, to
 
 // Classifier-free guidance at its two ends, for a model trained by `options`: with guidance 1 the
 // sampler (12 frames, 4 steps of `solver`, seed 9) gives what `sampling` computes with the conditional
-// branch alone from the same noise; with guidance 0 the prompt no longer matters.
+// branch alone from the same noise; with guidance 0 the prompt (its embedding and any word tokens) no
+// longer matters.
 inline void expect_guidance_ends(const TrainOptions& options, const std::string& solver,
                                  const ConditionalSampling& sampling) {
   train(options);
@@ -95,10 +96,13 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
   torch::NoGradGuard no_grad;
   auto generator = at::detail::createCPUGenerator(9);
   const torch::Tensor start = torch::randn({12, 263}, generator, torch::kFloat32).unsqueeze(0);
-  const torch::Tensor text = model.text_encoder->encode({kCaptions[1]}).embeddings;
+  const TextEncoding text = model.text_encoder->encode({kCaptions[1]});
   const torch::Tensor valid = torch::ones({1, 12}, torch::kBool);
+  const bool with_words = model.config.network.word_features > 0;
   const Branch branch = [&](const torch::Tensor& x, double time) {
-    return model.network->forward(x, torch::full({1}, time), text, valid);
+    const torch::Tensor t = torch::full({1}, time);
+    return with_words ? model.network->forward(x, t, text.embeddings, valid, text.words, text.word_valid)
+                      : model.network->forward(x, t, text.embeddings, valid);
   };
   const torch::Tensor expected = sampling(branch, start)[0] * model.std_dev + model.mean;
   EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
