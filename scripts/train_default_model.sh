@@ -5,9 +5,12 @@
 # same small budget, sharing that text encoder, one thread each, side by side: the target objective
 # (FlowMotion), the velocity objective (MFM) and the diffusion baseline (MDM-style); 4. the target and
 # velocity runs resumed to the full budget, the learning rate constant until its last DECAY_STEPS
-# steps, which lower it linearly to 0 (the resumed run equals one run with those options); 5.
-# generation-only copies; 6. the evaluator; 7. the metrics of the three methods at the small budget
-# and of the default model against the velocity baseline at the full one.
+# steps, which lower it linearly to 0 (the resumed run equals one run with those options); 5. both
+# warm-started from those models with word tokens added (the network also attends to the text
+# encoder's per-word features), WORD_STEPS more steps, the last WORD_DECAY_STEPS decaying, a new data
+# order (seed 1); 6. generation-only copies; 7. the evaluator; 8. the metrics of the three methods at
+# the small budget, and of the default model against the velocity baseline and the models before the
+# word tokens at the full one; 9. the sweeps of the default model.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -16,13 +19,15 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 FINAL_REPLICATIONS=3 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 WORD_STEPS=30 WORD_DECAY_STEPS=10
+  FINAL_REPLICATIONS=3 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 FINAL_REPLICATIONS=10 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 WORD_STEPS=6500 WORD_DECAY_STEPS=3000
+  FINAL_REPLICATIONS=10 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
 EVAL=(--quick)  # the full protocol takes hours here
-GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1 --seed 0
+GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1
            --checkpoint-every 250 --json)
 mkdir -p "$OUT"
 started=$(date +%s)
@@ -36,7 +41,7 @@ stage "text encoder: $TEXT_STEPS contrastive steps"
 stage "target, velocity and diffusion objectives: $SMALL_STEPS steps each, side by side"
 for objective in target velocity diffusion; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --objective "$objective" \
-    --text-encoder-from "$OUT/text.pt" --steps "$SMALL_STEPS" "${GENERATOR[@]}" &
+    --text-encoder-from "$OUT/text.pt" --steps "$SMALL_STEPS" --seed 0 "${GENERATOR[@]}" &
 done
 wait
 for objective in target velocity diffusion; do
@@ -45,24 +50,34 @@ done
 stage "target and velocity objectives: resumed to $STEPS steps (the last $DECAY_STEPS decaying), side by side"
 for objective in target velocity; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --resume "$OUT/$objective-training.pt" \
-    --steps "$STEPS" --decay-steps "$DECAY_STEPS" "${GENERATOR[@]}" &
+    --steps "$STEPS" --decay-steps "$DECAY_STEPS" --seed 0 "${GENERATOR[@]}" &
 done
 wait
 for objective in target velocity; do
   "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$STEPS.pt"
 done
-cp "$OUT/target-$STEPS.pt" "$OUT/target.pt"
+stage "target and velocity objectives with word tokens: warm-started from the $STEPS-step models, $WORD_STEPS steps (the last $WORD_DECAY_STEPS decaying), side by side"
+for objective in target velocity; do
+  "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-words-training.pt" --objective "$objective" \
+    --init-from "$OUT/$objective-$STEPS.pt" --word-tokens --steps "$WORD_STEPS" --decay-steps "$WORD_DECAY_STEPS" \
+    --seed 1 "${GENERATOR[@]}" &
+done
+wait
+for objective in target velocity; do
+  "${FLOWMOTION[@]}" export "$OUT/$objective-words-training.pt" --out "$OUT/$objective-words-$WORD_STEPS.pt"
+done
+cp "$OUT/target-words-$WORD_STEPS.pt" "$OUT/target.pt"
 stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json
 stage "evaluation: the three methods at $SMALL_STEPS steps"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval-$SMALL_STEPS" \
   "$OUT/target-$SMALL_STEPS.pt" "$OUT/velocity-$SMALL_STEPS.pt" "$OUT/diffusion-$SMALL_STEPS.pt"
-stage "evaluation: the default model and the velocity baseline at $STEPS steps"
+stage "evaluation: the default model and the velocity baseline, with and without word tokens"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --replications "$FINAL_REPLICATIONS" \
-  --out "$OUT/eval-$STEPS" \
-  "$OUT/target-$STEPS.pt" "$OUT/velocity-$STEPS.pt"
+  --out "$OUT/eval-final" \
+  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt" "$OUT/target-$STEPS.pt" "$OUT/velocity-$STEPS.pt"
 stage "sweeps of the default model: solver steps and guidance"
 "${FLOWMOTION[@]}" sweep --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/sweep" \
   --steps-list "$STEPS_LIST" --guidance-list "$GUIDANCE_LIST" "$OUT/target.pt"
-stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-$STEPS/, $OUT/sweep/"
+stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/"

@@ -5,9 +5,9 @@
 // Padded frames are masked out of attention. The empty condition (for classifier-free guidance) is an
 // all-zero text embedding, as in MDM.
 // Optionally (word_features > 0) the text encoder's per-word features, projected to d, follow the
-// condition token as further tokens that the frames attend to, as MotionDiffuse and MLD-style models
-// condition on CLIP's word tokens: one pooled vector has to carry an ordered list of actions ("walks,
-// then waves") in its geometry, while word tokens let attention find each action word and its place.
+// condition token as further tokens that the frames attend to (MotionDiffuse, Zhang et al. 2022, also
+// conditions on CLIP's per-token features): one pooled vector has to carry an ordered list of actions
+// ("walks, then waves") in its geometry, while word tokens let attention find each action word.
 // The empty condition then has no word at all.
 #pragma once
 
