@@ -172,3 +172,17 @@ def test_the_generators_warnings_are_kept_for_the_report(addon, tiny_checkpoint)
     job = addon.jobs.GenerationJob(flowmotion.Generator.load(tiny_checkpoint), request).run()
     assert len(job.result()) == 1
     assert any("'zorbles' ignored" in w for w in job.warnings), job.warnings
+
+
+def test_composition_and_smoothing_settings_reach_the_generator(addon, settings, skeleton):
+    add_rig("preview", skeleton)
+    settings.seconds = 2.0  # a second per clause
+    prompt = "a person walks, then jumps"
+    runs = {}
+    for compose, smooth in ((True, True), (False, True), (True, False)):
+        settings.compose, settings.smooth = compose, smooth
+        assert bpy.ops.flowmotion.generate(prompt=prompt) == {"FINISHED"}
+        runs[compose, smooth] = addon.jobs.LAST_MOTIONS[bpy.context.scene.name][0]
+    assert runs[True, True].clauses == ("a person walks", "a person jumps")
+    assert runs[False, True].clauses == (prompt,)
+    assert not np.allclose(runs[True, True].features, runs[True, False].features)

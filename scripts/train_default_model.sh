@@ -10,7 +10,10 @@
 # encoder's per-word features), WORD_STEPS more steps, the last WORD_DECAY_STEPS decaying, a new data
 # order (seed 1); 6. generation-only copies; 7. the evaluator; 8. the metrics of the three methods at
 # the small budget, and of the default model against the velocity baseline and the models before the
-# word tokens at the full one; 9. the sweeps of the default model.
+# word tokens at the full one, every prompt generated whole and unsmoothed (the settings these tables
+# were first made with); 9. the sweeps of the default model, likewise; 10. the default model and the
+# velocity baseline at the sampler's defaults (prompts of several actions composed clause by clause,
+# the output smoothed), and the default model composed but unsmoothed.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -27,6 +30,8 @@ else
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
 EVAL=(--quick)  # the full protocol takes hours here
+# The tables first made before composition and smoothing existed: every prompt whole, unsmoothed.
+WHOLE=(--no-compose --smoothing 0)
 GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1
            --checkpoint-every 250 --json)
 mkdir -p "$OUT"
@@ -71,13 +76,19 @@ stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json
 stage "evaluation: the three methods at $SMALL_STEPS steps"
-"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/eval-$SMALL_STEPS" \
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" --out "$OUT/eval-$SMALL_STEPS" \
   "$OUT/target-$SMALL_STEPS.pt" "$OUT/velocity-$SMALL_STEPS.pt" "$OUT/diffusion-$SMALL_STEPS.pt"
 stage "evaluation: the default model and the velocity baseline, with and without word tokens"
-"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --replications "$FINAL_REPLICATIONS" \
-  --out "$OUT/eval-final" \
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" \
+  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-final" \
   "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt" "$OUT/target-$STEPS.pt" "$OUT/velocity-$STEPS.pt"
 stage "sweeps of the default model: solver steps and guidance"
-"${FLOWMOTION[@]}" sweep --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --out "$OUT/sweep" \
+"${FLOWMOTION[@]}" sweep --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" --out "$OUT/sweep" \
   --steps-list "$STEPS_LIST" --guidance-list "$GUIDANCE_LIST" "$OUT/target.pt"
-stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/"
+stage "evaluation: the default model and the velocity baseline at the sampler's defaults (composition, smoothing)"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" \
+  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling" \
+  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
+  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$WORD_STEPS.pt"
+stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/"

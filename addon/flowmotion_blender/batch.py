@@ -3,7 +3,7 @@ optional preview renders.
 
     blender -b scene.blend --python-expr "import flowmotion_blender.batch as b; b.main()" -- \\
         --prompts prompts.txt --armature Armature --out results [--fbx] [--gltf] [--render WORKBENCH]
-        [--model file.pt] [--quality DRAFT] [--no-save]
+        [--model file.pt] [--quality DRAFT] [--no-save] [--no-compose]
 
 Each line of the prompts file is `prompt | seconds | seed` (seconds and seed optional; empty lines and
 lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender;
@@ -107,7 +107,7 @@ def _configured_model() -> str:
 
 def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), render=None,
         quality="STANDARD", guidance=2.5, foot_lock=True, preset="AUTO", save=True,
-        render_size=RENDER_SIZE) -> list:
+        render_size=RENDER_SIZE, compose=True) -> list:
     """Generates each PromptLine onto the armature named armature_name. generator: an object with
     generate(...) as flowmotion.Generator has (default: the configured model). -> written paths."""
     armature = bpy.data.objects.get(armature_name)
@@ -122,7 +122,7 @@ def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), re
     written = []
     for index, line in enumerate(prompts, 1):
         request = jobs.GenerationRequest(prompt=line.prompt, seconds=line.seconds, seed=line.seed, variations=1,
-                                         guidance=guidance, steps=steps, solver=solver)
+                                         guidance=guidance, steps=steps, solver=solver, compose=compose)
         motion = jobs.GenerationJob(generator, request).run().result()[0]
         contacts = jobs.contacts_of(motion, skeleton) if foot_lock else None
         name = _slug(index, line.prompt)
@@ -154,6 +154,8 @@ def main(argv=None) -> list:
                         help="size of the preview renders in pixels")
     parser.add_argument("--model", help="generator checkpoint (default: the add-on's model)")
     parser.add_argument("--no-save", action="store_true", help="do not save the .blend")
+    parser.add_argument("--no-compose", action="store_true",
+                        help="generate prompts of several actions as one sentence, not clause by clause")
     args = parser.parse_args(argv)
     formats = [f for f in ("fbx", "gltf") if getattr(args, f)]
     try:
@@ -164,4 +166,5 @@ def main(argv=None) -> list:
         parser.error(f"--render-size must be WIDTHxHEIGHT in pixels, e.g. 480x270; got {args.render_size!r}")
     generator = package.load_generator(package.model_file(args.model)) if args.model else None
     return run(read_prompts(args.prompts), args.armature, args.out, generator=generator, formats=formats,
-               render=args.render, quality=args.quality, save=not args.no_save, render_size=size)
+               render=args.render, quality=args.quality, save=not args.no_save, render_size=size,
+               compose=not args.no_compose)

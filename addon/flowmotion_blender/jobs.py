@@ -40,6 +40,8 @@ class GenerationRequest:
     guidance: float
     steps: int
     solver: str
+    compose: bool = True  # prompts of several actions generated clause by clause
+    smooth: bool = True   # the generator's default output smoothing; False: the network's output as is
 
 
 class GenerationJob:
@@ -65,7 +67,8 @@ class GenerationJob:
                 warnings.simplefilter("always")
                 motions = self.generator.generate([r.prompt], seconds=r.seconds, seed=r.seed, guidance=r.guidance,
                                                   steps=r.steps, solver=r.solver, n=r.variations,
-                                                  progress=self._progress, cancel=self._token)
+                                                  progress=self._progress, cancel=self._token,
+                                                  compose=r.compose, **({} if r.smooth else {"smoothing": 0.0}))
             self.warnings = [str(w.message) for w in caught]
             self.motions = list(motions)
         except Exception as error:  # handed to the interface thread, which reports it

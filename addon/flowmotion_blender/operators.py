@@ -67,7 +67,8 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         steps, solver = properties.QUALITY_PRESETS[settings.quality]
         return jobs.GenerationRequest(prompt=prompt, seconds=settings.seconds, seed=settings.seed,
                                       variations=settings.variations, guidance=settings.guidance,
-                                      steps=steps, solver=solver)
+                                      steps=steps, solver=solver, compose=settings.compose,
+                                      smooth=settings.smooth)
 
     def _prepare(self, context):
         settings = _settings(context)
@@ -93,7 +94,9 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         action = apply_variation(context, motions[0], settings, armature)
         for warning in job.warnings:
             self.report({"WARNING"}, f"FlowMotion: {warning}")
-        self.report({"INFO"}, f"FlowMotion: {action.name} ({len(motions)} variation(s))")
+        clauses = motions[0].clauses
+        composed = f", {len(clauses)} actions: " + " | ".join(clauses) if len(clauses) > 1 else ""
+        self.report({"INFO"}, f"FlowMotion: {action.name} ({len(motions)} variation(s){composed})")
 
     def execute(self, context):
         try:

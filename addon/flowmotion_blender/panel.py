@@ -60,6 +60,9 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
         layout.prop(settings, "variations")
         layout.prop(settings, "guidance")
         row = layout.row()
+        row.prop(settings, "compose")
+        row.prop(settings, "smooth")
+        row = layout.row()
         row.prop(settings, "quality")
         row.label(text=expected_time_label(settings))
         if state.running:

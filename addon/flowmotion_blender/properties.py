@@ -62,6 +62,13 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
     guidance: bpy.props.FloatProperty(name="Guidance", description="How strongly the motion follows the "
                                       "prompt (classifier-free guidance scale)", default=2.5, min=0.0, max=10.0)
     quality: bpy.props.EnumProperty(name="Quality", items=QUALITY_ITEMS, default="STANDARD")
+    compose: bpy.props.BoolProperty(name="One action at a time", default=True,
+                                    description="A prompt of several actions in a row ('walks forward, then "
+                                    "jumps twice') is generated clause by clause, each on an equal share of the "
+                                    "duration; off: the whole sentence at once")
+    smooth: bpy.props.BoolProperty(name="Smooth", default=True,
+                                   description="Filter the generated motion over time (a Gaussian of 35 ms), "
+                                   "which removes the network's frame-to-frame tremor; off: its output as is")
     target: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object, poll=_is_armature,
                                       description="Armature to animate (the active one when empty)")
     mapping_preset: bpy.props.EnumProperty(name="Bone mapping", items=MAPPING_PRESET_ITEMS, default="AUTO")

@@ -106,6 +106,7 @@ void init_model(py::module_& m) {
       "Trains a generator; options as keyword names of TrainOptions (see flowmotion.train)");
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
+  model.attr("default_smoothing") = kDefaultSmoothing;
   model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 
   model.def(
@@ -134,8 +135,10 @@ void init_model(py::module_& m) {
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,
              int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel,
-             const std::string& precision) {
+             const std::string& precision, bool compose, double smoothing) {
             SampleOptions options;
+            options.compose = compose;
+            options.smoothing = smoothing;
             options.precision = parse_precision(precision);
             options.frames = frames;
             options.seed = seed;
@@ -160,12 +163,15 @@ void init_model(py::module_& m) {
             out["prompts"] = samples.prompts;
             out["seeds"] = samples.seeds;
             out["warnings"] = samples.warnings;
+            out["clauses"] = samples.clauses;
             return out;
           },
           py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
           py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
-          py::arg("precision") = "float32",
-          "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings'}");
+          py::arg("precision") = "float32", py::arg("compose") = true, py::arg("smoothing") = kDefaultSmoothing,
+          "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings', "
+          "'clauses'}; compose: generate each clause of a prompt of several actions on its own window; smoothing: "
+          "sigma in frames of the Gaussian over time applied to the output (0: none)");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);
 }

@@ -129,6 +129,10 @@ def _add_generate(subparsers) -> Runner:
     p.add_argument("-n", type=int, default=1, help="motions to generate")
     p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
                    help="the network's arithmetic (bfloat16: faster on AVX-512-BF16 CPUs)")
+    p.add_argument("--no-compose", dest="compose", action="store_false",
+                   help="generate a prompt of several actions as one sentence, not clause by clause")
+    p.add_argument("--smoothing", type=float, default=None,
+                   help="sigma in frames of the output's Gaussian over time (default: the sampler's; 0: none)")
     p.add_argument("--json", action="store_true", help="print what was written as JSON, no progress bar")
     return _run_generate
 
@@ -136,25 +140,28 @@ def _add_generate(subparsers) -> Runner:
 def _run_generate(args: argparse.Namespace) -> int:
     import json
 
-    from .generate import Generator
+    from .generate import DEFAULT_SMOOTHING, Generator
 
     generator = Generator.load(args.model)
     progress = None if args.json else (lambda done, total: _progress_bar("generate", done, total))
     motions = generator.generate(args.prompt, seconds=args.seconds, seed=args.seed, guidance=args.guidance,
                                  steps=args.steps, solver=args.solver, n=args.n, progress=progress,
-                                 precision=args.precision)
+                                 precision=args.precision, compose=args.compose,
+                                 smoothing=DEFAULT_SMOOTHING if args.smoothing is None else args.smoothing)
     stem, extension = os.path.splitext(args.out)
     written = []
     for i, motion in enumerate(motions):
         path = args.out if len(motions) == 1 else f"{stem}_{i}{extension}"
         motion.save(path)
         written.append({"path": path, "prompt": motion.prompt, "seed": motion.seed,
-                        "frames": int(motion.features.shape[0]), "fps": motion.fps})
+                        "frames": int(motion.features.shape[0]), "fps": motion.fps, "clauses": list(motion.clauses)})
     if args.json:
         print(json.dumps(written))
     else:
         for item in written:
-            print(f"wrote {item['path']} ({item['frames']} frames at {item['fps']} fps, seed {item['seed']})")
+            clauses = item["clauses"]
+            composed = f"; {len(clauses)} clauses: " + " | ".join(clauses) if len(clauses) > 1 else ""
+            print(f"wrote {item['path']} ({item['frames']} frames at {item['fps']} fps, seed {item['seed']}{composed})")
     return EXIT_OK
 
 
@@ -360,6 +367,10 @@ def _add_protocol_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--solver", choices=("euler", "midpoint", "heun", "ddpm", "ddim"),
                    help="default: euler for flow checkpoints, ddim for diffusion ones")
     p.add_argument("--seed", type=int)
+    p.add_argument("--no-compose", dest="compose", action="store_false", default=None,
+                   help="generate prompts of several actions as one sentence, not clause by clause")
+    p.add_argument("--smoothing", type=float,
+                   help="sigma in frames of the output's Gaussian over time (default: the sampler's; 0: none)")
 
 
 def _protocol(args: argparse.Namespace):
@@ -367,7 +378,8 @@ def _protocol(args: argparse.Namespace):
 
     base = evaluate.QUICK if args.quick else evaluate.Protocol()
     return evaluate.with_overrides(base, replications=args.replications, samples=args.samples, steps=args.steps,
-                                   guidance=args.guidance, solver=args.solver, seed=args.seed)
+                                   guidance=args.guidance, solver=args.solver, seed=args.seed,
+                                   compose=args.compose, smoothing=args.smoothing)
 
 
 def _evaluation_progress():

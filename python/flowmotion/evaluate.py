@@ -26,7 +26,7 @@ from . import features as motion_features
 from . import metrics
 from ._native_loader import load_native
 from .evaluator import Evaluator
-from .generate import Generator
+from .generate import DEFAULT_SMOOTHING, Generator
 
 _native = load_native().evaluation
 
@@ -55,6 +55,8 @@ class Protocol:
     solver: Optional[str] = None  # None: each checkpoint's default (euler for flow, ddim for diffusion)
     seed: int = 0
     quick: bool = False
+    compose: bool = True          # prompts of several actions generated clause by clause (sampler.hpp)
+    smoothing: float = DEFAULT_SMOOTHING  # sigma in frames of the output's Gaussian over time (0: none)
 
     def validate(self) -> None:
         for name in ("replications", "samples", "mm_prompts", "mm_generations", "mm_pairs", "diversity_pairs",
@@ -67,6 +69,8 @@ class Protocol:
                              f"({self.mm_generations})")
         if not self.guidance >= 0:
             raise ValueError(f"protocol guidance must not be negative, got {self.guidance}")
+        if not self.smoothing >= 0:
+            raise ValueError(f"protocol smoothing must not be negative, got {self.smoothing}")
 
 
 # A run that finishes in minutes on a CPU: fewer replications, texts, MultiModality prompts and
@@ -193,7 +197,8 @@ def _scores(texts: np.ndarray, motions: np.ndarray, reference: np.ndarray, seed:
 
 
 def _generate(generator: Generator, prompts: Sequence[str], lengths: Sequence[int], seed: int, n: int,
-              variant: Variant, solver: str, tracker: _Tracker, what: str) -> List[np.ndarray]:
+              variant: Variant, solver: str, protocol: Protocol, tracker: _Tracker,
+              what: str) -> List[np.ndarray]:
     """n motions per prompt at each prompt's length, prompt-major, generated in batches of one length.
     Noise seeds count up from `seed` in generation order, so every motion of a run has its own."""
     out: List[Optional[np.ndarray]] = [None] * (len(prompts) * n)
@@ -214,7 +219,8 @@ def _generate(generator: Generator, prompts: Sequence[str], lengths: Sequence[in
             # Generator's seconds range allows at KIT-ML's 12.5 fps.
             result = generator._sampler.generate(prompts=[prompts[i] for i in chunk], frames=length, seed=next_seed,
                                                  guidance=variant.guidance, steps=variant.steps, solver=solver, n=n,
-                                                 progress=step)
+                                                 progress=step, compose=protocol.compose,
+                                                 smoothing=protocol.smoothing)
             next_seed += count
             for position, i in enumerate(chunk):
                 for k in range(n):
@@ -312,7 +318,7 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
         for variant in variants:
             began = time.monotonic()
             motions = _generate(generators[variant.checkpoint], draw["texts"], draw["lengths"], (r + 1) * 10**6, 1,
-                                variant, solvers[variant.checkpoint], tracker,
+                                variant, solvers[variant.checkpoint], protocol, tracker,
                                 f"{variant.label}: replication {r + 1}/{protocol.replications}")
             seconds = (time.monotonic() - began) / len(motions)
             row = _measure_row(data, draw["ids"], motions, texts, model, reference, r, protocol)
@@ -324,7 +330,7 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
     multimodality: Dict[str, Optional[float]] = {REAL_ROW: None}
     for variant in variants:
         motions = _generate(generators[variant.checkpoint], mm_draw["texts"], mm_draw["lengths"], MM_SEED_BASE,
-                            protocol.mm_generations, variant, solvers[variant.checkpoint], tracker,
+                            protocol.mm_generations, variant, solvers[variant.checkpoint], protocol, tracker,
                             f"{variant.label}: MultiModality")
         embedded = model.embed_motions(motions).reshape(protocol.mm_prompts, protocol.mm_generations, -1)
         multimodality[variant.label] = metrics.multimodality(embedded, seed=protocol.seed, pairs=protocol.mm_pairs)

@@ -22,6 +22,8 @@ SOLVERS = FLOW_SOLVERS + DIFFUSION_SOLVERS
 DEFAULT_STEPS = {"euler": 100, "midpoint": 100, "heun": 100, "ddim": 50, "ddpm": _native.model.diffusion_steps}
 PRECISIONS = ("float32", "bfloat16")
 MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
+# Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/sampler.hpp).
+DEFAULT_SMOOTHING = _native.model.default_smoothing
 
 Cancelled = _native.model.Cancelled
 
@@ -39,6 +41,9 @@ class Motion:
     skeleton: str
     prompt: str
     seed: int
+    # The prompt's clauses, each generated on its own window (Generator.generate's compose); the
+    # prompt alone when it names one action or was generated whole.
+    clauses: tuple = ()
 
     @property
     def seconds(self) -> float:
@@ -123,6 +128,8 @@ class Generator:
         progress: Optional[Callable[[int, int], None]] = None,
         cancel=None,
         precision: str = "float32",
+        compose: bool = True,
+        smoothing: float = DEFAULT_SMOOTHING,
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
@@ -134,6 +141,11 @@ class Generator:
         one for the other kind of checkpoint; warns (PromptWarning) for truncated prompts and unknown words.
         precision="bfloat16" runs the network in bfloat16 (the solver stays float32): faster on CPUs with
         AVX-512-BF16.
+        compose=True splits a prompt of several actions in a row ("walks forward, then jumps twice and
+        waves") into its clauses and generates each on an equal share of the motion, cross-faded over
+        0.6 s (Motion.clauses says how it was split); compose=False generates the sentence at once.
+        smoothing: sigma in frames of a Gaussian filter over time applied to the motion (the foot
+        contacts excepted); 0 gives the network's output as it is. Raises ValueError if negative.
         """
         if isinstance(prompts, str):
             prompts = [prompts]
@@ -163,11 +175,15 @@ class Generator:
         if precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
         frames = _native.model.frames_for_seconds(seconds, self.fps)
+        if not isinstance(compose, bool):
+            raise TypeError(f"compose must be a bool, got {type(compose).__name__}")
+        smoothing = _check_number("smoothing", smoothing, 0.0)
         result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel,
-                                        precision)
+                                        precision, compose, smoothing)
         for message in result["warnings"]:
             warnings.warn(message, PromptWarning, stacklevel=2)
         return [
-            Motion(features=result["features"][i], fps=self.fps, skeleton=self.skeleton, prompt=prompt, seed=int(s))
-            for i, (prompt, s) in enumerate(zip(result["prompts"], result["seeds"]))
+            Motion(features=result["features"][i], fps=self.fps, skeleton=self.skeleton, prompt=prompt, seed=int(s),
+                   clauses=tuple(clauses))
+            for i, (prompt, s, clauses) in enumerate(zip(result["prompts"], result["seeds"], result["clauses"]))
         ]

@@ -91,7 +91,19 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     markdown = (out / "table.md").read_text()
     assert markdown.startswith("# QUICK Evaluation") and "| Real motion |" in markdown
     assert "| Label acc. ↑ | 1 action ↑ | 2-3 actions ↑ |" in markdown
+    assert result["protocol"]["compose"] and "(composition on)" in markdown
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
+
+
+def test_eval_can_generate_every_prompt_whole(models, corpus, tmp_path, capsys):
+    evaluator, generator, _ = models
+    out = tmp_path / "whole"
+    code = cli.main(["eval", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "1",
+                     "--steps", "1", "--no-compose", "--out", str(out), str(generator)])
+    assert code == cli.EXIT_OK
+    capsys.readouterr()
+    assert not json.loads((out / "table.json").read_text())["protocol"]["compose"]
+    assert "(composition off)" in (out / "table.md").read_text()
 
 
 class _Labelled:

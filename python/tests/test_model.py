@@ -95,7 +95,8 @@ def test_bad_generation_inputs_raise_value_error(checkpoint, kwargs, message):
 def test_long_and_unknown_prompts_warn(checkpoint):
     generator = flowmotion.Generator.load(checkpoint)
     with pytest.warns(flowmotion.PromptWarning, match="truncated"):
-        generator.generate("a person walks forward and then jumps high and waves", seconds=1.0, steps=1)
+        generator.generate("a person walks forward and then jumps high and waves", seconds=1.0, steps=1,
+                           compose=False)
     with pytest.warns(flowmotion.PromptWarning, match="'zebra' ignored"):
         generator.generate("a zebra walks", seconds=1.0, steps=1)
 
@@ -182,11 +183,35 @@ def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):
                      "--steps", "2", "--seed", "3", "--out", str(out), "--json"])
     assert code == cli.EXIT_OK
     written = json.loads(capsys.readouterr().out)
-    assert written == [{"path": str(out), "prompt": "a person walks forward", "seed": 3, "frames": 30, "fps": 20.0}]
+    assert written == [{"path": str(out), "prompt": "a person walks forward", "seed": 3, "frames": 30, "fps": 20.0,
+                        "clauses": ["a person walks forward"]}]
     assert np.load(out).shape == (30, 263)
     code = cli.main(["generate", "a person walks", "--model", str(checkpoint), "--seconds", "20", "--out", str(out)])
     assert code == cli.EXIT_BAD_INPUT
     assert "between 0.5 and 9.8" in capsys.readouterr().err
+
+
+def test_prompts_of_several_actions_are_composed_clause_by_clause(checkpoint, tmp_path, capsys):
+    generator = flowmotion.Generator.load(checkpoint)
+    prompt = "a person walks, then jumps"
+    composed = generator.generate(prompt, seconds=3.0, seed=2, steps=2)[0]
+    whole = generator.generate(prompt, seconds=3.0, seed=2, steps=2, compose=False)[0]
+    assert composed.clauses == ("a person walks", "a person jumps") and whole.clauses == (prompt,)
+    assert composed.features.shape == whole.features.shape == (60, 263)
+    assert not np.array_equal(composed.features, whole.features)
+    # One action: the same motion either way.
+    one = [generator.generate("a person walks", seconds=2.0, seed=2, steps=2, compose=c)[0] for c in (True, False)]
+    np.testing.assert_array_equal(one[0].features, one[1].features)
+    with pytest.warns(flowmotion.PromptWarning, match="generated as one"):
+        short = generator.generate(prompt, seconds=1.5, steps=1)[0]
+    assert short.clauses == (prompt,)
+    with pytest.raises(TypeError, match="compose"):
+        generator.generate(prompt, compose="yes")
+    out = tmp_path / "two.npy"
+    for flags, clauses in (([], ["a person walks", "a person jumps"]), (["--no-compose"], [prompt])):
+        assert cli.main(["generate", prompt, "--model", str(checkpoint), "--seconds", "3", "--steps", "1",
+                         "--out", str(out), "--json", *flags]) == cli.EXIT_OK
+        assert json.loads(capsys.readouterr().out)[0]["clauses"] == clauses
 
 
 def test_bfloat16_generation_is_an_option(checkpoint):

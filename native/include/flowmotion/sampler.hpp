@@ -4,7 +4,15 @@
 // T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the network's output
 //   G = G(x, t, empty) + scale (G(x, t, c) - G(x, t, empty)),
 // the conditional and unconditional halves evaluated as one batch. Output is mapped back from the
-// normalised space with the checkpoint's Mean/Std.
+// normalised space with the checkpoint's Mean/Std, then smoothed over time by a Gaussian of
+// `smoothing` frames (temporal_filter.hpp; the foot contacts are left as generated).
+//
+// Composition: a prompt of several actions in a row is split into its clauses (prompt_clauses.hpp),
+// the motion's frames into as many equal windows, and each window is generated from its clause, all
+// windows of all samples as one padded batch. Neighbouring windows overlap by 2 kJoinFrames frames,
+// share their noise there, and are cross-faded linearly across the overlap. Equal windows, because a
+// prototype that put each clause on the corpus's labelled window passed 0.78 of the label checks of
+// 60 test sequences against 0.76 with equal windows, which did not justify a duration model.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +28,17 @@ namespace flowmotion {
 
 constexpr double kMinSeconds = 0.5;
 constexpr double kMaxSeconds = 9.8;
+// Composition: each window reaches this many frames into its neighbours (0.3 s at 20 fps), and a
+// prompt is composed only when every clause gets at least kMinClauseSeconds.
+constexpr int64_t kJoinFrames = 6;
+constexpr double kMinClauseSeconds = 1.0;
+// The output smoothing's default sigma in frames (35 ms at 20 fps): the network's frames carry
+// millimetre-sized noise that the Jitter metric (a third difference) amplifies threefold over real
+// motion's. Chosen on the corpus's validation split: of sigmas in steps of 0.05, the one whose
+// generated motions' Jitter came nearest real motion's (benchmarks/output_smoothing.py).
+constexpr double kDefaultSmoothing = 0.7;
+// The features left unsmoothed: HumanML3D's and KIT-ML's last four, the foot contacts (0 or 1).
+constexpr int64_t kContactFeatures = 4;
 
 struct SampleOptions {
   int64_t frames = 120;
@@ -36,9 +55,25 @@ struct SampleOptions {
   // The network's arithmetic; the solver's state stays float32. bfloat16 uses a copy of the weights
   // made once per Sampler.
   Precision precision = Precision::float32;
+  // Split prompts of several actions into clauses and generate each on its own window (above).
+  bool compose = true;
+  // Sigma in frames of the Gaussian applied over time to the output (0: the network's output as is).
+  double smoothing = kDefaultSmoothing;
 
   void validate() const;  // throws std::invalid_argument naming the option
 };
+
+// One window of a composed motion: frames [begin, end) and its share of each in the joined motion.
+struct ClauseWindow {
+  int64_t begin = 0, end = 0;
+  std::vector<float> weight;  // [end - begin]
+};
+
+// The windows of a motion of `frames` frames composed of `clauses` clauses: cut into equal parts at
+// round(j * frames / clauses), each reaching kJoinFrames into its neighbours. Across a cut the later
+// window's share rises linearly and the earlier one's falls by as much, so the shares of every frame
+// sum to 1. Throws std::invalid_argument for frames < 1 or clauses < 1.
+std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses);
 
 // round(seconds * fps); throws std::invalid_argument with the allowed range outside 0.5 .. 9.8 s.
 int64_t frames_for_seconds(double seconds, double fps);
@@ -47,6 +82,8 @@ struct Samples {
   FloatArray features;               // [N, F, D], denormalised
   std::vector<std::string> prompts;  // N, the prompt of each sample
   std::vector<uint64_t> seeds;       // N
+  // N: the clauses each sample was generated from, in order (the prompt alone when not composed).
+  std::vector<std::vector<std::string>> clauses;
   std::vector<std::string> warnings; // from the text encoder (unknown words, truncation)
 };
 

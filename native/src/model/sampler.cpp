@@ -2,10 +2,14 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
+
+#include "flowmotion/prompt_clauses.hpp"
+#include "flowmotion/temporal_filter.hpp"
 
 namespace flowmotion {
 namespace {
@@ -53,7 +57,63 @@ void require_solver_fits(Objective objective, const SampleOptions& options, cons
                                 " (ddim takes fewer)");
 }
 
+// One row of the batch: a window of sample `sample`, generated from text `text`.
+struct Window {
+  int64_t sample;
+  size_t text;
+  ClauseWindow frames;
+  torch::Tensor weight;  // frames.weight as a tensor [end - begin]
+};
+
+// [N, F, D] per sample -> [R, W, D] per window, zero past each window's end (W: the longest window).
+torch::Tensor windowed(const torch::Tensor& per_sample, const std::vector<Window>& windows, int64_t longest) {
+  torch::Tensor out = torch::zeros({static_cast<int64_t>(windows.size()), longest, per_sample.size(2)});
+  for (size_t r = 0; r < windows.size(); ++r) {
+    const ClauseWindow& w = windows[r].frames;
+    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(per_sample[windows[r].sample].slice(0, w.begin, w.end));
+  }
+  return out;
+}
+
+// [R, W, D] per window -> [N, F, D] per sample: the windows cross-faded by their weights.
+torch::Tensor joined(const torch::Tensor& per_window, const std::vector<Window>& windows, int64_t samples,
+                     int64_t frames) {
+  torch::Tensor out = torch::zeros({samples, frames, per_window.size(2)});
+  for (size_t r = 0; r < windows.size(); ++r) {
+    const ClauseWindow& w = windows[r].frames;
+    out[windows[r].sample].slice(0, w.begin, w.end) +=
+        windows[r].weight.unsqueeze(1) * per_window[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
+  }
+  return out;
+}
+
 }  // namespace
+
+std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
+  if (frames < 1 || clauses < 1) throw std::invalid_argument("clause_windows: needs frames >= 1 and clauses >= 1");
+  const int64_t J = kJoinFrames;
+  const auto cut = [&](size_t j) {
+    return std::llround(static_cast<double>(j) * static_cast<double>(frames) / static_cast<double>(clauses));
+  };
+  // The later window's share across the cut at b: rising linearly over [b - J, b + J).
+  const auto rising = [&](int64_t f, int64_t b) {
+    return std::clamp((static_cast<double>(f - (b - J)) + 0.5) / (2.0 * J), 0.0, 1.0);
+  };
+  std::vector<ClauseWindow> windows;
+  for (size_t j = 0; j < clauses; ++j) {
+    ClauseWindow w;
+    w.begin = j == 0 ? 0 : std::max<int64_t>(0, cut(j) - J);
+    w.end = j + 1 == clauses ? frames : std::min<int64_t>(frames, cut(j + 1) + J);
+    for (int64_t f = w.begin; f < w.end; ++f) {
+      double share = 1.0;
+      if (j > 0) share *= rising(f, cut(j));
+      if (j + 1 < clauses) share *= 1.0 - rising(f, cut(j + 1));
+      w.weight.push_back(static_cast<float>(share));
+    }
+    windows.push_back(std::move(w));
+  }
+  return windows;
+}
 
 void SampleOptions::validate() const {
   if (!flow_solver(solver) && !diffusion_solver(solver))
@@ -63,6 +123,8 @@ void SampleOptions::validate() const {
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
   if (!(guidance >= 0)) throw std::invalid_argument("guidance must not be negative, got " + std::to_string(guidance));
   if (per_prompt < 1) throw std::invalid_argument("n must be at least 1, got " + std::to_string(per_prompt));
+  if (!std::isfinite(smoothing) || smoothing < 0)
+    throw std::invalid_argument("smoothing must be a finite number of frames >= 0, got " + std::to_string(smoothing));
 }
 
 int64_t frames_for_seconds(double seconds, double fps) {
@@ -96,22 +158,62 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   torch::NoGradGuard no_grad;
 
   Samples out;
-  TextEncoding encoded = model_.text_encoder->encode(prompts);  // [P, E]
-  out.warnings = std::move(encoded.warnings);
   const int64_t P = static_cast<int64_t>(prompts.size()), N = P * options.per_prompt, F = options.frames;
   const int64_t D = net.motion_features;
-  // Conditional rows first, then the empty condition (a zero embedding, no word): one batch of 2N.
-  const torch::Tensor text = encoded.embeddings.repeat_interleave(options.per_prompt, 0);  // [N, E]
+  // The texts to encode (each prompt's clauses) and the windows they are generated on.
+  std::vector<std::string> texts;
+  std::vector<Window> windows;
+  const int64_t fewest_frames = std::llround(kMinClauseSeconds * model_.config.fps);
+  for (int64_t p = 0; p < P; ++p) {
+    const std::string& prompt = prompts[static_cast<size_t>(p)];
+    std::vector<std::string> clauses = options.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt};
+    if (clauses.size() > 1 && F < fewest_frames * static_cast<int64_t>(clauses.size())) {
+      out.warnings.push_back("prompt " + std::to_string(p) + " names " + std::to_string(clauses.size()) +
+                             " actions in a row, too many for " + seconds_text(static_cast<double>(F) / model_.config.fps) +
+                             " s (each needs " + seconds_text(kMinClauseSeconds) + " s): generated as one");
+      clauses = {prompt};
+    }
+    const size_t first_text = texts.size();
+    texts.insert(texts.end(), clauses.begin(), clauses.end());
+    for (int64_t m = 0; m < options.per_prompt; ++m) {
+      const int64_t sample = p * options.per_prompt + m;
+      size_t text = first_text;
+      for (ClauseWindow& w : clause_windows(F, clauses.size())) {
+        const torch::Tensor weight = torch::tensor(w.weight, torch::kFloat32);
+        windows.push_back({sample, text++, std::move(w), weight});
+      }
+      out.clauses.push_back(clauses);
+    }
+  }
+  const int64_t R = static_cast<int64_t>(windows.size());
+  int64_t W = 0;  // the longest window
+  std::vector<int64_t> text_of_row;
+  torch::Tensor valid = torch::zeros({R, F}, torch::kBool);  // [R, F], cut to [R, W] below
+  for (int64_t r = 0; r < R; ++r) {
+    const ClauseWindow& w = windows[static_cast<size_t>(r)].frames;
+    W = std::max(W, w.end - w.begin);
+    text_of_row.push_back(static_cast<int64_t>(windows[static_cast<size_t>(r)].text));
+    valid[r].slice(0, 0, w.end - w.begin).fill_(true);
+  }
+  valid = valid.slice(1, 0, W);
+
+  TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
+  for (std::string& warning : encoded.warnings)  // once each: the clauses of a prompt repeat its subject
+    if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end())
+      out.warnings.push_back(std::move(warning));
+  const torch::Tensor rows = torch::tensor(text_of_row, torch::kLong);
+  // Conditional rows first, then the empty condition (a zero embedding, no word): one batch of 2R.
+  const torch::Tensor text = encoded.embeddings.index_select(0, rows);  // [R, E]
   const torch::Tensor both_text = torch::cat({text, torch::zeros_like(text)});
-  const torch::Tensor words = encoded.words.repeat_interleave(options.per_prompt, 0);  // [N, L, W]
+  const torch::Tensor words = encoded.words.index_select(0, rows);  // [R, L, W]
   const torch::Tensor both_words = torch::cat({words, torch::zeros_like(words)});
-  const torch::Tensor word_valid = encoded.word_valid.repeat_interleave(options.per_prompt, 0);  // [N, L]
+  const torch::Tensor word_valid = encoded.word_valid.index_select(0, rows);  // [R, L]
   const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
-  const torch::Tensor both_valid = torch::ones({2 * N, F}, torch::kBool);
+  const torch::Tensor both_valid = torch::cat({valid, valid});  // [2R, W]
   const bool with_words = net.word_features > 0;
 
   // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
-  // depend on what it is batched with.
+  // depend on what it is batched with; its windows take their frames of it, so overlaps share noise.
   std::vector<at::Generator> generators;
   for (int64_t i = 0; i < N; ++i) {
     const uint64_t seed = options.seed + static_cast<uint64_t>(i);
@@ -120,20 +222,20 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
     out.prompts.push_back(prompts[static_cast<size_t>(i / options.per_prompt)]);
   }
   const diffusion::NoiseSource draw_noise = [&] {
-    std::vector<torch::Tensor> rows;
-    for (auto& generator : generators) rows.push_back(torch::randn({F, D}, generator, torch::kFloat32));
-    return torch::stack(rows);  // [N, F, D]
+    std::vector<torch::Tensor> per_sample;
+    for (auto& generator : generators) per_sample.push_back(torch::randn({F, D}, generator, torch::kFloat32));
+    return windowed(torch::stack(per_sample), windows, W);  // [R, W, D]
   };
 
-  // The network's guided output at network time `time` in [0, 1].  x: [N, F, D] -> [N, F, D] float32.
+  // The network's guided output at network time `time` in [0, 1].  x: [R, W, D] -> [R, W, D] float32.
   MotionTransformer& network_in_use = network(options.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
-    const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * N}, time);
+    const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * R}, time);
     const torch::Tensor both =
         (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
                     : network_in_use->forward(x2, t2, both_text, both_valid))
             .to(torch::kFloat32);
-    const torch::Tensor conditional = both.slice(0, 0, N), unconditional = both.slice(0, N);
+    const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
     return unconditional + options.guidance * (conditional - unconditional);
   };
 
@@ -151,13 +253,15 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
     const bool target = model_.config.objective == Objective::target;
     const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
       const torch::Tensor g = guided(x, t);
-      return target ? flow::velocity_from_target(g, x, torch::full({N}, t), s) : g;
+      return target ? flow::velocity_from_target(g, x, torch::full({R}, t), s) : g;
     };
     motion = flow::integrate(field, start, flow::uniform_grid(options.steps), *flow_solver(options.solver), progress);
   }
-  const torch::Tensor features = (motion * model_.std_dev + model_.mean).contiguous();  // [N, F, D]
-  out.features = FloatArray({N, F, D}, std::vector<float>(features.data_ptr<float>(),
-                                                         features.data_ptr<float>() + features.numel()));
+  const torch::Tensor features =
+      (joined(motion, windows, N, F) * model_.std_dev + model_.mean).contiguous();  // [N, F, D]
+  out.features = gaussian_over_time(
+      FloatArray({N, F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),
+      options.smoothing, std::max<int64_t>(0, D - kContactFeatures));
   return out;
 }
 

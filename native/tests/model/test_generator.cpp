@@ -29,6 +29,49 @@ double distance_to_clip(const torch::Tensor& motion, int clip) {
   return std::sqrt(sum / static_cast<double>(m.size(0) * m.size(1)));
 }
 
+// Composition with a model that knows the four clips. One-action prompts come out as without it;
+// "A, then B" over 64 frames is clip A on its window [0, 38) and clip B on its window [26, 64)
+// (the windows' own frames counted from their starts), with the cross-fade over [26, 38).
+void compose_two_captions(Sampler& sampler, const Samples& composed_by_default) {
+  SampleOptions sample;
+  sample.frames = kFrames;
+  sample.steps = 20;
+  sample.seed = 5;
+  sample.compose = false;
+  const Samples whole = sampler.generate(kCaptions, sample);
+  EXPECT_EQ(whole.features.data, composed_by_default.features.data);
+  EXPECT_EQ(composed_by_default.clauses[1], std::vector<std::string>{kCaptions[1]});
+
+  sample.compose = true;
+  sample.frames = 64;
+  const std::string prompt = kCaptions[0] + ", then " + kCaptions[1];
+  const Samples two = sampler.generate({prompt}, sample);
+  ASSERT_EQ(two.clauses[0], (std::vector<std::string>{kCaptions[0], kCaptions[1]}));
+  const torch::Tensor motion = sample_tensor(two, 0);
+  // Window 0's frames before the cross-fade, and window 1's after it (its frames 12..37).
+  const torch::Tensor first = motion.slice(0, 0, 26), second = motion.slice(0, 38, 64);
+  const auto distance_from = [](const torch::Tensor& part, int clip, int64_t offset) {
+    double sum = 0.0;
+    const auto m = part.accessor<float, 2>();
+    for (int64_t f = 0; f < m.size(0); ++f)
+      for (int64_t k = 0; k < m.size(1); ++k) sum += std::pow(m[f][k] - clip_value(clip, f + offset, k), 2);
+    return std::sqrt(sum / static_cast<double>(m.size(0) * m.size(1)));
+  };
+  for (int other : {1, 2, 3}) EXPECT_LT(distance_from(first, 0, 0), 0.92 * distance_from(first, other, 0));
+  for (int other : {0, 2, 3}) EXPECT_LT(distance_from(second, 1, 12), 0.92 * distance_from(second, other, 12));
+  EXPECT_LT(distance_from(first, 0, 0), 0.4);
+  EXPECT_LT(distance_from(second, 1, 12), 0.4);
+
+  // Too short to give each clause a second: generated whole, with a warning.
+  sample.frames = 30;
+  const Samples short_one = sampler.generate({prompt}, sample);
+  EXPECT_EQ(short_one.clauses[0], std::vector<std::string>{prompt});
+  // (The tiny vocabulary also warns about "then".)
+  EXPECT_EQ(std::count_if(short_one.warnings.begin(), short_one.warnings.end(),
+                          [](const std::string& w) { return w.find("generated as one") != std::string::npos; }),
+            1);
+}
+
 // Trains on the four clips until the model has them by heart, then samples each caption: the
 // motion must be its own clip, not another one nor their average.
 void overfit_then_sample(Objective objective, Precision precision = Precision::float32, bool word_tokens = false) {
@@ -75,6 +118,9 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
     if (objective == Objective::target) EXPECT_LT(own, 0.4) << "caption " << c;
   }
 
+  if (objective == Objective::target && precision == Precision::float32 && !word_tokens)
+    compose_two_captions(sampler, samples);
+
   // Deterministic per seed, different across seeds.
   const Samples again = sampler.generate(kCaptions, sample);
   EXPECT_EQ(again.features.data, samples.features.data);
@@ -83,6 +129,33 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
 }
 
 }  // namespace
+
+TEST(Generator, ClauseWindowsCoverTheMotionAndTheirSharesSumToOne) {
+  EXPECT_THROW(clause_windows(0, 1), std::invalid_argument);
+  EXPECT_THROW(clause_windows(10, 0), std::invalid_argument);
+  const std::vector<ClauseWindow> one = clause_windows(40, 1);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(one[0].begin, 0);
+  EXPECT_EQ(one[0].end, 40);
+  EXPECT_EQ(one[0].weight, std::vector<float>(40, 1.0f));
+  for (int64_t frames : {40, 64, 197})
+    for (size_t clauses : {2u, 3u}) {
+      const std::vector<ClauseWindow> windows = clause_windows(frames, clauses);
+      ASSERT_EQ(windows.size(), clauses);
+      EXPECT_EQ(windows.front().begin, 0);
+      EXPECT_EQ(windows.back().end, frames);
+      std::vector<double> total(size_t(frames), 0.0);
+      for (size_t j = 0; j < clauses; ++j) {
+        const ClauseWindow& w = windows[j];
+        ASSERT_EQ(w.weight.size(), size_t(w.end - w.begin));
+        if (j > 0) EXPECT_EQ(windows[j - 1].end - w.begin, 2 * kJoinFrames) << frames << " frames, window " << j;
+        for (int64_t f = w.begin; f < w.end; ++f) total[size_t(f)] += w.weight[size_t(f - w.begin)];
+        // Whole away from the joins, where the parts are long enough to have such frames.
+        if (frames / int64_t(clauses) >= 3 * kJoinFrames) EXPECT_FLOAT_EQ(w.weight[w.weight.size() / 2], 1.0f);
+      }
+      for (int64_t f = 0; f < frames; ++f) EXPECT_NEAR(total[size_t(f)], 1.0, 1e-6) << "frame " << f;
+    }
+}
 
 TEST(Generator, TargetObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::target); }
 

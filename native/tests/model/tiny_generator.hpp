@@ -90,6 +90,7 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
   sample.solver = solver;
   sample.guidance = 1.0;
   sample.seed = 9;
+  sample.smoothing = 0.0;  // the solver's output as the loop below computes it
   const Samples guided = sampler.generate({kCaptions[1]}, sample);
 
   FlowModel model = sampler.model();  // shares the weights

@@ -1,0 +1,22 @@
+// A prompt of several actions in a row ("a person walks forward, then jumps twice and waves") split
+// into one prompt per action ("a person walks forward", "a person jumps twice", "a person waves"),
+// so that each action can be generated on its own time window and the windows joined (sampler.hpp).
+// Why: the network renders one action per prompt far better than a sequence of them (the label checks
+// of 2-3-action test prompts passed 0.42 of the time generated whole and 0.72 clause by clause, QUICK
+// protocol with 10 replications: models/README.md).
+//
+// The joins recognised are the English ones of sequences: ", then", "then", "and then", ", and then",
+// ", after that", "after that", "afterwards", "finally", "before" + a verb in -ing, and "and" + a verb
+// ("and waves", "and is jumping"; not "up and down"). The sentence's subject ("a person", "the man",
+// "someone") starts every clause that does not name its own; a leading "first" is dropped.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace flowmotion {
+
+// The clauses of `prompt` in order; the prompt itself, unchanged, when it holds one action.
+std::vector<std::string> split_into_clauses(const std::string& prompt);
+
+}  // namespace flowmotion

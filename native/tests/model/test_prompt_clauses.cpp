@@ -1,0 +1,37 @@
+// Splitting prompts of several actions into one prompt per action.
+#include <gtest/gtest.h>
+
+#include "flowmotion/prompt_clauses.hpp"
+
+using flowmotion::split_into_clauses;
+using Clauses = std::vector<std::string>;
+
+TEST(PromptClauses, OneActionStaysAsWritten) {
+  for (const std::string prompt : {"a person jumps up and down twice.", "A man walks backwards and forwards",
+                                   "the person waves with the left and the right hand", "then jumps",
+                                   "someone is walking in a clockwise circle"})
+    EXPECT_EQ(split_into_clauses(prompt), Clauses{prompt}) << prompt;
+}
+
+TEST(PromptClauses, TheCorpusJoinsSplitAndEveryClauseGetsTheSubject) {
+  EXPECT_EQ(split_into_clauses("a person walks forward, then jumps twice and waves with the right hand."),
+            (Clauses{"a person walks forward", "a person jumps twice", "a person waves with the right hand"}));
+  EXPECT_EQ(split_into_clauses("someone bows once and takes a few steps straight ahead"),
+            (Clauses{"someone bows once", "someone takes a few steps straight ahead"}));
+  EXPECT_EQ(split_into_clauses("This person is backing up leisurely, then is jumping in place three times."),
+            (Clauses{"This person is backing up leisurely", "This person is jumping in place three times"}));
+  EXPECT_EQ(split_into_clauses("a person first walks ahead before turning to the right and then stays still"),
+            (Clauses{"a person walks ahead", "a person turning to the right", "a person stays still"}));
+  EXPECT_EQ(split_into_clauses("the man claps, after that kicks with his left leg, and then squats"),
+            (Clauses{"the man claps", "the man kicks with his left leg", "the man squats"}));
+  EXPECT_EQ(split_into_clauses("someone puts his right hand up in the air, after that jumps up and down twice"),
+            (Clauses{"someone puts his right hand up in the air", "someone jumps up and down twice"}));
+}
+
+TEST(PromptClauses, UsersWaysOfJoiningSplitToo) {
+  EXPECT_EQ(split_into_clauses("walk forward then jump"), (Clauses{"walk forward", "jump"}));
+  EXPECT_EQ(split_into_clauses("a woman waves, and then finally sits down."),
+            (Clauses{"a woman waves", "a woman sits down"}));
+  EXPECT_EQ(split_into_clauses("a person runs; afterwards the man stretches"),
+            (Clauses{"a person runs", "the man stretches"}));
+}
