@@ -62,7 +62,6 @@ struct Window {
   int64_t sample;
   size_t text;
   ClauseWindow frames;
-  torch::Tensor weight;  // frames.weight as a tensor [end - begin]
 };
 
 // [N, F, D] per sample -> [R, W, D] per window, zero past each window's end (W: the longest window).
@@ -82,7 +81,7 @@ torch::Tensor joined(const torch::Tensor& per_window, const std::vector<Window>&
   for (size_t r = 0; r < windows.size(); ++r) {
     const ClauseWindow& w = windows[r].frames;
     out[windows[r].sample].slice(0, w.begin, w.end) +=
-        windows[r].weight.unsqueeze(1) * per_window[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
+        torch::tensor(w.weight).unsqueeze(1) * per_window[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
   }
   return out;
 }
@@ -178,10 +177,7 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
     for (int64_t m = 0; m < options.per_prompt; ++m) {
       const int64_t sample = p * options.per_prompt + m;
       size_t text = first_text;
-      for (ClauseWindow& w : clause_windows(F, clauses.size())) {
-        const torch::Tensor weight = torch::tensor(w.weight, torch::kFloat32);
-        windows.push_back({sample, text++, std::move(w), weight});
-      }
+      for (ClauseWindow& w : clause_windows(F, clauses.size())) windows.push_back({sample, text++, std::move(w)});
       out.clauses.push_back(clauses);
     }
   }
