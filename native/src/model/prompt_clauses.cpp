@@ -97,13 +97,20 @@ std::string joined(const std::vector<Token>& tokens, size_t begin, size_t end) {
 
 std::vector<std::string> split_into_clauses(const std::string& prompt) {
   const std::vector<Token> tokens = tokenized(prompt);
-  size_t body = 0;
-  if (tokens.size() > 1 && kDeterminers.count(tokens[0].lower) && !tokens[1].comma)
-    body = 2;
-  else if (!tokens.empty() && kSubjects.count(tokens[0].lower))
-    body = 1;
-  const std::string subject = joined(tokens, 0, body);
-  if (body < tokens.size() && tokens[body].lower == "first") ++body;
+  // "First, the man ...", "the man first ...": "first" and its comma go.
+  const auto skip_first = [&](size_t i) {
+    if (i < tokens.size() && tokens[i].lower == "first") ++i;
+    while (i < tokens.size() && tokens[i].comma) ++i;
+    return i;
+  };
+  const size_t opening = skip_first(0);
+  size_t body = opening;
+  if (opening + 1 < tokens.size() && kDeterminers.count(tokens[opening].lower) && !tokens[opening + 1].comma)
+    body = opening + 2;
+  else if (opening < tokens.size() && kSubjects.count(tokens[opening].lower))
+    body = opening + 1;
+  const std::string subject = joined(tokens, opening, body);
+  body = skip_first(body);
 
   // A clause that names its own subject ("..., then the man jumps") keeps it.
   const auto has_subject = [&](size_t i) {

@@ -34,4 +34,5 @@ TEST(PromptClauses, UsersWaysOfJoiningSplitToo) {
             (Clauses{"a woman waves", "a woman sits down"}));
   EXPECT_EQ(split_into_clauses("a person runs; afterwards the man stretches"),
             (Clauses{"a person runs", "the man stretches"}));
+  EXPECT_EQ(split_into_clauses("First, a man bows, then he claps twice"), (Clauses{"a man bows", "he claps twice"}));
 }
