@@ -45,7 +45,7 @@ def _parameters(row: dict) -> str:
     return "–" if count is None else f"{count / 1e6:.2f} M"
 
 
-def _composition(protocol: dict) -> str:
+def _sampling(protocol: dict) -> str:
     # Results written before composition and smoothing existed generated every prompt whole, unsmoothed.
     composition = ("Prompts of several actions generated clause by clause (composition on)"
                    if protocol.get("compose", False) else "Every prompt generated whole (composition off)")
@@ -63,7 +63,7 @@ def _heading(result: dict, title: str) -> List[str]:
     lines += [f"Data: `{result['data']}` (split `{result['split']}`, {result['split_items']} items), evaluator "
               f"`{result['evaluator']}`. {protocol['replications']} replications of {result['texts_per_replication']} "
               f"texts (mean ± 95% interval); MultiModality over {protocol['mm_prompts']} prompts x "
-              f"{protocol['mm_generations']} generations. {_composition(protocol)} Wall time "
+              f"{protocol['mm_generations']} generations. {_sampling(protocol)} Wall time "
               f"{result['seconds']:.0f} s.", ""]
     return lines
 

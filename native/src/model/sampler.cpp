@@ -183,15 +183,14 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   }
   const int64_t R = static_cast<int64_t>(windows.size());
   int64_t W = 0;  // the longest window
-  std::vector<int64_t> text_of_row;
-  torch::Tensor valid = torch::zeros({R, F}, torch::kBool);  // [R, F], cut to [R, W] below
-  for (int64_t r = 0; r < R; ++r) {
-    const ClauseWindow& w = windows[static_cast<size_t>(r)].frames;
-    W = std::max(W, w.end - w.begin);
-    text_of_row.push_back(static_cast<int64_t>(windows[static_cast<size_t>(r)].text));
-    valid[r].slice(0, 0, w.end - w.begin).fill_(true);
+  std::vector<int64_t> text_of_row, length_of_row;
+  for (const Window& w : windows) {
+    length_of_row.push_back(w.frames.end - w.frames.begin);
+    W = std::max(W, length_of_row.back());
+    text_of_row.push_back(static_cast<int64_t>(w.text));
   }
-  valid = valid.slice(1, 0, W);
+  // [R, W]: each window's own frames; the rest is padding.
+  const torch::Tensor valid = torch::arange(W).unsqueeze(0) < torch::tensor(length_of_row, torch::kLong).unsqueeze(1);
 
   TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
   for (std::string& warning : encoded.warnings)  // once each: the clauses of a prompt repeat its subject
