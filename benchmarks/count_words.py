@@ -8,7 +8,9 @@ and the repetitions are measured by the corpus's label check (metrics.label_accu
 a clip's length nearly fixes its count (two claps last 45-57 frames, six 67-100), so a network can
 count from the length alone; at one length, a network that reads the count word changes its count
 with the word, and one that does not makes the same count for every word. Prints, per model and
-action, the counts measured for each count asked and the share of draws that match.
+action, the counts measured for each count asked and the share of draws that match; then how far
+apart the text encoder puts the prompts (cosine of their sentence embeddings) for different counts,
+beside prompts that differ in a side or a direction.
 """
 
 from __future__ import annotations
@@ -29,6 +31,13 @@ COUNTED = [
     ("squat", "squats", "none", (1, 2, 3)),
     ("jump_in_place", "jumps in place", "none", (1, 2, 3)),
     ("bow", "bows", "none", (1, 2)),
+]
+
+
+# Pairs that differ in one word other than a count, for scale.
+CONTRASTS = [
+    ("waves with the right / left hand", "a person waves with the right hand", "a person waves with the left hand"),
+    ("walks forward / backward", "a person walks forward", "a person walks backward"),
 ]
 
 
@@ -65,6 +74,14 @@ def main() -> None:
                 total += len(measured)
             row = " | ".join(cells.get(k, "") for k in range(1, 7))
             print(f"| {family} | {row} | {matched}/{total} |")
+        print("\nsentence-embedding cosine: | prompts | lowest | highest |\n|---|---|---|")
+        for family, verb, _, counts in COUNTED:
+            embeddings = generator.text_embeddings([f"a person {verb} {COUNT_WORDS[k]}" for k in counts])
+            cosines = [float(embeddings[i] @ embeddings[j]) for i in range(len(counts)) for j in range(i)]
+            print(f"| {family}, counts {counts[0]}-{counts[-1]} | {min(cosines):.2f} | {max(cosines):.2f} |")
+        for name, first, second in CONTRASTS:
+            a, b = generator.text_embeddings([first, second])
+            print(f"| {name} | {float(a @ b):.2f} | |")
         print()
 
 

@@ -10,6 +10,7 @@
 #include "flowmotion/network.hpp"
 #include "flowmotion/sampler.hpp"
 #include "numpy.hpp"
+#include "tensor_numpy.hpp"
 #include "train_progress.hpp"
 
 namespace py = pybind11;
@@ -39,13 +40,6 @@ EvaluatorTrainOptions evaluator_options(const py::dict& given) {
     else throw std::invalid_argument("unknown evaluator training option '" + name + "'");
   }
   return o;
-}
-
-py::array_t<float> tensor_to_numpy(const torch::Tensor& tensor) {
-  const torch::Tensor t = tensor.to(torch::kFloat32).contiguous();
-  FloatArray array(std::vector<int64_t>(t.sizes().begin(), t.sizes().end()),
-                   std::vector<float>(t.data_ptr<float>(), t.data_ptr<float>() + t.numel()));
-  return to_numpy(array);
 }
 
 std::vector<Caption> captions_from(const std::vector<std::vector<std::string>>& words,

@@ -10,6 +10,7 @@
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "numpy.hpp"
+#include "tensor_numpy.hpp"
 #include "train_progress.hpp"
 
 namespace py = pybind11;
@@ -132,6 +133,18 @@ void init_model(py::module_& m) {
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
       .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
+      .def(
+          "text_embeddings",
+          [](Sampler& sampler, const std::vector<std::string>& prompts) {
+            torch::Tensor embeddings;
+            {
+              py::gil_scoped_release release;
+              torch::NoGradGuard no_grad;
+              embeddings = sampler.model().text_encoder->encode(prompts).embeddings;
+            }
+            return tensor_to_numpy(embeddings);
+          },
+          py::arg("prompts"), "The frozen text encoder's sentence embeddings of the prompts: [N, E], unit length")
       .def(
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,

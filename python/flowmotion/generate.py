@@ -86,6 +86,21 @@ def _check_number(name: str, value, low: float | None = None) -> float:
     return float(value)
 
 
+def _prompt_list(prompts: str | Sequence[str]) -> list[str]:
+    """One prompt or several as a list; TypeError for a non-str, ValueError for none or an empty one."""
+    if isinstance(prompts, str):
+        prompts = [prompts]
+    prompts = list(prompts)
+    if not prompts:
+        raise ValueError("no prompt given")
+    for i, prompt in enumerate(prompts):
+        if not isinstance(prompt, str):
+            raise TypeError(f"prompt {i} must be a str, got {type(prompt).__name__}")
+        if not prompt.strip():
+            raise ValueError(f"prompt {i} is empty")
+    return prompts
+
+
 class Generator:
     """A trained model, loaded from its checkpoint (the file holds everything needed to generate)."""
 
@@ -115,6 +130,12 @@ class Generator:
     def parameters(self) -> int:
         """Trainable scalars of the generator network (the text encoder not counted)."""
         return self._sampler.parameters
+
+    def text_embeddings(self, prompts: str | Sequence[str]) -> np.ndarray:
+        """The frozen text encoder's sentence embeddings of `prompts`: float32 [N, E], unit length, so
+        that `a @ b.T` is their cosine similarity (how differently the model is told two prompts).
+        Raises ValueError for an empty prompt or one without a word."""
+        return self._sampler.text_embeddings(_prompt_list(prompts))
 
     def generate(
         self,
@@ -147,16 +168,7 @@ class Generator:
         smoothing: sigma in frames of a Gaussian filter over time applied to the motion (the foot
         contacts excepted); 0 gives the network's output as it is. Raises ValueError if negative.
         """
-        if isinstance(prompts, str):
-            prompts = [prompts]
-        prompts = list(prompts)
-        if not prompts:
-            raise ValueError("no prompt given")
-        for i, prompt in enumerate(prompts):
-            if not isinstance(prompt, str):
-                raise TypeError(f"prompt {i} must be a str, got {type(prompt).__name__}")
-            if not prompt.strip():
-                raise ValueError(f"prompt {i} is empty")
+        prompts = _prompt_list(prompts)
         seconds = _check_number("seconds", seconds)
         if not MIN_SECONDS <= seconds <= MAX_SECONDS:
             raise ValueError(f"seconds must be between {MIN_SECONDS} and {MAX_SECONDS}, got {seconds}")

@@ -132,6 +132,21 @@ def test_cancel_from_another_thread_stops_generation(checkpoint):
     assert isinstance(outcome.get("error"), RuntimeError)
 
 
+def test_text_embeddings_are_the_encoders_unit_vectors(checkpoint):
+    generator = flowmotion.Generator.load(checkpoint)
+    embeddings = generator.text_embeddings(["a person walks", "a person walks", "a person jumps twice"])
+    assert embeddings.dtype == np.float32 and embeddings.shape[0] == 3
+    np.testing.assert_allclose(np.linalg.norm(embeddings, axis=1), 1.0, atol=1e-5)
+    np.testing.assert_array_equal(embeddings[0], embeddings[1])
+    assert embeddings[0] @ embeddings[2] < 0.999
+    # Alone or batched with longer prompts, up to the padding's rounding.
+    np.testing.assert_allclose(generator.text_embeddings("a person walks")[0], embeddings[0], atol=1e-5)
+    with pytest.raises(ValueError, match="prompt 1 is empty"):
+        generator.text_embeddings(["a person walks", " "])
+    with pytest.raises(TypeError, match="must be a str"):
+        generator.text_embeddings([3])
+
+
 def test_train_rejects_bad_options(tmp_path):
     data = write_dataset(tmp_path / "data")
     with pytest.raises(ValueError, match="preset"):
