@@ -1,7 +1,7 @@
 """Benchmark: does the generated motion repeat its action as many times as the prompt says?
 
 Run: PYTHONPATH=python /usr/bin/python3 benchmarks/count_words.py [--model models/flowmotion-default.pt ...]
-         [--draws 6] [--steps 10] [--seconds 4]
+         [--draws 6] [--steps 10] [--seconds 4 | --data CORPUS]
 For each counted action of the corpus, every count its captions use is asked for at one fixed length
 ("a person claps twice", "... three times", ...; seeds 0, 1, ...; the sampler's defaults otherwise)
 and the repetitions are measured by the corpus's label check (metrics.label_accuracy). In the corpus
@@ -10,12 +10,16 @@ count from the length alone; at one length, a network that reads the count word 
 with the word, and one that does not makes the same count for every word. Prints, per model and
 action, the counts measured for each count asked and the share of draws that match; then how far
 apart the text encoder puts the prompts (cosine of their sentence embeddings) for different counts,
-beside prompts that differ in a side or a direction.
+beside prompts that differ in a side or a direction. With --data, each count is asked instead at the
+mean length of the corpus's one-action clips of that action and count (its natural duration).
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
+import json
+import os
 import warnings
 
 import flowmotion
@@ -47,16 +51,31 @@ def _labels(family: str, side: str, count: int, frames: int, fps: float) -> dict
     return {"id": "count", "frames": frames, "fps": fps, "actions": [action]}
 
 
+def natural_seconds(data: str, fps: float) -> dict:
+    """(family, count) -> the mean length in seconds of the corpus's one-action clips of them (all splits)."""
+    lengths = collections.defaultdict(list)
+    for name in os.listdir(os.path.join(data, "labels")):
+        with open(os.path.join(data, "labels", name), encoding="utf-8") as file:
+            labels = json.load(file)
+        if len(labels["actions"]) == 1:
+            action = labels["actions"][0]
+            lengths[(action["family"], action["count"])].append(labels["frames"] / fps)
+    return {key: sum(values) / len(values) for key, values in lengths.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", nargs="+", default=["models/flowmotion-default.pt"])
     parser.add_argument("--draws", type=int, default=6)
     parser.add_argument("--steps", type=int, default=10)
-    parser.add_argument("--seconds", type=float, default=4.0)
+    parser.add_argument("--seconds", type=float, default=4.0, help="the one length every prompt is asked at")
+    parser.add_argument("--data", help="a corpus (flowmotion synth): ask each count at its natural duration instead")
     args = parser.parse_args()
     for path in args.model:
         generator = flowmotion.Generator.load(path)
-        print(f"{path}: {args.draws} draws a prompt, {args.seconds:g} s, {args.steps} Euler steps")
+        natural = natural_seconds(args.data, generator.fps) if args.data else {}
+        length = "each count at its natural duration" if args.data else f"{args.seconds:g} s"
+        print(f"{path}: {args.draws} draws a prompt, {length}, {args.steps} Euler steps")
         print("| action | " + " | ".join(f"asked {k}" for k in range(1, 7)) + " | matched |")
         print("|---|" + "---|" * 7)
         for family, verb, side, counts in COUNTED:
@@ -64,7 +83,8 @@ def main() -> None:
             for count in counts:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", flowmotion.PromptWarning)
-                    motions = generator.generate(f"a person {verb} {COUNT_WORDS[count]}", seconds=args.seconds,
+                    seconds = natural.get((family, count), args.seconds)
+                    motions = generator.generate(f"a person {verb} {COUNT_WORDS[count]}", seconds=seconds,
                                                  n=args.draws, seed=0, steps=args.steps)
                 labels = _labels(family, side, count, motions[0].features.shape[0], generator.fps)
                 checks = metrics.label_accuracy([m.joints for m in motions], [labels] * len(motions))["checks"]
