@@ -32,6 +32,7 @@ def tiny_checkpoint(tmp_path_factory):
     flowmotion.corpus.synthesize(root / "corpus", clips=TINY_CLIPS, seed=0, threads=1)
     result = flowmotion.train(root / "corpus", root / "tiny.pt", steps=TINY_STEPS, batch_size=4, **TINY_NETWORK)
     assert result["step"] == TINY_STEPS and not result["cancelled"]
+    flowmotion.fit_lengths(root / "tiny.pt", root / "corpus")  # as the bundled model has one
     return str(root / "tiny.pt")
 
 

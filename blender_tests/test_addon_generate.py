@@ -22,6 +22,7 @@ def settings(addon):
     """Panel settings for a quick generation at 24 fps (the bundled model is the tiny one)."""
     settings = bpy.context.scene.flowmotion
     settings.seconds, settings.quality, settings.seed = SECONDS, "DRAFT", 3
+    settings.auto_duration = False
     bpy.context.scene.render.fps, bpy.context.scene.render.fps_base = SCENE_FPS, 1.0
     addon.preferences.get().model_path = ""
     return settings
@@ -172,6 +173,23 @@ def test_the_generators_warnings_are_kept_for_the_report(addon, tiny_checkpoint)
     job = addon.jobs.GenerationJob(flowmotion.Generator.load(tiny_checkpoint), request).run()
     assert len(job.result()) == 1
     assert any("'zorbles' ignored" in w for w in job.warnings), job.warnings
+
+
+def test_the_duration_comes_from_the_prompt_unless_set(addon, settings, skeleton, tiny_checkpoint):
+    import flowmotion
+    from flowmotion_blender import panel
+
+    add_rig("preview", skeleton)
+    prompt = "a person jumps in place three times"
+    settings.auto_duration = True
+    assert bpy.ops.flowmotion.generate(prompt=prompt) == {"FINISHED"}
+    estimated = flowmotion.Generator.load(tiny_checkpoint).estimate_seconds(prompt)[0]
+    motion = addon.jobs.LAST_MOTIONS[bpy.context.scene.name][0]
+    assert motion.seconds == pytest.approx(estimated) and estimated != SECONDS
+    assert panel.expected_time_label(settings).endswith(" steps, per 4 s of motion)")
+    settings.auto_duration = False
+    assert bpy.ops.flowmotion.generate(prompt=prompt) == {"FINISHED"}
+    assert addon.jobs.LAST_MOTIONS[bpy.context.scene.name][0].seconds == SECONDS
 
 
 def test_composition_and_smoothing_settings_reach_the_generator(addon, settings, skeleton):

@@ -8,7 +8,8 @@
 # steps, which lower it linearly to 0 (the resumed run equals one run with those options); 5. both
 # warm-started from those models with word tokens added (the network also attends to the text
 # encoder's per-word features), WORD_STEPS more steps, the last WORD_DECAY_STEPS decaying, a new data
-# order (seed 1); 6. generation-only copies; 7. the evaluator; 8. the metrics of the three methods at
+# order (seed 1); 6. generation-only copies, each given a length estimator (fit-lengths: durations
+# read from the words, which size the clauses of a composed prompt); 7. the evaluator; 8. the metrics of the three methods at
 # the small budget, and of the default model against the velocity baseline and the models before the
 # word tokens at the full one, every prompt generated whole and unsmoothed (the settings these tables
 # were first made with); 9. the sweeps of the default model, likewise; 10. the default model and the
@@ -70,6 +71,10 @@ done
 wait
 for objective in target velocity; do
   "${FLOWMOTION[@]}" export "$OUT/$objective-words-training.pt" --out "$OUT/$objective-words-$WORD_STEPS.pt"
+done
+stage "length estimators of the two word-token models: fitted to the corpus's captions of one action"
+for objective in target velocity; do
+  "${FLOWMOTION[@]}" fit-lengths "$OUT/$objective-words-$WORD_STEPS.pt" --data "$OUT/corpus"
 done
 cp "$OUT/target-words-$WORD_STEPS.pt" "$OUT/target.pt"
 stage "evaluator: $EVALUATOR_STEPS steps"

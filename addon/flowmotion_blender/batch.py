@@ -5,8 +5,8 @@ optional preview renders.
         --prompts prompts.txt --armature Armature --out results [--fbx] [--gltf] [--render WORKBENCH]
         [--model file.pt] [--quality DRAFT] [--no-save] [--no-compose]
 
-Each line of the prompts file is `prompt | seconds | seed` (seconds and seed optional; empty lines and
-lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender;
+Each line of the prompts file is `prompt | seconds | seed` (seconds and seed optional: without seconds,
+the duration the prompt's words imply; empty lines and lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender;
 it need not be enabled). The model: --model, else the one set in the add-on preferences when the add-on
 is enabled, else the bundled default model.
 """
@@ -18,12 +18,12 @@ import dataclasses
 import os
 import re
 import sys
+from typing import Optional
 
 import bpy
 
 from . import api, jobs, package, preferences, properties
 
-DEFAULT_SECONDS = 4.0
 RENDER_ENGINES = {"WORKBENCH": "BLENDER_WORKBENCH", "CYCLES": "CYCLES"}
 RENDER_SIZE = (480, 270)
 CYCLES_SAMPLES = 8
@@ -32,7 +32,7 @@ CYCLES_SAMPLES = 8
 @dataclasses.dataclass(frozen=True)
 class PromptLine:
     prompt: str
-    seconds: float
+    seconds: Optional[float]  # None: the duration the prompt's words imply
     seed: int
 
 
@@ -48,7 +48,7 @@ def read_prompts(path: str, default_seed: int = 0) -> list:
             if len(fields) > 3 or not fields[0]:
                 raise ValueError(f"{path}:{number}: expected 'prompt | seconds | seed', got {text!r}")
             try:
-                seconds = float(fields[1]) if len(fields) > 1 and fields[1] else DEFAULT_SECONDS
+                seconds = float(fields[1]) if len(fields) > 1 and fields[1] else None
                 seed = int(fields[2]) if len(fields) > 2 and fields[2] else default_seed + len(lines)
             except ValueError:
                 raise ValueError(f"{path}:{number}: seconds must be a number and seed a whole number, "

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+from typing import Optional
 import warnings
 
 # The motions of the last run per scene (the variations list applies them).
@@ -31,10 +32,14 @@ def expected_seconds(steps: int, motions: int, seconds: float):
     return None if cost is None else cost * steps * motions * seconds
 
 
+# The motion length the panel's expected time is given for when the duration comes from the prompt.
+ESTIMATE_SECONDS = 4.0
+
+
 @dataclasses.dataclass(frozen=True)
 class GenerationRequest:
     prompt: str
-    seconds: float
+    seconds: Optional[float]  # None: the duration the prompt's words imply (the model's estimate)
     seed: int
     variations: int
     guidance: float

@@ -65,7 +65,8 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         if not prompt:
             raise ValueError("the prompt is empty: describe the motion, e.g. 'a person jumps forward'")
         steps, solver = properties.QUALITY_PRESETS[settings.quality]
-        return jobs.GenerationRequest(prompt=prompt, seconds=settings.seconds, seed=settings.seed,
+        seconds = None if settings.auto_duration else settings.seconds
+        return jobs.GenerationRequest(prompt=prompt, seconds=seconds, seed=settings.seed,
                                       variations=settings.variations, guidance=settings.guidance,
                                       steps=steps, solver=solver, compose=settings.compose,
                                       smooth=settings.smooth)
@@ -85,7 +86,7 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         request = job.request
         jobs.LAST_MOTIONS[context.scene.name] = motions
         jobs.record_timing(job.finished - job.started, steps=request.steps, motions=request.variations,
-                           seconds=request.seconds)
+                           seconds=motions[0].seconds)
         settings.variation_list.clear()
         for motion in motions:
             item = settings.variation_list.add()

@@ -30,12 +30,15 @@ class FLOWMOTION_UL_variations(bpy.types.UIList):
 
 
 def expected_time_label(settings) -> str:
-    """What the chosen quality preset will cost: '~2.4 s (50 steps)' once a run was timed."""
+    """What the chosen quality preset will cost: '~2.4 s (50 steps)' once a run was timed (with the
+    duration from the prompt, for each 4 s of motion: the duration is known once generated)."""
     steps = properties.QUALITY_PRESETS[settings.quality][0]
-    expected = jobs.expected_seconds(steps, settings.variations, settings.seconds)
+    seconds = jobs.ESTIMATE_SECONDS if settings.auto_duration else settings.seconds
+    expected = jobs.expected_seconds(steps, settings.variations, seconds)
     if expected is None:
         return f"{steps} steps (time: run Test installation)"
-    return f"~{expected:.1f} s ({steps} steps)"
+    per = f", per {seconds:.0f} s of motion" if settings.auto_duration else ""
+    return f"~{expected:.1f} s ({steps} steps{per})"
 
 
 class _Sidebar:
@@ -53,7 +56,10 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
         state = context.window_manager.flowmotion_job
         layout.prop(settings, "prompt", text="")
         layout.prop(settings, "prompt_text", text="Text")
-        layout.prop(settings, "seconds")
+        layout.prop(settings, "auto_duration")
+        row = layout.row()
+        row.active = not settings.auto_duration
+        row.prop(settings, "seconds")
         row = layout.row(align=True)
         row.prop(settings, "seed")
         row.operator("flowmotion.random_seed", text="", icon="FILE_REFRESH")

@@ -54,6 +54,11 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
     prompt_text: bpy.props.PointerProperty(
         name="Prompt text", type=bpy.types.Text,
         description="A text block to read the prompt from instead (for long, multi-line prompts)")
+    auto_duration: bpy.props.BoolProperty(
+        name="Duration from prompt", default=True,
+        description="Give the motion the duration its words imply (the model's estimate: 'claps twice' about "
+                    "2.6 s, 'squats three times' about 7 s), which is what makes counted actions come out right; "
+                    "off: the Duration below")
     seconds: bpy.props.FloatProperty(name="Duration", description="Length of the motion in seconds",
                                      default=4.0, min=1.0, max=MAX_SECONDS, unit="TIME_ABSOLUTE")
     seed: bpy.props.IntProperty(name="Seed", description="Same prompt and seed, same motion", min=0)
@@ -64,8 +69,9 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
     quality: bpy.props.EnumProperty(name="Quality", items=QUALITY_ITEMS, default="STANDARD")
     compose: bpy.props.BoolProperty(name="One action at a time", default=True,
                                     description="A prompt of several actions in a row ('walks forward, then "
-                                    "jumps twice') is generated clause by clause, each on an equal share of the "
-                                    "duration; off: the whole sentence at once")
+                                    "jumps twice') is generated clause by clause, each on its share of the "
+                                    "duration (in proportion to the time the model expects it to take); off: "
+                                    "the whole sentence at once")
     smooth: bpy.props.BoolProperty(name="Smooth", default=True,
                                    description="Filter the generated motion over time (a Gaussian of 35 ms), "
                                    "which removes the network's frame-to-frame tremor; off: its output as is")

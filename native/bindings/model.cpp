@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "bindings.hpp"
+#include "flowmotion/length_estimator.hpp"
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "numpy.hpp"
@@ -121,6 +122,31 @@ void init_model(py::module_& m) {
       "Writes a generation-only copy of a checkpoint: weights (the EMA ones when kept) and configuration, "
       "without the optimiser state a resumed training needs");
 
+  model.attr("default_length_ridge") = kDefaultLengthRidge;
+  model.def(
+      "fit_lengths",
+      [](const std::string& checkpoint, const std::string& data_dir, const std::string& out, double ridge) {
+        LengthFitReport report;
+        {
+          py::gil_scoped_release release;
+          report = fit_checkpoint_lengths(checkpoint, data_dir, out, ridge);
+        }
+        const auto score = [](const LengthScore& s) {
+          py::dict d;
+          d["captions"] = s.captions;
+          d["r_squared"] = s.r_squared;
+          d["median_error_frames"] = s.median_error_frames;
+          return d;
+        };
+        py::dict result;
+        result["train"] = score(report.train);
+        result["validation"] = score(report.validation);
+        return result;
+      },
+      py::arg("checkpoint"), py::arg("data_dir"), py::arg("out"), py::arg("ridge") = kDefaultLengthRidge,
+      "Fits a checkpoint's length estimator to its dataset's single-action captions and writes a generation-only "
+      "copy with it: {'train': score, 'validation': score}, score = {'captions', 'r_squared', 'median_error_frames'}");
+
   py::class_<Sampler>(model, "Sampler")
       .def_static(
           "load",
@@ -133,6 +159,16 @@ void init_model(py::module_& m) {
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
       .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
+      .def_property_readonly("has_length_estimator",
+                             [](const Sampler& s) { return s.model().length_estimator.fitted(); })
+      .def(
+          "estimated_frames",
+          [](Sampler& sampler, const std::vector<std::string>& prompts, bool compose) {
+            py::gil_scoped_release release;
+            return sampler.estimated_frames(prompts, compose);
+          },
+          py::arg("prompts"), py::arg("compose") = true,
+          "Per prompt, the length in frames its words imply (the sum of its clauses' when composed)")
       .def(
           "text_embeddings",
           [](Sampler& sampler, const std::vector<std::string>& prompts) {
@@ -178,13 +214,14 @@ void init_model(py::module_& m) {
             out["seeds"] = samples.seeds;
             out["warnings"] = samples.warnings;
             out["clauses"] = samples.clauses;
+            out["parts"] = samples.parts;
             return out;
           },
           py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
           py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
           py::arg("precision") = "float32", py::arg("compose") = true, py::arg("smoothing") = kDefaultSmoothing,
           "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings', "
-          "'clauses'}; compose: generate each clause of a prompt of several actions on its own window; smoothing: "
+          "'clauses', 'parts' (each clause's frames, [begin, end))}; compose: generate each clause of a prompt of several actions on its own window; smoothing: "
           "sigma in frames of the Gaussian over time applied to the output (0: none)");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);

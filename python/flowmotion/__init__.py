@@ -19,8 +19,8 @@ runtime.warn_if_reference_blas()
 
 from . import corpus, features, io, skeletons  # noqa: E402  (after the runtime is configured)
 from .generate import Generator, Motion, PromptWarning  # noqa: E402
-from .train import CancelToken, export_checkpoint, train  # noqa: E402
+from .train import CancelToken, export_checkpoint, fit_lengths, train  # noqa: E402
 from .evaluator import Evaluator, train_evaluator  # noqa: E402
 
-__all__ = ["CancelToken", "Evaluator", "FormatError", "export_checkpoint", "Generator", "Motion", "PromptWarning",
+__all__ = ["CancelToken", "Evaluator", "FormatError", "export_checkpoint", "fit_lengths", "Generator", "Motion", "PromptWarning",
            "corpus", "features", "io", "runtime", "skeletons", "train", "train_evaluator", "__version__"]

@@ -117,13 +117,44 @@ def _run_export(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _add_fit_lengths(subparsers) -> Runner:
+    p = subparsers.add_parser("fit-lengths", help="add a length estimator to a checkpoint: durations read from the "
+                              "prompt's words, for prompts without one and the clauses of composed prompts")
+    p.add_argument("checkpoint")
+    p.add_argument("--data", required=True, help="the dataset the model was trained on (HumanML3D's layout)")
+    p.add_argument("--out", help="checkpoint to write (default: over CHECKPOINT)")
+    p.add_argument("--ridge", type=float, default=None, help="the regression's penalty on its weights (default 0.01)")
+    p.add_argument("--json", action="store_true", help="print the fit's scores as JSON")
+    return _run_fit_lengths
+
+
+def _run_fit_lengths(args: argparse.Namespace) -> int:
+    import json
+
+    from .train import fit_lengths
+
+    ridge = {} if args.ridge is None else {"ridge": args.ridge}
+    scores = fit_lengths(args.checkpoint, args.data, args.out, **ridge)
+    if args.json:
+        print(json.dumps(scores))
+        return EXIT_OK
+    print(f"wrote {args.out or args.checkpoint}")
+    for split, score in scores.items():
+        if score["captions"]:
+            print(f"  {split}: {score['captions']} captions of one action, R^2 of log length {score['r_squared']:.3f}, "
+                  f"median error {score['median_error_frames']:.1f} frames")
+    return EXIT_OK
+
+
 def _add_generate(subparsers) -> Runner:
     p = subparsers.add_parser("generate", help="generate motion from a text prompt with a trained checkpoint")
     p.add_argument("prompt")
     p.add_argument("--model", required=True, help="checkpoint written by `flowmotion train`")
     p.add_argument("--out", required=True,
                    help="file to write: .npy (features), .bvh, .exr or results.npy; with -n > 1, NAME_i.EXT")
-    p.add_argument("--seconds", type=float, default=6.0)
+    p.add_argument("--seconds", type=float,
+                   help="duration (default: the one the prompt's words imply, where the checkpoint has a length "
+                        "estimator; 6 s otherwise)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--guidance", type=float, default=2.5)
     p.add_argument("--steps", type=int, help="solver steps (default: 100; ddim 50; ddpm takes exactly 1000)")
@@ -473,7 +504,8 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 
 # Order is the order of `flowmotion --help`.
-COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export, _add_generate,
+COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export, _add_fit_lengths,
+            _add_generate,
             _add_train_evaluator, _add_eval, _add_sweep)
 
 

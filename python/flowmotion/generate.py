@@ -22,6 +22,8 @@ SOLVERS = FLOW_SOLVERS + DIFFUSION_SOLVERS
 DEFAULT_STEPS = {"euler": 100, "midpoint": 100, "heun": 100, "ddim": 50, "ddpm": _native.model.diffusion_steps}
 PRECISIONS = ("float32", "bfloat16")
 MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
+# The duration of a motion asked for without one, from a checkpoint without a length estimator.
+FALLBACK_SECONDS = 6.0
 # Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/sampler.hpp).
 DEFAULT_SMOOTHING = _native.model.default_smoothing
 
@@ -44,6 +46,9 @@ class Motion:
     # The prompt's clauses, each generated on its own window (Generator.generate's compose); the
     # prompt alone when it names one action or was generated whole.
     clauses: tuple = ()
+    # Each clause's own frames, (begin, end) in order, tiling the motion (the cross-fades reach 0.3 s
+    # either side of each cut).
+    clause_frames: tuple = ()
 
     @property
     def seconds(self) -> float:
@@ -131,6 +136,24 @@ class Generator:
         """Trainable scalars of the generator network (the text encoder not counted)."""
         return self._sampler.parameters
 
+    @property
+    def has_length_estimator(self) -> bool:
+        """Whether the checkpoint estimates durations from text (`flowmotion fit-lengths` adds it)."""
+        return self._sampler.has_length_estimator
+
+    def estimate_seconds(self, prompts: str | Sequence[str], compose: bool = True) -> np.ndarray:
+        """float [N]: the duration each prompt's words imply, which generate() uses when given no
+        seconds: a ridge regression of log length on the sentence embedding, fitted to the training
+        data's captions of one action; with compose, the sum of the prompt's clauses' durations. Within
+        MIN_SECONDS..MAX_SECONDS, in whole frames. Raises ValueError for a bad prompt and for a
+        checkpoint without a length estimator."""
+        prompts = _prompt_list(prompts)
+        if not isinstance(compose, bool):
+            raise TypeError(f"compose must be a bool, got {type(compose).__name__}")
+        if not self.has_length_estimator:
+            raise ValueError(f"{self.path} has no length estimator: add one with `flowmotion fit-lengths`")
+        return np.asarray(self._sampler.estimated_frames(prompts, compose), dtype=np.float64) / self.fps
+
     def text_embeddings(self, prompts: str | Sequence[str]) -> np.ndarray:
         """The frozen text encoder's sentence embeddings of `prompts`: float32 [N, E], unit length, so
         that `a @ b.T` is their cosine similarity (how differently the model is told two prompts).
@@ -140,7 +163,7 @@ class Generator:
     def generate(
         self,
         prompts: str | Sequence[str],
-        seconds: float = 6.0,
+        seconds: Optional[float] = None,
         seed: int = 0,
         guidance: float = 2.5,
         steps: Optional[int] = None,
@@ -154,6 +177,9 @@ class Generator:
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
+        seconds=None gives each prompt the duration its words imply (estimate_seconds), or
+        FALLBACK_SECONDS where the checkpoint has no length estimator; a number gives every prompt that.
+
         Runs without the GIL, so another thread may call `cancel.cancel()` (a flowmotion.CancelToken);
         `progress(done, total)` is called after each solver step. `solver`: euler (the default),
         midpoint or heun for flow checkpoints, ddim (the default) or ddpm for diffusion checkpoints;
@@ -164,14 +190,17 @@ class Generator:
         AVX-512-BF16.
         compose=True splits a prompt of several actions in a row ("walks forward, then jumps twice and
         waves") into its clauses and generates each on an equal share of the motion, cross-faded over
-        0.6 s (Motion.clauses says how it was split); compose=False generates the sentence at once.
+        0.6 s (Motion.clauses says how it was split), each clause's share in proportion to its estimated
+        duration where the checkpoint has a length estimator, equal shares otherwise; compose=False
+        generates the sentence at once.
         smoothing: sigma in frames of a Gaussian filter over time applied to the motion (the foot
         contacts excepted); 0 gives the network's output as it is. Raises ValueError if negative.
         """
         prompts = _prompt_list(prompts)
-        seconds = _check_number("seconds", seconds)
-        if not MIN_SECONDS <= seconds <= MAX_SECONDS:
-            raise ValueError(f"seconds must be between {MIN_SECONDS} and {MAX_SECONDS}, got {seconds}")
+        if seconds is not None:
+            seconds = _check_number("seconds", seconds)
+            if not MIN_SECONDS <= seconds <= MAX_SECONDS:
+                raise ValueError(f"seconds must be between {MIN_SECONDS} and {MAX_SECONDS}, got {seconds}")
         guidance = _check_number("guidance", guidance, 0.0)
         if solver is None:
             solver = "ddim" if self.objective == "diffusion" else "euler"
@@ -186,16 +215,37 @@ class Generator:
                 raise ValueError(f"{name} must be at least {low}, got {value}")
         if precision not in PRECISIONS:
             raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}; got {precision!r}")
-        frames = _native.model.frames_for_seconds(seconds, self.fps)
         if not isinstance(compose, bool):
             raise TypeError(f"compose must be a bool, got {type(compose).__name__}")
         smoothing = _check_number("smoothing", smoothing, 0.0)
-        result = self._sampler.generate(prompts, frames, seed, guidance, steps, solver, n, progress, cancel,
-                                        precision, compose, smoothing)
-        for message in result["warnings"]:
-            warnings.warn(message, PromptWarning, stacklevel=2)
-        return [
-            Motion(features=result["features"][i], fps=self.fps, skeleton=self.skeleton, prompt=prompt, seed=int(s),
-                   clauses=tuple(clauses))
-            for i, (prompt, s, clauses) in enumerate(zip(result["prompts"], result["seeds"], result["clauses"]))
-        ]
+        if seconds is not None:
+            frames = [_native.model.frames_for_seconds(seconds, self.fps)] * len(prompts)
+        elif self.has_length_estimator:
+            frames = self._sampler.estimated_frames(prompts, compose)
+        else:
+            frames = [_native.model.frames_for_seconds(FALLBACK_SECONDS, self.fps)] * len(prompts)
+        # One native call for each run of prompts of one length (a call's motions share it); prompt
+        # p's motions keep their seeds, seed + p * n + m, whatever the runs.
+        runs = []
+        for p, length in enumerate(frames):
+            if runs and frames[runs[-1][0]] == length:
+                runs[-1][1] = p + 1
+            else:
+                runs.append([p, p + 1])
+        motions = []
+        for index, (begin, end) in enumerate(runs):
+            overall = None
+            if progress is not None:
+                def overall(done, total, _before=index):  # the solver steps of all runs as one count
+                    progress(_before * total + done, len(runs) * total)
+            result = self._sampler.generate(prompts[begin:end], frames[begin], seed + begin * n, guidance, steps,
+                                            solver, n, overall, cancel, precision, compose, smoothing)
+            for message in result["warnings"]:
+                warnings.warn(message, PromptWarning, stacklevel=2)
+            motions += [
+                Motion(features=result["features"][i], fps=self.fps, skeleton=self.skeleton, prompt=prompt,
+                       seed=int(s), clauses=tuple(clauses), clause_frames=tuple(map(tuple, parts)))
+                for i, (prompt, s, clauses, parts) in enumerate(
+                    zip(result["prompts"], result["seeds"], result["clauses"], result["parts"]))
+            ]
+        return motions

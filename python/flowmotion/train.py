@@ -95,6 +95,25 @@ def train(
 
 
 
+def fit_lengths(checkpoint: str | os.PathLike, data_dir: str | os.PathLike, out: str | os.PathLike | None = None,
+                ridge: float = _native.model.default_length_ridge) -> dict:
+    """Adds a length estimator to a generator checkpoint, so that it can give a prompt without a set
+    duration the one its words imply and size the clauses of a composed prompt (Generator.estimate_seconds):
+    a ridge regression (penalty `ridge` on the weights) of log frames on the checkpoint's frozen sentence
+    embeddings, fitted to the captions of one action of `data_dir`'s train split (the dataset the model
+    was trained on). Writes a generation-only copy with it to `out` (default: over `checkpoint`).
+    Returns {'train': score, 'validation': score}, each {'captions', 'r_squared' (of log frames),
+    'median_error_frames'}; validation's captions are 0 without a val split."""
+    if not os.path.isfile(checkpoint):
+        raise FileNotFoundError(f"checkpoint not found: {checkpoint}")
+    if not os.path.isdir(data_dir):
+        raise FileNotFoundError(f"dataset directory not found: {data_dir}")
+    if isinstance(ridge, bool) or not isinstance(ridge, (int, float)) or not ridge >= 0:
+        raise ValueError(f"ridge must be a number >= 0, got {ridge!r}")
+    out = checkpoint if out is None else out
+    return _native.model.fit_lengths(os.fspath(checkpoint), os.fspath(data_dir), os.fspath(out), float(ridge))
+
+
 def export_checkpoint(source: str | os.PathLike, out: str | os.PathLike) -> None:
     """Writes a generation-only copy of checkpoint `source` to `out`: the weights to generate with and
     the whole configuration, without the optimiser state (about a third of the size)."""

@@ -268,3 +268,64 @@ def test_export_drops_the_trainer_state_and_generates_the_same(checkpoint, tmp_p
     np.testing.assert_array_equal(a, b)
     with pytest.raises(FileNotFoundError):
         flowmotion.export_checkpoint(tmp_path / "absent.pt", tmp_path / "x.pt")
+
+
+def test_fit_lengths_gives_prompts_their_durations_and_composed_clauses_their_shares(checkpoint, tmp_path, capsys):
+    data = tmp_path / "lengths"
+    (data / "new_joint_vecs").mkdir(parents=True)
+    (data / "texts").mkdir()
+    np.save(data / "Mean.npy", np.zeros(263, np.float32))
+    np.save(data / "Std.npy", np.ones(263, np.float32))
+    lengths = [40, 48, 60, 80]
+    for clip, (caption, frames) in enumerate(zip(CAPTIONS, lengths)):
+        np.save(data / "new_joint_vecs" / f"c{clip}.npy", np.zeros((frames, 263), np.float32))
+        (data / "texts" / f"c{clip}.txt").write_text(f"{caption}#a/DET person/NOUN#0.0#0.0\n")
+    (data / "train.txt").write_text("".join(f"c{clip}\n" for clip in range(4)))
+    (data / "val.txt").write_text("c1\nc3\n")
+
+    plain = flowmotion.Generator.load(checkpoint)
+    assert not plain.has_length_estimator
+    with pytest.raises(ValueError, match="fit-lengths"):
+        plain.estimate_seconds(CAPTIONS[0])
+    assert plain.generate(CAPTIONS[0], steps=1)[0].seconds == 6.0  # the fallback without one
+
+    fitted = tmp_path / "fitted.pt"
+    # The tiny model's text encoder is its own: fitted to its four captions (8 dimensions), near exact.
+    assert cli.main(["fit-lengths", str(checkpoint), "--data", str(data), "--out", str(fitted), "--ridge", "1e-6",
+                     "--json"]) == cli.EXIT_OK
+    scores = json.loads(capsys.readouterr().out)
+    assert scores["train"]["captions"] == 4 and scores["train"]["r_squared"] > 0.99
+    assert scores["validation"]["captions"] == 2 and scores["validation"]["median_error_frames"] < 1.0
+    generator = flowmotion.Generator.load(fitted)
+    assert generator.has_length_estimator
+    np.testing.assert_allclose(generator.estimate_seconds(CAPTIONS), np.array(lengths) / 20.0)
+    two = f"{CAPTIONS[0]}, then {CAPTIONS[3]}"
+    assert generator.estimate_seconds(two)[0] == pytest.approx(6.0)
+
+    # Without seconds, each prompt gets its own duration; seeds stay seed + p * n + m across the runs
+    # of prompts of one length.
+    steps_reported = []
+    motions = generator.generate([CAPTIONS[0], CAPTIONS[1], two], seed=7, n=2, steps=2,
+                                 progress=lambda done, total: steps_reported.append((done, total)))
+    assert [m.seconds for m in motions] == [2.0, 2.0, 2.4, 2.4, 6.0, 6.0]
+    assert [m.seed for m in motions] == [7, 8, 9, 10, 11, 12]
+    assert steps_reported == [(1, 6), (2, 6), (3, 6), (4, 6), (5, 6), (6, 6)]
+    alone = generator.generate(CAPTIONS[1], seed=9, steps=2)[0]
+    np.testing.assert_allclose(alone.features, motions[2].features, atol=1e-5)  # batched apart from the others
+    # The composed prompt's clauses in proportion to their estimates, 40 and 80 frames.
+    assert motions[4].clause_frames == ((0, 40), (40, 120))
+    assert generator.generate(two, seconds=3.0, steps=1)[0].clause_frames == ((0, 20), (20, 60))
+    assert plain.generate(two, seconds=3.0, steps=1)[0].clause_frames == ((0, 30), (30, 60))
+    # A set duration still rules.
+    assert generator.generate(CAPTIONS[0], seconds=1.5, steps=1)[0].seconds == 1.5
+
+    # In place by default; errors named.
+    copy = tmp_path / "copy.pt"
+    flowmotion.export_checkpoint(checkpoint, copy)
+    flowmotion.fit_lengths(copy, data)
+    assert flowmotion.Generator.load(copy).has_length_estimator
+    with pytest.raises(FileNotFoundError, match="dataset"):
+        flowmotion.fit_lengths(copy, tmp_path / "absent")
+    with pytest.raises(ValueError, match="ridge"):
+        flowmotion.fit_lengths(copy, data, ridge=-1.0)
+    assert cli.main(["fit-lengths", str(tmp_path / "absent.pt"), "--data", str(data)]) != cli.EXIT_OK

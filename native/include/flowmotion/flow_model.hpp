@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "flowmotion/length_estimator.hpp"
 #include "flowmotion/network.hpp"
 #include "flowmotion/text_encoder.hpp"
 
@@ -41,6 +42,9 @@ struct FlowModel {
   MotionTransformer network{nullptr};    // the weights to generate with (the EMA ones when kept)
   std::shared_ptr<BuiltinTextEncoder> text_encoder;
   torch::Tensor mean, std_dev;           // [D] the dataset's statistics
+  // Fitted after training (flowmotion fit-lengths) on the text encoder's embeddings; checkpoints
+  // without one generate at the length asked for and compose on equal windows.
+  LengthEstimator length_estimator;
 };
 
 // The trainer's state beyond the generation weights, so a resumed run continues bit-identically.

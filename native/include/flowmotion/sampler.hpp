@@ -8,15 +8,17 @@
 // `smoothing` frames (temporal_filter.hpp; the foot contacts are left as generated).
 //
 // Composition: a prompt of several actions in a row is split into its clauses (prompt_clauses.hpp),
-// the motion's frames into as many equal windows, and each window is generated from its clause, all
+// the motion's frames into as many windows, and each window is generated from its clause, all
 // windows of all samples as one padded batch. Neighbouring windows overlap by 2 kJoinFrames frames,
-// share their noise there, and are cross-faded linearly across the overlap. Equal windows, because a
-// prototype that put each clause on the corpus's labelled window passed 0.78 of the label checks of
-// 60 test sequences against 0.76 with equal windows, which did not justify a duration model.
+// share their noise there, and are cross-faded linearly across the overlap. A checkpoint with a
+// length estimator (length_estimator.hpp) sizes each window in proportion to its clause's estimated
+// duration, at least kMinClauseSeconds, so that "walks forward, then claps twice" gives the walk the
+// longer part; one without it cuts equal windows.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "flowmotion/array.hpp"
@@ -66,13 +68,18 @@ struct SampleOptions {
 // One window of a composed motion: frames [begin, end) and its share of each in the joined motion.
 struct ClauseWindow {
   int64_t begin = 0, end = 0;
+  int64_t part_begin = 0, part_end = 0;  // the clause's own part, between the cuts either side
   std::vector<float> weight;  // [end - begin]
 };
 
-// The windows of a motion of `frames` frames composed of `clauses` clauses: cut into equal parts at
-// round(j * frames / clauses), each reaching kJoinFrames into its neighbours. Across a cut the later
-// window's share rises linearly and the earlier one's falls by as much, so the shares of every frame
-// sum to 1. Throws std::invalid_argument for frames < 1 or clauses < 1.
+// The windows of a motion of `frames` frames composed of as many clauses as `shares` has entries:
+// clause j's part is proportional to shares[j] (> 0), but at least min_part frames where the motion
+// has room for that (frames >= min_part * clauses), the parts cut at their rounded cumulative sums.
+// Each window reaches kJoinFrames into its neighbours; across a cut the later window's share rises
+// linearly and the earlier one's falls by as much, so the shares of every frame sum to 1. Throws
+// std::invalid_argument for frames < 1, no shares, a share <= 0 or min_part < 0.
+std::vector<ClauseWindow> clause_windows(int64_t frames, const std::vector<double>& shares, int64_t min_part = 0);
+// Equal parts, cut at round(j * frames / clauses).
 std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses);
 
 // round(seconds * fps); throws std::invalid_argument with the allowed range outside 0.5 .. 9.8 s.
@@ -84,6 +91,9 @@ struct Samples {
   std::vector<uint64_t> seeds;       // N
   // N: the clauses each sample was generated from, in order (the prompt alone when not composed).
   std::vector<std::vector<std::string>> clauses;
+  // N: each clause's own part of the motion, [begin, end) in frames, in order, the parts tiling the
+  // motion (cross-faded over kJoinFrames either side of each cut).
+  std::vector<std::vector<std::pair<int64_t, int64_t>>> parts;
   std::vector<std::string> warnings; // from the text encoder (unknown words, truncation)
 };
 
@@ -97,6 +107,12 @@ class Sampler {
   // throws flow::Cancelled.
   Samples generate(const std::vector<std::string>& prompts, const SampleOptions& options,
                    const flow::StepCallback& progress = {});
+
+  // Per prompt, the length in frames its words imply: the sum of its clauses' estimates (compose) or
+  // the whole sentence's, rounded and kept within kMinSeconds .. kMaxSeconds and the network's
+  // max_frames. Throws std::logic_error when the checkpoint has no length estimator,
+  // std::invalid_argument for an empty list or an empty prompt.
+  std::vector<int64_t> estimated_frames(const std::vector<std::string>& prompts, bool compose);
 
   const FlowModel& model() const { return model_; }
 

@@ -67,6 +67,12 @@ void save_checkpoint(const std::string& path, const FlowModel& model, const Trai
   root.insert("vocabulary", archive::string_list(model.text_encoder->vocabulary().words()));
   root.insert("mean", model.mean);
   root.insert("std", model.std_dev);
+  if (model.length_estimator.fitted()) {
+    Dict lengths = new_dict();
+    lengths.insert("weights", model.length_estimator.weights);
+    lengths.insert("bias", model.length_estimator.bias);
+    root.insert("length_estimator", lengths);
+  }
   if (state) {
     Dict training = new_dict();
     training.insert("step", state->step);
@@ -120,6 +126,12 @@ FlowModel load_checkpoint(const std::string& path, TrainingState* state) {
   const int64_t D = model.config.network.motion_features;
   model.mean = archive::feature_vector(root, "mean", D);
   model.std_dev = archive::feature_vector(root, "std", D);
+  if (root.has("length_estimator")) {
+    const Reader lengths = root.dict("length_estimator");
+    model.length_estimator.weights =
+        archive::feature_vector(lengths, "weights", model.text_encoder->dim()).to(torch::kFloat32);
+    model.length_estimator.bias = lengths.real("bias");
+  }
 
   if (state) {
     *state = TrainingState{};

@@ -16,6 +16,12 @@ namespace {
 
 bool blank(const std::string& text) { return text.find_first_not_of(" \t\r\n") == std::string::npos; }
 
+void require_prompts(const std::vector<std::string>& prompts) {
+  if (prompts.empty()) throw std::invalid_argument("no prompt given");
+  for (size_t i = 0; i < prompts.size(); ++i)
+    if (blank(prompts[i])) throw std::invalid_argument("prompt " + std::to_string(i) + " is empty");
+}
+
 std::string seconds_text(double seconds) {
   std::ostringstream out;
   out << seconds;
@@ -88,12 +94,33 @@ torch::Tensor joined(const torch::Tensor& per_window, const std::vector<Window>&
 
 }  // namespace
 
-std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
-  if (frames < 1 || clauses < 1) throw std::invalid_argument("clause_windows: needs frames >= 1 and clauses >= 1");
+std::vector<ClauseWindow> clause_windows(int64_t frames, const std::vector<double>& shares, int64_t min_part) {
+  if (frames < 1 || shares.empty()) throw std::invalid_argument("clause_windows: needs frames >= 1 and a share a clause");
+  for (double share : shares)
+    if (!(share > 0) || !std::isfinite(share)) throw std::invalid_argument("clause_windows: every share must be > 0");
+  if (min_part < 0) throw std::invalid_argument("clause_windows: min_part must be >= 0");
+  const size_t clauses = shares.size();
+  // The parts in frames: proportional to the shares, those that would fall short of min_part fixed
+  // at it and the rest of the motion shared again among the others, until none falls short.
+  std::vector<double> parts(clauses);
+  std::vector<bool> floored(clauses, false);
+  const bool room = frames >= min_part * static_cast<int64_t>(clauses);
+  for (bool changed = true; changed;) {
+    changed = false;
+    double free_share = 0.0, free_frames = static_cast<double>(frames);
+    for (size_t j = 0; j < clauses; ++j) {
+      if (floored[j]) free_frames -= static_cast<double>(min_part);
+      else free_share += shares[j];
+    }
+    for (size_t j = 0; j < clauses; ++j) {
+      parts[j] = floored[j] ? static_cast<double>(min_part) : shares[j] / free_share * free_frames;
+      if (room && !floored[j] && parts[j] < static_cast<double>(min_part)) floored[j] = changed = true;
+    }
+  }
+  std::vector<int64_t> cuts = {0};  // cuts[j]: where clause j's part begins
+  double sum = 0.0;
+  for (size_t j = 0; j + 1 < clauses; ++j) cuts.push_back(std::llround(sum += parts[j]));
   const int64_t J = kJoinFrames;
-  const auto cut = [&](size_t j) {
-    return std::llround(static_cast<double>(j) * static_cast<double>(frames) / static_cast<double>(clauses));
-  };
   // The later window's share across the cut at b: rising linearly over [b - J, b + J).
   const auto rising = [&](int64_t f, int64_t b) {
     return std::clamp((static_cast<double>(f - (b - J)) + 0.5) / (2.0 * J), 0.0, 1.0);
@@ -101,17 +128,24 @@ std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
   std::vector<ClauseWindow> windows;
   for (size_t j = 0; j < clauses; ++j) {
     ClauseWindow w;
-    w.begin = j == 0 ? 0 : std::max<int64_t>(0, cut(j) - J);
-    w.end = j + 1 == clauses ? frames : std::min<int64_t>(frames, cut(j + 1) + J);
+    w.begin = j == 0 ? 0 : std::max<int64_t>(0, cuts[j] - J);
+    w.end = j + 1 == clauses ? frames : std::min<int64_t>(frames, cuts[j + 1] + J);
+    w.part_begin = cuts[j];
+    w.part_end = j + 1 == clauses ? frames : cuts[j + 1];
     for (int64_t f = w.begin; f < w.end; ++f) {
       double share = 1.0;
-      if (j > 0) share *= rising(f, cut(j));
-      if (j + 1 < clauses) share *= 1.0 - rising(f, cut(j + 1));
+      if (j > 0) share *= rising(f, cuts[j]);
+      if (j + 1 < clauses) share *= 1.0 - rising(f, cuts[j + 1]);
       w.weight.push_back(static_cast<float>(share));
     }
     windows.push_back(std::move(w));
   }
   return windows;
+}
+
+std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
+  if (clauses < 1) throw std::invalid_argument("clause_windows: needs frames >= 1 and clauses >= 1");
+  return clause_windows(frames, std::vector<double>(clauses, 1.0));
 }
 
 void SampleOptions::validate() const {
@@ -135,6 +169,29 @@ int64_t frames_for_seconds(double seconds, double fps) {
 
 Sampler::Sampler(FlowModel model) : model_(std::move(model)) { model_.network->eval(); }
 
+std::vector<int64_t> Sampler::estimated_frames(const std::vector<std::string>& prompts, bool compose) {
+  require_prompts(prompts);
+  if (!model_.length_estimator.fitted())
+    throw std::logic_error("this checkpoint has no length estimator (flowmotion fit-lengths adds one)");
+  torch::NoGradGuard no_grad;
+  std::vector<std::string> texts;
+  std::vector<size_t> prompt_of_text;
+  for (size_t p = 0; p < prompts.size(); ++p)
+    for (std::string& clause : compose ? split_into_clauses(prompts[p]) : std::vector<std::string>{prompts[p]}) {
+      texts.push_back(std::move(clause));
+      prompt_of_text.push_back(p);
+    }
+  const torch::Tensor clause_frames = model_.length_estimator.frames(model_.text_encoder->encode(texts).embeddings);
+  std::vector<double> total(prompts.size(), 0.0);
+  for (size_t t = 0; t < texts.size(); ++t) total[prompt_of_text[t]] += clause_frames[static_cast<int64_t>(t)].item<double>();
+  const double fps = model_.config.fps;
+  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps)),
+                longest = std::min<int64_t>(model_.config.network.max_frames, std::llround(std::floor(kMaxSeconds * fps)));
+  std::vector<int64_t> frames;
+  for (double f : total) frames.push_back(std::clamp<int64_t>(std::llround(f), shortest, longest));
+  return frames;
+}
+
 MotionTransformer& Sampler::network(Precision precision) {
   if (precision == Precision::float32) return model_.network;
   if (!bfloat16_network_) bfloat16_network_ = converted_copy(model_.network, torch::kBFloat16);
@@ -147,9 +204,7 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   const bool diffusion_model = model_.config.objective == Objective::diffusion;
   const diffusion::Schedule schedule = diffusion::Schedule::cosine();
   require_solver_fits(model_.config.objective, options, schedule);
-  if (prompts.empty()) throw std::invalid_argument("no prompt given");
-  for (size_t i = 0; i < prompts.size(); ++i)
-    if (blank(prompts[i])) throw std::invalid_argument("prompt " + std::to_string(i) + " is empty");
+  require_prompts(prompts);
   const NetworkConfig& net = model_.config.network;
   if (options.frames > net.max_frames)
     throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +
@@ -159,26 +214,40 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   Samples out;
   const int64_t P = static_cast<int64_t>(prompts.size()), N = P * options.per_prompt, F = options.frames;
   const int64_t D = net.motion_features;
-  // The texts to encode (each prompt's clauses) and the windows they are generated on.
+  // The texts to encode (each prompt's clauses), then the windows they are generated on.
   std::vector<std::string> texts;
-  std::vector<Window> windows;
+  std::vector<size_t> first_text_of_prompt, clauses_of_prompt;
   const int64_t fewest_frames = std::llround(kMinClauseSeconds * model_.config.fps);
   for (int64_t p = 0; p < P; ++p) {
     const std::string& prompt = prompts[static_cast<size_t>(p)];
     std::vector<std::string> clauses = options.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt};
     if (clauses.size() > 1 && F < fewest_frames * static_cast<int64_t>(clauses.size())) {
-      out.warnings.push_back("prompt " + std::to_string(p) + " names " + std::to_string(clauses.size()) +
+      out.warnings.push_back("'" + prompt + "' names " + std::to_string(clauses.size()) +
                              " actions in a row, too many for " + seconds_text(static_cast<double>(F) / model_.config.fps) +
                              " s (each needs " + seconds_text(kMinClauseSeconds) + " s): generated as one");
       clauses = {prompt};
     }
-    const size_t first_text = texts.size();
+    first_text_of_prompt.push_back(texts.size());
+    clauses_of_prompt.push_back(clauses.size());
     texts.insert(texts.end(), clauses.begin(), clauses.end());
+    for (int64_t m = 0; m < options.per_prompt; ++m) out.clauses.push_back(clauses);
+  }
+  TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
+  const LengthEstimator& lengths = model_.length_estimator;
+  const torch::Tensor clause_frames = lengths.fitted() ? lengths.frames(encoded.embeddings) : torch::ones({0});  // [T]
+  std::vector<Window> windows;
+  for (int64_t p = 0; p < P; ++p) {
+    const size_t first = first_text_of_prompt[static_cast<size_t>(p)], count = clauses_of_prompt[static_cast<size_t>(p)];
+    std::vector<double> shares(count, 1.0);
+    if (lengths.fitted() && count > 1)
+      for (size_t j = 0; j < count; ++j) shares[j] = clause_frames[static_cast<int64_t>(first + j)].item<double>();
+    const std::vector<ClauseWindow> prompt_windows = clause_windows(F, shares, fewest_frames);
+    std::vector<std::pair<int64_t, int64_t>> parts;
+    for (const ClauseWindow& w : prompt_windows) parts.emplace_back(w.part_begin, w.part_end);
     for (int64_t m = 0; m < options.per_prompt; ++m) {
-      const int64_t sample = p * options.per_prompt + m;
-      size_t text = first_text;
-      for (ClauseWindow& w : clause_windows(F, clauses.size())) windows.push_back({sample, text++, std::move(w)});
-      out.clauses.push_back(clauses);
+      size_t text = first;
+      for (const ClauseWindow& w : prompt_windows) windows.push_back({p * options.per_prompt + m, text++, w});
+      out.parts.push_back(parts);
     }
   }
   const int64_t R = static_cast<int64_t>(windows.size());
@@ -192,7 +261,6 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   // [R, W]: each window's own frames; the rest is padding.
   const torch::Tensor valid = torch::arange(W).unsqueeze(0) < torch::tensor(length_of_row, torch::kLong).unsqueeze(1);
 
-  TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
   for (std::string& warning : encoded.warnings)  // once each: the clauses of a prompt repeat its subject
     if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end())
       out.warnings.push_back(std::move(warning));

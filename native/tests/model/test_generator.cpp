@@ -157,6 +157,30 @@ TEST(Generator, ClauseWindowsCoverTheMotionAndTheirSharesSumToOne) {
     }
 }
 
+TEST(Generator, ClauseWindowsFollowTheirSharesAndGiveEachPartItsLeast) {
+  using Parts = std::vector<std::pair<int64_t, int64_t>>;
+  const auto parts = [](const std::vector<ClauseWindow>& windows) {
+    Parts out;
+    for (const ClauseWindow& w : windows) out.emplace_back(w.part_begin, w.part_end);
+    return out;
+  };
+  EXPECT_EQ(parts(clause_windows(100, {1.0, 3.0})), (Parts{{0, 25}, {25, 100}}));
+  EXPECT_EQ(parts(clause_windows(100, {2.0, 1.0, 1.0})), (Parts{{0, 50}, {50, 75}, {75, 100}}));
+  // The part that would fall short is raised to its least, the others share what is left.
+  EXPECT_EQ(parts(clause_windows(100, {1.0, 9.0}, 20)), (Parts{{0, 20}, {20, 100}}));
+  EXPECT_EQ(parts(clause_windows(100, {1.0, 1.0, 8.0}, 20)), (Parts{{0, 20}, {20, 40}, {40, 100}}));
+  // Without room for every least, proportional.
+  EXPECT_EQ(parts(clause_windows(30, {1.0, 2.0}, 20)), (Parts{{0, 10}, {10, 30}}));
+  // Equal shares cut where the equal windows do, and the windows reach kJoinFrames past the cuts.
+  const std::vector<ClauseWindow> equal = clause_windows(64, 3);
+  EXPECT_EQ(parts(equal), (Parts{{0, 21}, {21, 43}, {43, 64}}));
+  EXPECT_EQ(equal[1].begin, 21 - kJoinFrames);
+  EXPECT_EQ(equal[1].end, 43 + kJoinFrames);
+  EXPECT_THROW(clause_windows(10, std::vector<double>{}), std::invalid_argument);
+  EXPECT_THROW(clause_windows(10, {1.0, 0.0}), std::invalid_argument);
+  EXPECT_THROW(clause_windows(10, {1.0}, -1), std::invalid_argument);
+}
+
 TEST(Generator, TargetObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::target); }
 
 TEST(Generator, VelocityObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::velocity); }
