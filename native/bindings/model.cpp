@@ -8,6 +8,7 @@
 
 #include "bindings.hpp"
 #include "flowmotion/length_estimator.hpp"
+#include "flowmotion/prompt_clauses.hpp"
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "numpy.hpp"
@@ -109,6 +110,8 @@ void init_model(py::module_& m) {
       "Trains a generator; options as keyword names of TrainOptions (see flowmotion.train)");
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
+  model.def("split_into_clauses", &split_into_clauses, py::arg("prompt"),
+            "The clauses a prompt of several actions in a row is composed of (the prompt alone for one action)");
   model.attr("default_smoothing") = kDefaultSmoothing;
   model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 

@@ -106,6 +106,17 @@ def _prompt_list(prompts: str | Sequence[str]) -> list[str]:
     return prompts
 
 
+def split_into_clauses(prompt: str) -> list[str]:
+    """The clauses generate() composes a prompt of several actions from, in order, each with the
+    sentence's subject ("a person walks forward, then jumps twice" -> ["a person walks forward",
+    "a person jumps twice"]); [prompt] for one action. TypeError for a non-str, ValueError if empty."""
+    if not isinstance(prompt, str):
+        raise TypeError(f"prompt must be a str, got {type(prompt).__name__}")
+    if not prompt.strip():
+        raise ValueError("the prompt is empty")
+    return _native.model.split_into_clauses(prompt)
+
+
 class Generator:
     """A trained model, loaded from its checkpoint (the file holds everything needed to generate)."""
 

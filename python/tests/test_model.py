@@ -329,3 +329,13 @@ def test_fit_lengths_gives_prompts_their_durations_and_composed_clauses_their_sh
     with pytest.raises(ValueError, match="ridge"):
         flowmotion.fit_lengths(copy, data, ridge=-1.0)
     assert cli.main(["fit-lengths", str(tmp_path / "absent.pt"), "--data", str(data)]) != cli.EXIT_OK
+
+
+def test_split_into_clauses_is_how_generate_composes():
+    assert flowmotion.split_into_clauses("a person walks forward, then jumps twice") == [
+        "a person walks forward", "a person jumps twice"]
+    assert flowmotion.split_into_clauses("a person squats and stands back up") == ["a person squats and stands back up"]
+    with pytest.raises(TypeError):
+        flowmotion.split_into_clauses(["a person walks"])
+    with pytest.raises(ValueError, match="empty"):
+        flowmotion.split_into_clauses("  ")

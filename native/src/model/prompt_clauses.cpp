@@ -64,8 +64,51 @@ bool verb_like(const Token& t) {
   return w.size() >= 4 && ends_with(w, "s") && !ends_with(w, "ss") && !kAdverbsInS.count(w);
 }
 
-// The number of tokens from i that join two clauses (0: no join there).
-size_t join_length(const std::vector<Token>& t, size_t i) {
+const std::set<std::string> kDeterminers = {"a", "an", "the", "this", "that", "one"};
+const std::set<std::string> kSubjects = {"someone", "somebody", "he", "she", "they", "person", "man", "woman",
+                                         "figure", "human"};
+
+bool one_of(const Token& t, const std::set<std::string>& words) { return !t.comma && words.count(t.lower); }
+
+const std::set<std::string> kStand = {"stand", "stands", "standing"};
+const std::set<std::string> kStanceEnds = {"foot", "leg"};
+const std::set<std::string> kStoop = {"bend", "bends", "bending", "reach", "reaches", "reaching"};
+const std::set<std::string> kTake = {"pick", "picks", "picking", "lift", "lifts", "lifting", "grab", "grabs", "grabbing"};
+const std::set<std::string> kRaise = {"raise", "raises", "raising", "lift", "lifts", "lifting"};
+const std::set<std::string> kRaisedUse = {"wave", "waves", "waving", "stretch", "stretches", "stretching"};
+const std::set<std::string> kReturns = {"back", "again"};
+const std::set<std::string> kStop = {"stop", "stops", "stopping"};
+constexpr size_t kReturnReach = 4;  // words after the verb that may say "back" or "again"
+
+// Whether "LEFT and RIGHT" describes one action rather than two in a row: RIGHT returns from or ends
+// LEFT ("squats and stands back up", "raises both hands and lowers them again", "walks and stops"),
+// LEFT is only the stance or reach RIGHT is done from ("stands on the left foot and hops", "stands and
+// shifts the weight", "bends over and picks up a box", "raises one hand and waves"). left: [l0, l1)
+// after the subject, right: the tokens from r0.
+bool one_action(const std::vector<Token>& t, size_t l0, size_t l1, size_t r0) {
+  if (l0 + 1 < l1 && one_of(t[l0], kDeterminers) && one_of(t[l0 + 1], kSubjects)) l0 += 2;  // its own subject
+  else if (l0 < l1 && one_of(t[l0], kSubjects)) l0 += 1;
+  if (l0 >= l1 || r0 >= t.size()) return false;
+  size_t verb = l0;
+  if (t[verb].lower == "is" && verb + 1 < l1) ++verb;  // "is standing"
+  const Token& right = t[r0];
+  for (size_t k = r0 + 1; k < t.size() && k <= r0 + kReturnReach && !t[k].comma; ++k)
+    if (one_of(t[k], kReturns)) return true;
+  if (one_of(right, kStop)) return true;
+  if (right.lower.rfind("com", 0) == 0 && r0 + 3 < t.size() && t[r0 + 3].lower == "stop") return true;  // "comes to a stop"
+  if (one_of(t[verb], kStand)) {
+    // A bare stance ("stands", "stands idly", "stands on one foot"), not "stands still" (an action).
+    if (l1 - verb == 1 || (l1 - verb == 2 && t[verb + 1].lower == "idly")) return true;
+    if (t[verb + 1].lower == "on" && one_of(t[l1 - 1], kStanceEnds)) return true;
+  }
+  if (one_of(t[verb], kStoop) && one_of(right, kTake)) return true;
+  if (one_of(t[verb], kRaise) && one_of(right, kRaisedUse)) return true;
+  return false;
+}
+
+// The number of tokens from i that join two clauses (0: no join there); the clause before it began
+// at token `start`.
+size_t join_length(const std::vector<Token>& t, size_t i, size_t start) {
   const auto word = [&](size_t k, const char* w) { return k < t.size() && !t[k].comma && t[k].lower == w; };
   const auto verb_at = [&](size_t k) { return k < t.size() && verb_like(t[k]); };
   const auto gerund_at = [&](size_t k) { return k < t.size() && t[k].lower.size() > 4 && ends_with(t[k].lower, "ing"); };
@@ -75,14 +118,11 @@ size_t join_length(const std::vector<Token>& t, size_t i) {
   if (word(k, "and") && word(k + 1, "finally")) return comma + 2;
   if (word(k, "after") && word(k + 1, "that")) return comma + 2;
   if (word(k, "then") || word(k, "afterwards") || word(k, "finally")) return comma + 1;
-  if (word(k, "and") && verb_at(k + 1)) return comma + 1;
+  if (word(k, "and") && verb_at(k + 1) && !one_action(t, start, i, k + 1)) return comma + 1;
   if (word(k, "before") && gerund_at(k + 1)) return comma + 1;
   return 0;
 }
 
-const std::set<std::string> kDeterminers = {"a", "an", "the", "this", "that", "one"};
-const std::set<std::string> kSubjects = {"someone", "somebody", "he", "she", "they", "person", "man", "woman",
-                                         "figure", "human"};
 
 std::string joined(const std::vector<Token>& tokens, size_t begin, size_t end) {
   std::string text;
@@ -126,7 +166,7 @@ std::vector<std::string> split_into_clauses(const std::string& prompt) {
     clauses.push_back(subject.empty() || has_subject(start) ? clause : subject + " " + clause);
   };
   for (size_t i = body; i < tokens.size();) {
-    const size_t join = i > start ? join_length(tokens, i) : 0;
+    const size_t join = i > start ? join_length(tokens, i, start) : 0;
     if (join == 0) {
       ++i;
       continue;

@@ -36,3 +36,25 @@ TEST(PromptClauses, UsersWaysOfJoiningSplitToo) {
             (Clauses{"a person runs", "the man stretches"}));
   EXPECT_EQ(split_into_clauses("First, a man bows, then he claps twice"), (Clauses{"a man bows", "he claps twice"}));
 }
+
+TEST(PromptClauses, AndJoinsNoActionToItsOwnStanceReachOrReturn) {
+  // One action told in two verbs: the second returns from or ends the first, or the first is only the
+  // stance or reach the second is done from.
+  for (const std::string prompt :
+       {"this person squats and stands back up three times", "a man raises both hands over his head and lowers them again",
+        "The person is kneeling down on their right knee and getting back up", "a person walks quickly and comes to a stop",
+        "a figure walks a few steps and stops", "the man stands on his right foot and hops two times",
+        "the man is standing on his left foot and hopping four times", "This person stands and shifts their weight",
+        "the person bends over and lifts something off the ground", "a person reaching down and picking up an object",
+        "a figure raises both hands and waves", "the woman raising her arms and stretching"})
+    EXPECT_EQ(split_into_clauses(prompt), Clauses{prompt}) << prompt;
+  // Within a sequence, and after a clause with its own subject.
+  EXPECT_EQ(split_into_clauses("a person claps twice, then the man stands on his left foot and hops twice"),
+            (Clauses{"a person claps twice", "the man stands on his left foot and hops twice"}));
+  // Standing still is an action of its own; so are two actions joined by "and".
+  EXPECT_EQ(split_into_clauses("a person stands still and waves"), (Clauses{"a person stands still", "a person waves"}));
+  EXPECT_EQ(split_into_clauses("a person raises the left hand and jumps"),
+            (Clauses{"a person raises the left hand", "a person jumps"}));
+  EXPECT_EQ(split_into_clauses("someone bends over and kicks, then walks back"),
+            (Clauses{"someone bends over", "someone kicks", "someone walks back"}));
+}
