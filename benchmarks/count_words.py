@@ -1,7 +1,7 @@
 """Benchmark: does the generated motion repeat its action as many times as the prompt says?
 
 Run: PYTHONPATH=python /usr/bin/python3 benchmarks/count_words.py [--model models/flowmotion-default.pt ...]
-         [--draws 6] [--steps 10] [--seconds 4 | --data CORPUS]
+         [--draws 6] [--steps 10] [--seconds 4 | --data CORPUS | --estimated]
 For each counted action of the corpus, every count its captions use is asked for at one fixed length
 ("a person claps twice", "... three times", ...; seeds 0, 1, ...; the sampler's defaults otherwise)
 and the repetitions are measured by the corpus's label check (metrics.label_accuracy). In the corpus
@@ -11,7 +11,9 @@ with the word, and one that does not makes the same count for every word. Prints
 action, the counts measured for each count asked and the share of draws that match; then how far
 apart the text encoder puts the prompts (cosine of their sentence embeddings) for different counts,
 beside prompts that differ in a side or a direction. With --data, each count is asked instead at the
-mean length of the corpus's one-action clips of that action and count (its natural duration).
+mean length of the corpus's one-action clips of that action and count (its natural duration); with
+--estimated, at the duration the model's length estimator reads from the prompt (generate() without
+seconds: what a user who sets no duration gets).
 """
 
 from __future__ import annotations
@@ -69,12 +71,16 @@ def main() -> None:
     parser.add_argument("--draws", type=int, default=6)
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--seconds", type=float, default=4.0, help="the one length every prompt is asked at")
-    parser.add_argument("--data", help="a corpus (flowmotion synth): ask each count at its natural duration instead")
+    lengths = parser.add_mutually_exclusive_group()
+    lengths.add_argument("--data", help="a corpus (flowmotion synth): ask each count at its natural duration instead")
+    lengths.add_argument("--estimated", action="store_true",
+                         help="ask each count at the duration the model estimates from the prompt")
     args = parser.parse_args()
     for path in args.model:
         generator = flowmotion.Generator.load(path)
         natural = natural_seconds(args.data, generator.fps) if args.data else {}
-        length = "each count at its natural duration" if args.data else f"{args.seconds:g} s"
+        length = ("each count at its natural duration" if args.data else
+                  "each count at its estimated duration" if args.estimated else f"{args.seconds:g} s")
         print(f"{path}: {args.draws} draws a prompt, {length}, {args.steps} Euler steps")
         print("| action | " + " | ".join(f"asked {k}" for k in range(1, 7)) + " | matched |")
         print("|---|" + "---|" * 7)
@@ -83,7 +89,7 @@ def main() -> None:
             for count in counts:
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", flowmotion.PromptWarning)
-                    seconds = natural.get((family, count), args.seconds)
+                    seconds = None if args.estimated else natural.get((family, count), args.seconds)
                     motions = generator.generate(f"a person {verb} {COUNT_WORDS[count]}", seconds=seconds,
                                                  n=args.draws, seed=0, steps=args.steps)
                 labels = _labels(family, side, count, motions[0].features.shape[0], generator.fps)
