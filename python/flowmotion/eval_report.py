@@ -45,10 +45,18 @@ def _parameters(row: dict) -> str:
     return "–" if count is None else f"{count / 1e6:.2f} M"
 
 
-def _sampling(protocol: dict) -> str:
-    # Results written before composition and smoothing existed generated every prompt whole, unsmoothed.
+def _sampling(protocol: dict, rows: List[dict]) -> str:
+    # Results written before composition and smoothing existed generated every prompt whole, unsmoothed;
+    # those written before length estimators existed composed on equal parts (no row says otherwise).
     composition = ("Prompts of several actions generated clause by clause (composition on)"
                    if protocol.get("compose", False) else "Every prompt generated whole (composition off)")
+    if protocol.get("compose", False):
+        sized = [row["label"] for row in rows if row.get("length_estimator")]
+        equal = [row["label"] for row in rows if row.get("length_estimator") is False]
+        if sized:
+            composition += ", clauses sized by the checkpoint's length estimator for " + ", ".join(sized)
+        if equal:
+            composition += (", and" if sized else ",") + " on equal parts for " + ", ".join(equal)
     sigma = protocol.get("smoothing", 0.0)
     smoothing = f"output smoothed over time (sigma {sigma:g} frames)" if sigma > 0 else "output not smoothed"
     return f"{composition}; {smoothing}."
@@ -63,7 +71,7 @@ def _heading(result: dict, title: str) -> List[str]:
     lines += [f"Data: `{result['data']}` (split `{result['split']}`, {result['split_items']} items), evaluator "
               f"`{result['evaluator']}`. {protocol['replications']} replications of {result['texts_per_replication']} "
               f"texts (mean ± 95% interval); MultiModality over {protocol['mm_prompts']} prompts x "
-              f"{protocol['mm_generations']} generations. {_sampling(protocol)} Wall time "
+              f"{protocol['mm_generations']} generations. {_sampling(protocol, result['rows'])} Wall time "
               f"{result['seconds']:.0f} s.", ""]
     return lines
 

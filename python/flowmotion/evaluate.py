@@ -341,6 +341,7 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
         rows.append({"label": variant.label, "checkpoint": variant.checkpoint, "steps": variant.steps,
                      "guidance": variant.guidance, "solver": solvers[variant.checkpoint],
                      "parameters": int(_native.generator_parameters(generators[variant.checkpoint]._sampler)),
+                     "length_estimator": generators[variant.checkpoint].has_length_estimator,
                      "multimodality": multimodality[variant.label],
                      "metrics": _summary(replications[variant.label])})
     rule = _add_fid_j(rows, notes)

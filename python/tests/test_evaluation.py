@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import flowmotion
-from flowmotion import cli, evaluate
+from flowmotion import cli, eval_report, evaluate
 
 TINY_GENERATOR = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
                       text_feedforward=32, text_embedding=8, text_max_tokens=8, text_steps=2, text_batch_size=4,
@@ -92,6 +92,12 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert markdown.startswith("# QUICK Evaluation") and "| Real motion |" in markdown
     assert "| Label acc. ↑ | 1 action ↑ | 2-3 actions ↑ |" in markdown
     assert result["protocol"]["compose"] and "(composition on)" in markdown
+    # The tiny generator has no length estimator: its composed prompts were cut into equal parts.
+    assert model["length_estimator"] is False
+    assert f"on equal parts for {model['label']}" in markdown
+    model["length_estimator"] = True
+    assert f"clauses sized by the checkpoint's length estimator for {model['label']};" in \
+        eval_report.markdown_table(result)
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
 
 
