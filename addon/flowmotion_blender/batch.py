@@ -6,9 +6,9 @@ optional preview renders.
         [--model file.pt] [--quality DRAFT] [--no-save] [--no-compose]
 
 Each line of the prompts file is `prompt | seconds | seed` (seconds and seed optional: without seconds,
-the duration the prompt's words imply; empty lines and lines starting with # are skipped). The add-on must be installed (it is imported as flowmotion_blender;
-it need not be enabled). The model: --model, else the one set in the add-on preferences when the add-on
-is enabled, else the bundled default model.
+the duration the prompt's words imply; empty lines and lines starting with # are skipped). The add-on
+must be installed (it is imported as flowmotion_blender; it need not be enabled). The model: --model,
+else the one set in the add-on preferences when the add-on is enabled, else the bundled default model.
 """
 
 from __future__ import annotations

@@ -504,9 +504,8 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 
 # Order is the order of `flowmotion --help`.
-COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export, _add_fit_lengths,
-            _add_generate,
-            _add_train_evaluator, _add_eval, _add_sweep)
+COMMANDS = (_add_info, _add_demo, _add_synth, _add_corpus_stats, _add_import_bvh, _add_train, _add_export,
+            _add_fit_lengths, _add_generate, _add_train_evaluator, _add_eval, _add_sweep)
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:

@@ -55,8 +55,9 @@ struct LengthScore {
   double r_squared = 0.0;            // of log frames
   double median_error_frames = 0.0;  // |estimate - true|
 };
-// Throws std::invalid_argument for no examples.
-LengthScore score_length_estimator(const LengthEstimator& estimator, TextEncoder& encoder, const LengthExamples& examples);
+// embeddings [N, E] and their true lengths frames [N]. Throws std::invalid_argument for N = 0.
+LengthScore score_length_estimator(const LengthEstimator& estimator, const torch::Tensor& embeddings,
+                                   const torch::Tensor& frames);
 
 struct LengthFitReport {
   LengthScore train, validation;  // validation.captions is 0 where the dataset has no val split

@@ -13,6 +13,15 @@ namespace {
 
 constexpr int64_t kEmbeddingBatch = 256;
 
+struct EmbeddedExamples {
+  torch::Tensor embeddings;  // [N, E]
+  torch::Tensor frames;      // [N] float32
+};
+
+EmbeddedExamples embedded(TextEncoder& encoder, const LengthExamples& examples) {
+  return {sentence_embeddings(encoder, examples.captions), torch::tensor(examples.frames, torch::kLong).to(torch::kFloat32)};
+}
+
 }  // namespace
 
 torch::Tensor LengthEstimator::frames(const torch::Tensor& embeddings) const {
@@ -68,14 +77,15 @@ torch::Tensor sentence_embeddings(TextEncoder& encoder, const std::vector<std::s
   return torch::cat(parts);
 }
 
-LengthScore score_length_estimator(const LengthEstimator& estimator, TextEncoder& encoder, const LengthExamples& examples) {
-  if (examples.captions.empty()) throw std::invalid_argument("score_length_estimator: no captions to score");
-  const torch::Tensor estimate = estimator.frames(sentence_embeddings(encoder, examples.captions)).to(torch::kFloat64);
-  const torch::Tensor truth = torch::tensor(examples.frames, torch::kLong).to(torch::kFloat64);
+LengthScore score_length_estimator(const LengthEstimator& estimator, const torch::Tensor& embeddings,
+                                   const torch::Tensor& frames) {
+  if (frames.numel() == 0) throw std::invalid_argument("score_length_estimator: no captions to score");
+  const torch::Tensor estimate = estimator.frames(embeddings).to(torch::kFloat64);
+  const torch::Tensor truth = frames.to(torch::kFloat64);
   const torch::Tensor log_error = torch::log(estimate) - torch::log(truth);
   const torch::Tensor centred = torch::log(truth) - torch::log(truth).mean();
   LengthScore score;
-  score.captions = static_cast<int64_t>(examples.captions.size());
+  score.captions = frames.numel();
   const double spread = centred.pow(2).sum().item<double>();
   score.r_squared = spread > 0 ? 1.0 - log_error.pow(2).sum().item<double>() / spread : 0.0;
   score.median_error_frames = (estimate - truth).abs().median().item<double>();
@@ -93,13 +103,16 @@ LengthFitReport fit_checkpoint_lengths(const std::string& checkpoint, const std:
   if (examples.captions.size() < 2)
     throw std::invalid_argument(data_dir + ": the train split has fewer than 2 captions of one action to fit lengths to");
   TextEncoder& encoder = *model.text_encoder;
-  const torch::Tensor frames = torch::tensor(examples.frames, torch::kLong).to(torch::kFloat32);
-  model.length_estimator = fit_length_estimator(sentence_embeddings(encoder, examples.captions), frames, ridge);
+  const EmbeddedExamples train_set = embedded(encoder, examples);  // embedded once: fitted, then scored
+  model.length_estimator = fit_length_estimator(train_set.embeddings, train_set.frames, ridge);
   LengthFitReport report;
-  report.train = score_length_estimator(model.length_estimator, encoder, examples);
+  report.train = score_length_estimator(model.length_estimator, train_set.embeddings, train_set.frames);
   if (std::filesystem::exists(std::filesystem::path(data_dir) / "val.txt")) {
     const LengthExamples validation = single_action_captions(MotionDataset::load(data_dir, {"val"}));
-    if (!validation.captions.empty()) report.validation = score_length_estimator(model.length_estimator, encoder, validation);
+    if (!validation.captions.empty()) {
+      const EmbeddedExamples val_set = embedded(encoder, validation);
+      report.validation = score_length_estimator(model.length_estimator, val_set.embeddings, val_set.frames);
+    }
   }
   save_checkpoint(out, model);
   return report;

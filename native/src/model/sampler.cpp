@@ -234,7 +234,7 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   }
   TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
   const LengthEstimator& lengths = model_.length_estimator;
-  const torch::Tensor clause_frames = lengths.fitted() ? lengths.frames(encoded.embeddings) : torch::ones({0});  // [T]
+  const torch::Tensor clause_frames = lengths.fitted() ? lengths.frames(encoded.embeddings) : torch::Tensor();  // [T]
   std::vector<Window> windows;
   for (int64_t p = 0; p < P; ++p) {
     const size_t first = first_text_of_prompt[static_cast<size_t>(p)], count = clauses_of_prompt[static_cast<size_t>(p)];
