@@ -167,3 +167,40 @@ TEST(Network, WarmStartCopiesTheParametersBothNetworksShare) {
     if (item.key().rfind("word_projection", 0) != 0) EXPECT_TRUE(item.value().equal(from[item.key()])) << item.key();
   EXPECT_TRUE(worded->named_parameters()["word_projection.weight"].equal(fresh_words));
 }
+
+TEST(Network, RepetitionCountsStartSilentAndConditionTheOutputOnceLearnt) {
+  torch::manual_seed(5);
+  auto config = tiny();
+  config.count_classes = 4;
+  MotionTransformer counted(config);
+  counted->eval();
+  EXPECT_EQ(flowmotion::parameter_count(*counted), expected_parameters(7, 5, 16, 2, 32) + 4 * 16);
+  const auto x = torch::randn({2, 8, 7});
+  const auto t = torch::tensor({0.2f, 0.7f});
+  const auto text = torch::randn({2, 5});
+  const auto valid = torch::ones({2, 8}, torch::kBool);
+  const auto counts = torch::tensor({0, 3}, torch::kLong);
+  // Fresh count vectors are zero: the output is that of the same network without them, so a warm
+  // start from a network without counts begins where its donor was.
+  MotionTransformer plain(tiny());
+  plain->eval();
+  EXPECT_EQ(flowmotion::copy_matching_parameters(*plain, *counted), (std::vector<std::string>{"count_embedding.weight"}));
+  const auto out = counted->forward(x, t, text, valid, {}, {}, counts);
+  EXPECT_LT((out - plain->forward(x, t, text, valid)).abs().max().item<float>(), 1e-6f);
+  // Once the vectors differ, the count changes the output of its own sample only.
+  {
+    torch::NoGradGuard no_grad;
+    counted->named_parameters()["count_embedding.weight"].normal_();
+  }
+  const auto learnt = counted->forward(x, t, text, valid, {}, {}, counts);
+  const auto other = counted->forward(x, t, text, valid, {}, {}, torch::tensor({0, 2}, torch::kLong));
+  EXPECT_LT((other[0] - learnt[0]).abs().max().item<float>(), 1e-6f);
+  EXPECT_GT((other[1] - learnt[1]).abs().max().item<float>(), 1e-4f);
+  // A network with counts requires them, in range and int64; one without refuses them.
+  EXPECT_THROW(counted->forward(x, t, text, valid), std::invalid_argument);
+  EXPECT_THROW(counted->forward(x, t, text, valid, {}, {}, torch::tensor({0, 4}, torch::kLong)), std::invalid_argument);
+  EXPECT_THROW(counted->forward(x, t, text, valid, {}, {}, torch::tensor({0, 1}, torch::kInt)), std::invalid_argument);
+  EXPECT_THROW(plain->forward(x, t, text, valid, {}, {}, counts), std::invalid_argument);
+  config.count_classes = -1;
+  EXPECT_THROW(config.validate(), std::invalid_argument);
+}
