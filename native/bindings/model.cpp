@@ -38,7 +38,6 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "text_encoder_from") o.text_encoder_from = value.cast<std::string>();
     else if (name == "init_from") o.init_from = value.cast<std::string>();
     else if (name == "word_tokens") o.word_tokens = value.cast<bool>();
-    else if (name == "count_tokens") o.count_tokens = value.cast<bool>();
     else if (name == "objective") o.objective = parse_objective(value.cast<std::string>());
     else if (name == "precision") o.precision = parse_precision(value.cast<std::string>());
     else if (name == "sigma_min") o.sigma_min = value.cast<double>();
@@ -113,8 +112,6 @@ void init_model(py::module_& m) {
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
   model.def("split_into_clauses", &split_into_clauses, py::arg("prompt"),
             "The clauses a prompt of several actions in a row is composed of (the prompt alone for one action)");
-  model.def("repetition_count", &repetition_count, py::arg("text"),
-            "How many times the text's one action repeats, as its words say (0: no count)");
   model.attr("default_smoothing") = kDefaultSmoothing;
   model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 

@@ -72,8 +72,6 @@ def _add_train(subparsers) -> Runner:
                                        "(its text encoder too); a new run, not a resume")
     p.add_argument("--word-tokens", action="store_true",
                    help="condition on the text encoder's per-word features as well as the sentence embedding")
-    p.add_argument("--count-tokens", action="store_true",
-                   help="condition on the repetition count the caption's words say as well (\"twice\", \"three times\")")
     p.add_argument("--still-padding", type=float, default=0.0, metavar="P",
                    help="with probability P lengthen a training sample by holding its first and last poses still, "
                         "so that the length stops telling how often an action repeats (0: off)")
@@ -94,8 +92,7 @@ def _run_train(args: argparse.Namespace) -> int:
                    batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
-                   init_from=args.init_from, word_tokens=args.word_tokens, count_tokens=args.count_tokens,
-                   still_padding=args.still_padding,
+                   init_from=args.init_from, word_tokens=args.word_tokens, still_padding=args.still_padding,
                    checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, progress=None if args.json else _training_progress)
     if args.json:

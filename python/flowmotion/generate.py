@@ -106,27 +106,15 @@ def _prompt_list(prompts: str | Sequence[str]) -> list[str]:
     return prompts
 
 
-def _checked_prompt(prompt: str) -> str:
-    if not isinstance(prompt, str):
-        raise TypeError(f"prompt must be a str, got {type(prompt).__name__}")
-    if not prompt.strip():
-        raise ValueError("the prompt is empty")
-    return prompt
-
-
 def split_into_clauses(prompt: str) -> list[str]:
     """The clauses generate() composes a prompt of several actions from, in order, each with the
     sentence's subject ("a person walks forward, then jumps twice" -> ["a person walks forward",
     "a person jumps twice"]); [prompt] for one action. TypeError for a non-str, ValueError if empty."""
-    return _native.model.split_into_clauses(_checked_prompt(prompt))
-
-
-def repetition_count(prompt: str) -> int:
-    """How many times the prompt's one action repeats, as its words say ("claps three times" -> 3,
-    "does two squats" -> 2, "hops on one leg" -> 0): what a checkpoint trained with count tokens is
-    given beside the text, clause by clause. 0 for no count, counts that disagree, one above 10, or
-    several actions. TypeError for a non-str, ValueError if empty."""
-    return _native.model.repetition_count(_checked_prompt(prompt))
+    if not isinstance(prompt, str):
+        raise TypeError(f"prompt must be a str, got {type(prompt).__name__}")
+    if not prompt.strip():
+        raise ValueError("the prompt is empty")
+    return _native.model.split_into_clauses(prompt)
 
 
 class Generator:

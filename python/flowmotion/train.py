@@ -37,7 +37,6 @@ def train(
     text_encoder_from: str | os.PathLike | None = None,
     init_from: str | os.PathLike | None = None,
     word_tokens: bool = False,
-    count_tokens: bool = False,
     progress: Optional[Callable[[dict], None]] = None,
     cancel: Optional[CancelToken] = None,
     **options,
@@ -53,11 +52,9 @@ def train(
     after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
     encoder of another checkpoint instead of pre-training one (models to be compared should share
     it). `word_tokens=True` conditions the network on the text encoder's per-word features as well as
-    its sentence embedding. `count_tokens=True` gives it the repetition count the caption's words say
-    as well ("twice", "three times": `flowmotion.repetition_count`), as a learnt vector added to its
-    condition token. `init_from` warm-starts from another checkpoint of the same objective and
+    its sentence embedding. `init_from` warm-starts from another checkpoint of the same objective and
     data: its text encoder, and every generator parameter of the same name and shape (the others, such
-    as the word projection or count vectors it lacks, start fresh); optimiser and step count start anew. `still_padding=P`
+    as the word projection it lacks, start fresh); optimiser and step count start anew. `still_padding=P`
     lengthens each sample with probability P by holding its first and last poses still (a held frame: the
     pose, velocities 0, feet in contact), so that a clip's length stops telling how many times its action
     repeats; bfloat16 batches are then masked rather than cut to their shortest sample. Further keyword
@@ -90,10 +87,9 @@ def train(
         if not os.path.isfile(init_from):
             raise FileNotFoundError(f"checkpoint to start from not found: {init_from}")
         given["init_from"] = os.fspath(init_from)
-    for name, flag in (("word_tokens", word_tokens), ("count_tokens", count_tokens)):
-        if not isinstance(flag, bool):
-            raise TypeError(f"{name} must be a bool, got {type(flag).__name__}")
-        given[name] = flag
+    if not isinstance(word_tokens, bool):
+        raise TypeError(f"word_tokens must be a bool, got {type(word_tokens).__name__}")
+    given["word_tokens"] = word_tokens
     given.update(_checks.typed_options(options, _INT_OPTIONS, _FLOAT_OPTIONS, "train"))
     return dict(_native.model.train(given, progress, cancel))
 

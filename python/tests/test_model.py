@@ -167,8 +167,6 @@ def test_train_rejects_bad_options(tmp_path):
         flowmotion.train(data, tmp_path / "m.pt", init_from=tmp_path / "absent.pt")
     with pytest.raises(TypeError, match="word_tokens must be a bool"):
         flowmotion.train(data, tmp_path / "m.pt", word_tokens=1)
-    with pytest.raises(TypeError, match="count_tokens must be a bool"):
-        flowmotion.train(data, tmp_path / "m.pt", count_tokens="yes")
 
 
 def test_cli_warm_start_adds_word_tokens_to_a_trained_model(checkpoint, tmp_path, capsys):
@@ -185,14 +183,6 @@ def test_cli_warm_start_adds_word_tokens_to_a_trained_model(checkpoint, tmp_path
     assert np.isfinite(motion.features).all()
     assert cli.main(args + ["--resume", str(out)]) == cli.EXIT_BAD_INPUT
     assert "give one of them" in capsys.readouterr().err
-    # Count tokens as well: one vector of width 16 for each count 0 .. 10.
-    counted = tmp_path / "counted.pt"
-    args[args.index(str(out))] = str(counted)
-    assert cli.main(args + ["--count-tokens"]) == cli.EXIT_OK
-    capsys.readouterr()
-    assert flowmotion.Generator.load(counted).parameters == worded.parameters + 11 * 16
-    motion = flowmotion.Generator.load(counted).generate("a person jumps twice", seconds=1.0, steps=2)[0]
-    assert np.isfinite(motion.features).all()
 
 
 def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):
@@ -339,17 +329,6 @@ def test_fit_lengths_gives_prompts_their_durations_and_composed_clauses_their_sh
     with pytest.raises(ValueError, match="ridge"):
         flowmotion.fit_lengths(copy, data, ridge=-1.0)
     assert cli.main(["fit-lengths", str(tmp_path / "absent.pt"), "--data", str(data)]) != cli.EXIT_OK
-
-
-def test_repetition_count_reads_the_count_a_prompt_says():
-    assert flowmotion.repetition_count("a person claps three times") == 3
-    assert flowmotion.repetition_count("a person does two squats") == 2
-    assert flowmotion.repetition_count("a person hops on one leg") == 0
-    assert flowmotion.repetition_count("a person jumps twice, then claps three times") == 0
-    with pytest.raises(TypeError, match="must be a str"):
-        flowmotion.repetition_count(3)
-    with pytest.raises(ValueError, match="empty"):
-        flowmotion.repetition_count(" ")
 
 
 def test_split_into_clauses_is_how_generate_composes():

@@ -9,10 +9,6 @@
 // conditions on CLIP's per-token features): one pooled vector has to carry an ordered list of actions
 // ("walks, then waves") in its geometry, while word tokens let attention find each action word.
 // The empty condition then has no word at all.
-// Optionally (count_classes > 0) the count of repetitions the prompt's words give
-// (repetition_count, prompt_clauses.hpp; 0 = none) selects a learnt vector added to every frame token
-// (added to the condition token alone, it was not taken up either). It starts at zero, so a network
-// warm-started with it computes what its donor did. The empty condition has count 0.
 #pragma once
 
 #include <torch/torch.h>
@@ -34,7 +30,6 @@ struct NetworkConfig {
   int64_t motion_features = 263;  // D: 263 for HumanML3D, 251 for KIT-ML
   int64_t text_features = 512;    // E: width of the text encoder's embedding
   int64_t word_features = 0;      // W: width of its per-word features; 0: the embedding alone (MDM)
-  int64_t count_classes = 0;      // K: repetition counts 0 (none) .. K - 1 embedded; 0: no count input
   int64_t width = 512;            // d
   int64_t layers = 8;
   int64_t heads = 4;
@@ -58,12 +53,11 @@ struct MotionTransformerImpl : torch::nn::Module {
 
   // x: [B, F, D] noisy motion; t: [B] times in [0, 1]; text: [B, E] (zeros = empty condition);
   // valid: [B, F] bool, true for real frames; with word_features > 0 also words: [B, L, W] and
-  // word_valid: [B, L] bool (no valid word = empty condition); with count_classes > 0 also counts:
-  // [B] int64 in 0 .. K - 1 -> [B, F, D], in the weights' floating type (inputs are converted to it).
-  // Inputs the configuration does not use are passed undefined.
+  // word_valid: [B, L] bool (no valid word = empty condition) -> [B, F, D], in the weights' floating
+  // type (inputs are converted to it).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
                         const torch::Tensor& valid, const torch::Tensor& words = {},
-                        const torch::Tensor& word_valid = {}, const torch::Tensor& counts = {});
+                        const torch::Tensor& word_valid = {});
 
   const NetworkConfig& config() const { return config_; }
 
@@ -75,7 +69,6 @@ struct MotionTransformerImpl : torch::nn::Module {
   torch::nn::Linear input_projection{nullptr};   // D -> d
   torch::nn::Linear text_projection{nullptr};    // E -> d
   torch::nn::Linear word_projection{nullptr};    // W -> d, when word_features > 0
-  torch::nn::Embedding count_embedding{nullptr}; // K -> d, when count_classes > 0
   torch::nn::Sequential time_mlp{nullptr};       // d -> d -> d
   torch::nn::Dropout input_dropout{nullptr};
   torch::nn::TransformerEncoder encoder{nullptr};

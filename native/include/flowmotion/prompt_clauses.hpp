@@ -17,7 +17,6 @@
 // "first" is dropped.
 #pragma once
 
-#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -25,17 +24,5 @@ namespace flowmotion {
 
 // The clauses of `prompt` in order; the prompt itself, unchanged, when it holds one action.
 std::vector<std::string> split_into_clauses(const std::string& prompt);
-
-// The largest count repetition_count reads; a larger number reads as no count.
-constexpr int64_t kMaxRepetitions = 10;
-
-// How many times the one action of `text` repeats, as its words say: "once", "twice", "thrice",
-// "N times" / "N time", or N before a noun that is not a body part ("three squats", "do 4 jumping
-// jacks"; not "on one leg"), N a number word (one .. ten) or digits. 0 when the words give no count,
-// counts that disagree, one above kMaxRepetitions, or when the text holds several actions
-// (split_into_clauses). Why: the network is given this count beside the text (network.hpp), because
-// the frozen text encoder keeps one action's counts close together (sentence embeddings at cosine
-// 0.87-0.97) and the network learned to count from the motion's length instead.
-int64_t repetition_count(const std::string& text);
 
 }  // namespace flowmotion

@@ -37,9 +37,6 @@ struct TrainOptions {
   std::string init_from;
   // Condition the network on the text encoder's per-word features as well (network.hpp).
   bool word_tokens = false;
-  // Condition the network on the repetition count the caption's words give as well (network.hpp,
-  // repetition_count in prompt_clauses.hpp).
-  bool count_tokens = false;
   NetworkConfig network = NetworkConfig::preset("cpu");  // text_features is set from the text encoder
   Objective objective = Objective::target;
   double sigma_min = 0.0;

@@ -15,8 +15,6 @@ const std::vector<archive::ConfigField<NetworkConfig>> kNetworkFields = {
     archive::integer_field("text_features", &NetworkConfig::text_features),
     // Checkpoints written before word conditioning existed have none.
     archive::optional_integer_field("word_features", &NetworkConfig::word_features, 0),
-    // ... and before count conditioning.
-    archive::optional_integer_field("count_classes", &NetworkConfig::count_classes, 0),
     archive::integer_field("width", &NetworkConfig::width),
     archive::integer_field("layers", &NetworkConfig::layers),
     archive::integer_field("heads", &NetworkConfig::heads),

@@ -95,9 +95,6 @@ void NetworkConfig::validate() const {
   if (word_features < 0)
     throw std::invalid_argument("network word_features must be 0 (none) or positive, got " +
                                 std::to_string(word_features));
-  if (count_classes < 0)
-    throw std::invalid_argument("network count_classes must be 0 (none) or positive, got " +
-                                std::to_string(count_classes));
   if (width % heads != 0)
     throw std::invalid_argument("network width " + std::to_string(width) +
                                 " must be a multiple of heads " + std::to_string(heads));
@@ -110,7 +107,7 @@ void NetworkConfig::validate() const {
 
 bool NetworkConfig::operator==(const NetworkConfig& other) const {
   return motion_features == other.motion_features && text_features == other.text_features &&
-         word_features == other.word_features && count_classes == other.count_classes && width == other.width && layers == other.layers && heads == other.heads &&
+         word_features == other.word_features && width == other.width && layers == other.layers && heads == other.heads &&
          feedforward == other.feedforward && dropout == other.dropout && max_frames == other.max_frames;
 }
 
@@ -121,11 +118,6 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
   text_projection = register_module("text_projection", torch::nn::Linear(config_.text_features, d));
   if (config_.word_features > 0)
     word_projection = register_module("word_projection", torch::nn::Linear(config_.word_features, d));
-  if (config_.count_classes > 0) {
-    count_embedding = register_module("count_embedding", torch::nn::Embedding(config_.count_classes, d));
-    torch::NoGradGuard no_grad;
-    count_embedding->weight.zero_();
-  }
   time_mlp = register_module("time_mlp", torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(),
                                                                torch::nn::Linear(d, d)));
   input_dropout = register_module("input_dropout", torch::nn::Dropout(config_.dropout));
@@ -148,8 +140,7 @@ torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
 
 torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t,
                                              const torch::Tensor& text, const torch::Tensor& valid,
-                                             const torch::Tensor& words, const torch::Tensor& word_valid,
-                                             const torch::Tensor& counts) {
+                                             const torch::Tensor& words, const torch::Tensor& word_valid) {
   if (x.dim() != 3 || x.size(2) != config_.motion_features)
     throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) +
                                 "]");
@@ -173,23 +164,14 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
     throw std::invalid_argument("network word features must be [B, L, " + std::to_string(config_.word_features) +
                                 "] with a [B, L] mask");
   const int64_t word_count = with_words ? words.size(1) : 0;
-  const bool with_counts = config_.count_classes > 0;
-  if (with_counts != counts.defined())
-    throw std::invalid_argument(with_counts ? "this network is conditioned on repetition counts: pass counts"
-                                            : "this network takes no repetition counts");
-  if (with_counts && (counts.dim() != 1 || counts.size(0) != batch || counts.scalar_type() != torch::kLong))
-    throw std::invalid_argument("network repetition counts must be [B] int64");
-  if (with_counts && counts.numel() > 0 && (counts.min().item<int64_t>() < 0 || counts.max().item<int64_t>() >= config_.count_classes))
-    throw std::invalid_argument("network repetition counts must lie in 0 .. " + std::to_string(config_.count_classes - 1));
 
   // Inputs follow the weights' type, so a bfloat16 copy of the network computes in bfloat16.
   const auto dtype = input_projection->weight.scalar_type();
   const torch::Tensor condition = text_projection->forward(text.to(dtype)) + embed_time(t);  // [B, d]
   // Sequence: the condition token and the frames at positions 0..F; word tokens in between carry the
   // text encoder's own positions.
-  torch::Tensor frame_tokens = input_projection->forward(x.to(dtype)) +
-                               positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
-  if (with_counts) frame_tokens = frame_tokens + count_embedding->forward(counts).unsqueeze(1);
+  const torch::Tensor frame_tokens = input_projection->forward(x.to(dtype)) +
+                                     positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
   std::vector<torch::Tensor> parts = {(condition + positions_[0].to(dtype)).unsqueeze(1)};
   if (with_words) parts.push_back(word_projection->forward(words.to(dtype)));  // [B, L, d]
   parts.push_back(frame_tokens);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <map>
 #include <set>
 
 namespace flowmotion {
@@ -134,56 +133,7 @@ std::string joined(const std::vector<Token>& tokens, size_t begin, size_t end) {
   return text;
 }
 
-const std::map<std::string, int64_t> kCountAdverbs = {{"once", 1}, {"twice", 2}, {"thrice", 3}};
-const std::map<std::string, int64_t> kNumberWords = {{"one", 1}, {"two", 2},   {"three", 3}, {"four", 4},
-                                                     {"five", 5}, {"six", 6},  {"seven", 7}, {"eight", 8},
-                                                     {"nine", 9}, {"ten", 10}};
-// Nouns a number describes without counting repetitions: "on one leg", "with two hands".
-const std::set<std::string> kBodyParts = {"leg",  "legs", "foot", "feet", "hand", "hands", "arm",
-                                          "arms", "fist", "fists", "knee", "knees", "finger", "fingers"};
-
-// The word's letters and digits, lower case ("twice." -> "twice").
-std::string bare(const Token& t) {
-  std::string out;
-  for (char c : t.lower)
-    if (std::isalnum(static_cast<unsigned char>(c))) out += c;
-  return out;
-}
-
-// The number `word` names (0: none): a number word or up to three digits.
-int64_t number_value(const std::string& word) {
-  const auto found = kNumberWords.find(word);
-  if (found != kNumberWords.end()) return found->second;
-  if (word.empty() || word.size() > 3 || !std::all_of(word.begin(), word.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
-    return 0;
-  return std::stoll(word);
-}
-
 }  // namespace
-
-int64_t repetition_count(const std::string& text) {
-  if (split_into_clauses(text).size() > 1) return 0;
-  const std::vector<Token> tokens = tokenized(text);
-  std::set<int64_t> counts;
-  for (size_t i = 0; i < tokens.size(); ++i) {
-    if (tokens[i].comma) continue;
-    const std::string word = bare(tokens[i]);
-    const auto adverb = kCountAdverbs.find(word);
-    if (adverb != kCountAdverbs.end()) {
-      counts.insert(adverb->second);
-      continue;
-    }
-    const int64_t number = number_value(word);
-    if (number == 0 || i + 1 >= tokens.size() || tokens[i + 1].comma) continue;
-    const std::string next = bare(tokens[i + 1]);
-    // "one" counts only as "one time": "the right one", "one more" are no counts.
-    const bool counted = next == "times" || next == "time" ||
-                         (number > 1 && !next.empty() && std::isalpha(static_cast<unsigned char>(next[0])) && !kBodyParts.count(next));
-    if (counted) counts.insert(number);
-  }
-  if (counts.size() != 1 || *counts.begin() > kMaxRepetitions) return 0;
-  return *counts.begin();
-}
 
 std::vector<std::string> split_into_clauses(const std::string& prompt) {
   const std::vector<Token> tokens = tokenized(prompt);

@@ -272,15 +272,8 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   const torch::Tensor both_words = torch::cat({words, torch::zeros_like(words)});
   const torch::Tensor word_valid = encoded.word_valid.index_select(0, rows);  // [R, L]
   const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
-  std::vector<int64_t> count_of_row;
-  for (const Window& w : windows) {
-    const int64_t count = repetition_count(texts[w.text]);
-    count_of_row.push_back(count < net.count_classes ? count : 0);  // one the network has no class for: none
-  }
-  const torch::Tensor counts = torch::tensor(count_of_row, torch::kLong);  // [R]
-  const torch::Tensor both_counts = torch::cat({counts, torch::zeros_like(counts)});
   const torch::Tensor both_valid = torch::cat({valid, valid});  // [2R, W]
-  const bool with_words = net.word_features > 0, with_counts = net.count_classes > 0;
+  const bool with_words = net.word_features > 0;
 
   // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
   // depend on what it is batched with; its windows take their frames of it, so overlaps share noise.
@@ -302,9 +295,8 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   const auto guided = [&](const torch::Tensor& x, double time) {
     const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * R}, time);
     const torch::Tensor both =
-        network_in_use
-            ->forward(x2, t2, both_text, both_valid, with_words ? both_words : torch::Tensor(),
-                      with_words ? both_word_valid : torch::Tensor(), with_counts ? both_counts : torch::Tensor())
+        (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
+                    : network_in_use->forward(x2, t2, both_text, both_valid))
             .to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
     return unconditional + options.guidance * (conditional - unconditional);

@@ -11,19 +11,10 @@
 #include "flowmotion/diffusion.hpp"
 #include "flowmotion/error.hpp"
 #include "flowmotion/flow.hpp"
-#include "flowmotion/prompt_clauses.hpp"
 #include "flowmotion/runtime.hpp"
 
 namespace flowmotion {
 namespace {
-
-// Fresh count vectors (network.hpp) start at zero and get a gradient only from the captions that
-// say a count, mostly where the clip's length already tells it: warm-started at the rate of the rest
-// (2e-4) and added to the condition token, they had grown to norms of 0.07-0.20 after 2000 steps
-// (width 256), and the network's counts did not follow them. Their own rate is this many times the
-// rest's.
-constexpr double kCountRateScale = 10.0;
-constexpr const char* kCountEmbedding = "count_embedding.";
 
 // SplitMix64 finaliser (Steele et al. 2014): decorrelates the per-step seeds of nearby steps.
 uint64_t step_seed(uint64_t seed, int64_t step) {
@@ -154,15 +145,13 @@ void require_same_data(const FlowModel& model, const MotionDataset& dataset, con
 struct EncodedCaption {
   torch::Tensor embedding;  // [E]
   torch::Tensor words;      // [L, W]
-  int64_t count = 0;        // repetition_count
 };
 
-// A batch's condition; rows whose `keep` is 0 get the empty one (a zero embedding, no word, count 0).
+// A batch's condition; rows whose `keep` is 0 get the empty one (a zero embedding, no word).
 struct BatchCondition {
   torch::Tensor text;        // [B, E]
   torch::Tensor words;       // [B, L, W], L the batch's longest caption
   torch::Tensor word_valid;  // [B, L]
-  torch::Tensor counts;      // [B] int64
 };
 
 BatchCondition batch_condition(const std::vector<const EncodedCaption*>& captions, const torch::Tensor& keep) {
@@ -171,18 +160,16 @@ BatchCondition batch_condition(const std::vector<const EncodedCaption*>& caption
   for (const auto* caption : captions) longest = std::max(longest, caption->words.size(0));
   const int64_t W = captions[0]->words.size(1);
   BatchCondition out{torch::empty({B, captions[0]->embedding.size(0)}), torch::zeros({B, longest, W}),
-                     torch::zeros({B, longest}, torch::kBool), torch::zeros({B}, torch::kLong)};
+                     torch::zeros({B, longest}, torch::kBool)};
   for (int64_t i = 0; i < B; ++i) {
     const EncodedCaption& caption = *captions[static_cast<size_t>(i)];
     const int64_t length = caption.words.size(0);
-    out.counts[i] = caption.count;
     out.text[i].copy_(caption.embedding);
     out.words[i].slice(0, 0, length).copy_(caption.words);
     out.word_valid[i].slice(0, 0, length).fill_(true);
   }
   out.text *= keep.unsqueeze(1);
   out.word_valid.logical_and_(keep.unsqueeze(1).to(torch::kBool));
-  out.counts *= keep.to(torch::kLong);
   return out;
 }
 
@@ -277,7 +264,6 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
       if (warm_start) model.config.network = donor.config.network;  // the architecture continues
     }
     model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
-    model.config.network.count_classes = options.count_tokens ? kMaxRepetitions + 1 : 0;
     model.network = MotionTransformer(model.config.network);
     if (warm_start) copy_matching_parameters(*warm_start->network, *model.network);
   }
@@ -297,15 +283,9 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   MotionTransformer compute = trained;
   if (options.precision == Precision::bfloat16) compute = converted_copy(trained, scalar_type(options.precision));
   const std::vector<torch::Tensor> compute_parameters = compute->parameters();
-  // The count vectors, if any, learn at kCountRateScale times the rate of the rest (group 1).
-  std::vector<torch::Tensor> shared_parameters, count_parameters;
-  for (const auto& item : trained->named_parameters())
-    (item.key().rfind(kCountEmbedding, 0) == 0 ? count_parameters : shared_parameters).push_back(item.value());
-  std::vector<torch::optim::OptimizerParamGroup> groups = {torch::optim::OptimizerParamGroup(shared_parameters)};
-  if (!count_parameters.empty()) groups.emplace_back(count_parameters);
-  torch::optim::AdamW optimizer(groups, torch::optim::AdamWOptions(options.learning_rate)
-                                            .betas({0.9, 0.999})
-                                            .weight_decay(options.weight_decay));
+  torch::optim::AdamW optimizer(parameters, torch::optim::AdamWOptions(options.learning_rate)
+                                                .betas({0.9, 0.999})
+                                                .weight_decay(options.weight_decay));
   if (resuming && !state.adam_first.empty()) restore_adam(optimizer, parameters, state);
 
   auto save = [&](int64_t completed) {
@@ -322,14 +302,13 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
       auto found = text_cache.find(caption);
       if (found == text_cache.end()) {
         const TextEncoding encoded = model.text_encoder->encode({caption});
-        found = text_cache.emplace(caption, EncodedCaption{encoded.embeddings[0], encoded.words[0], repetition_count(caption)})
-                    .first;
+        found = text_cache.emplace(caption, EncodedCaption{encoded.embeddings[0], encoded.words[0]}).first;
       }
       rows.push_back(&found->second);
     }
     return batch_condition(rows, keep);
   };
-  const bool with_words = config.network.word_features > 0, with_counts = config.network.count_classes > 0;
+  const bool with_words = config.network.word_features > 0;
 
   TrainResult result;
   Throughput speed(options.batch_size);
@@ -345,9 +324,8 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     const flow::TrainingExample example = training_example(config, batch.motion);
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction =
-        compute
-            ->forward(example.x_t, example.time, text.text, batch.valid, with_words ? text.words : torch::Tensor(),
-                      with_words ? text.word_valid : torch::Tensor(), with_counts ? text.counts : torch::Tensor())
+        (with_words ? compute->forward(example.x_t, example.time, text.text, batch.valid, text.words, text.word_valid)
+                    : compute->forward(example.x_t, example.time, text.text, batch.valid))
             .to(torch::kFloat32);
     const torch::Tensor loss = flow::masked_squared_error(prediction, example.target, batch.valid);
 
@@ -358,9 +336,8 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
       for (size_t i = 0; i < parameters.size(); ++i)
         parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
     if (options.clip_norm > 0) torch::nn::utils::clip_grad_norm_(parameters, options.clip_norm);
-    for (size_t g = 0; g < optimizer.param_groups().size(); ++g)
-      static_cast<torch::optim::AdamWOptions&>(optimizer.param_groups()[g].options())
-          .lr(learning_rate_at(options, step) * (g == 0 ? 1.0 : kCountRateScale));
+    for (auto& group : optimizer.param_groups())
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate_at(options, step));
     optimizer.step();
     if (keep_ema) {
       torch::NoGradGuard no_grad;

@@ -337,29 +337,6 @@ TEST(Generator, GuidanceEndsHoldWithWordTokens) {
   expect_guidance_ends(options, "euler", four_euler_steps);
 }
 
-TEST(Generator, CountTokensLearnOnlyTheCountsTheCaptionsSay) {
-  const fs::path dir = flowmotion::testing::scratch_dir();
-  auto options = tiny_training(write_clips(dir / "data", 263, kCountedCaptions), dir / "model.pt", 20);
-  options.count_tokens = true;
-  options.condition_dropout = 0.0;
-  train(options);
-  const FlowModel model = load_checkpoint(options.out);
-  ASSERT_EQ(model.config.network.count_classes, flowmotion::kMaxRepetitions + 1);
-  const torch::Tensor counts = model.network->named_parameters()["count_embedding.weight"];  // [K, d]
-  const torch::Tensor moved = counts.abs().amax(1) > 0;                                    // [K]
-  // Counts 2 and 3 come from the captions, 0 from the two without a count; no other was seen, so
-  // those vectors are still zero.
-  for (int64_t k = 0; k < counts.size(0); ++k) EXPECT_EQ(moved[k].item<bool>(), k == 0 || k == 2 || k == 3) << "count " << k;
-}
-
-TEST(Generator, GuidanceEndsHoldWithCountTokens) {
-  const fs::path dir = flowmotion::testing::scratch_dir();
-  auto options = tiny_training(write_clips(dir / "data", 263, kCountedCaptions), dir / "model.pt", 5);
-  options.count_tokens = true;
-  options.word_tokens = true;
-  expect_guidance_ends(options, "euler", four_euler_steps, kCountedCaptions[1]);
-}
-
 TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {
   for (double ema : {0.0, 0.9}) {
     const fs::path dir = flowmotion::testing::scratch_dir() / (ema > 0 ? "ema" : "plain");

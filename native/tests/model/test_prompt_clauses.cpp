@@ -58,28 +58,3 @@ TEST(PromptClauses, AndJoinsNoActionToItsOwnStanceReachOrReturn) {
   EXPECT_EQ(split_into_clauses("someone bends over and kicks, then walks back"),
             (Clauses{"someone bends over", "someone kicks", "someone walks back"}));
 }
-
-TEST(RepetitionCount, TheWordsThatCountRepetitions) {
-  using flowmotion::repetition_count;
-  // The corpus's phrasings of a count ...
-  EXPECT_EQ(repetition_count("a person bows once."), 1);
-  EXPECT_EQ(repetition_count("a person claps twice"), 2);
-  EXPECT_EQ(repetition_count("the man claps his hands together five times"), 5);
-  EXPECT_EQ(repetition_count("someone does two squats"), 2);
-  EXPECT_EQ(repetition_count("a figure performs four jumping jacks"), 4);
-  EXPECT_EQ(repetition_count("the man stands on his right foot and hops two times"), 2);
-  EXPECT_EQ(repetition_count("a person jumps on one leg three times, the right one"), 3);
-  // ... and a user's.
-  EXPECT_EQ(repetition_count("A person punches 3 times!"), 3);
-  EXPECT_EQ(repetition_count("a person jumps thrice"), 3);
-  EXPECT_EQ(repetition_count("a person kicks one time with the left leg"), 1);
-  // A number that counts no repetition, or no number.
-  for (const std::string prompt : {"a person hops on one leg", "a man waves with both hands", "someone claps with two hands",
-                                   "a person walks in a circle", "the person lifts the right one"})
-    EXPECT_EQ(repetition_count(prompt), 0) << prompt;
-  // Counts that disagree, several actions, or more than the count classes hold: none.
-  EXPECT_EQ(repetition_count("a person jumps twice three times"), 0);
-  EXPECT_EQ(repetition_count("a person jumps twice, then claps twice"), 0);
-  EXPECT_EQ(repetition_count("a person claps 12 times"), 0);
-  EXPECT_EQ(repetition_count("a person claps 10 times"), flowmotion::kMaxRepetitions);
-}

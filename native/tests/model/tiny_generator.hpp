@@ -11,7 +11,6 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/prompt_clauses.hpp"
 #include "flowmotion/sampler.hpp"
 #include "flowmotion/trainer.hpp"
 #include "tiny_dataset.hpp"
@@ -29,17 +28,12 @@ inline float clip_value(int clip, int64_t f, int64_t k) {
   return 0.8f * std::sin(0.15f * float(f) * float(1 + clip) + 0.7f * float(k) + float(clip));
 }
 
-// Captions that say how many times their action repeats.
-inline const std::vector<std::string> kCountedCaptions = {"someone jumps twice", "someone jumps three times",
-                                                          "the man waves", "a woman kicks"};
-
-inline fs::path write_clips(const fs::path& root, int64_t features = 263,
-                            const std::vector<std::string>& captions = kCaptions) {
+inline fs::path write_clips(const fs::path& root, int64_t features = 263) {
   flowmotion::testing::TinyDataset data(root, features, 0.0f, 1.0f);
   std::vector<std::string> ids;
   for (int c = 0; c < 4; ++c) {
     ids.push_back("clip" + std::to_string(c));
-    data.add(ids.back(), c, kFrames, {flowmotion::testing::whole(captions[size_t(c)])}, clip_value);
+    data.add(ids.back(), c, kFrames, {flowmotion::testing::whole(kCaptions[size_t(c)])}, clip_value);
   }
   data.split("train", ids);
   return root;
@@ -83,11 +77,11 @@ using Branch = std::function<torch::Tensor(const torch::Tensor& x, double time)>
 using ConditionalSampling = std::function<torch::Tensor(const Branch& branch, torch::Tensor x)>;
 
 // Classifier-free guidance at its two ends, for a model trained by `options`: with guidance 1 the
-// sampler (12 frames, 4 steps of `solver`, seed 9) gives for `caption` what `sampling` computes with
-// the conditional branch alone from the same noise; with guidance 0 the prompt (its embedding and any
-// word tokens or count) no longer matters.
+// sampler (12 frames, 4 steps of `solver`, seed 9) gives what `sampling` computes with the conditional
+// branch alone from the same noise; with guidance 0 the prompt (its embedding and any word tokens) no
+// longer matters.
 inline void expect_guidance_ends(const TrainOptions& options, const std::string& solver,
-                                 const ConditionalSampling& sampling, const std::string& caption = kCaptions[1]) {
+                                 const ConditionalSampling& sampling) {
   train(options);
   Sampler sampler = Sampler::load(options.out);
   SampleOptions sample;
@@ -97,20 +91,19 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
   sample.guidance = 1.0;
   sample.seed = 9;
   sample.smoothing = 0.0;  // the solver's output as the loop below computes it
-  const Samples guided = sampler.generate({caption}, sample);
+  const Samples guided = sampler.generate({kCaptions[1]}, sample);
 
   FlowModel model = sampler.model();  // shares the weights
   torch::NoGradGuard no_grad;
   auto generator = at::detail::createCPUGenerator(9);
   const torch::Tensor start = torch::randn({12, 263}, generator, torch::kFloat32).unsqueeze(0);
-  const TextEncoding text = model.text_encoder->encode({caption});
+  const TextEncoding text = model.text_encoder->encode({kCaptions[1]});
   const torch::Tensor valid = torch::ones({1, 12}, torch::kBool);
-  const bool with_words = model.config.network.word_features > 0, with_counts = model.config.network.count_classes > 0;
-  const torch::Tensor count = torch::tensor({repetition_count(caption)}, torch::kLong);
+  const bool with_words = model.config.network.word_features > 0;
   const Branch branch = [&](const torch::Tensor& x, double time) {
-    return model.network->forward(x, torch::full({1}, time), text.embeddings, valid,
-                                  with_words ? text.words : torch::Tensor(), with_words ? text.word_valid : torch::Tensor(),
-                                  with_counts ? count : torch::Tensor());
+    const torch::Tensor t = torch::full({1}, time);
+    return with_words ? model.network->forward(x, t, text.embeddings, valid, text.words, text.word_valid)
+                      : model.network->forward(x, t, text.embeddings, valid);
   };
   const torch::Tensor expected = sampling(branch, start)[0] * model.std_dev + model.mean;
   EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
