@@ -1,6 +1,8 @@
 // Words of a caption and the vocabulary learned from the training captions. No LibTorch here.
 // Text is lower-cased and split into runs of letters and digits ("Walks, then jumps!" -> walks then
-// jumps). A word outside the vocabulary is read as its longest known prefix of at least
+// jumps). A number written in digits that the vocabulary lacks is read as its word, 0 to 10
+// ("claps 3 times" -> claps three times), as the corpus's captions spell their counts. Another word
+// outside the vocabulary is read as its longest known prefix of at least
 // kMinPrefixLetters letters covering at least half of it ("walkin" -> walk); failing that it becomes
 // the unknown token. Either way a warning names the word, so no prompt loses meaning silently.
 #pragma once

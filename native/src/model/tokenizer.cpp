@@ -1,6 +1,7 @@
 #include "flowmotion/tokenizer.hpp"
 
 #include <algorithm>
+#include <iterator>
 #include <map>
 #include <stdexcept>
 
@@ -10,6 +11,17 @@ namespace {
 const char* const kSpecialWords[] = {"<pad>", "<unk>"};
 
 bool is_word_char(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); }
+
+const char* const kNumberWords[] = {"zero", "one", "two", "three", "four", "five",
+                                    "six",  "seven", "eight", "nine", "ten"};
+
+// The number word of a digit string 0 .. 10 ("3" -> "three"); "" for anything else.
+std::string number_word(const std::string& word) {
+  if (word.empty() || word.size() > 2 || !std::all_of(word.begin(), word.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return "";
+  const size_t value = std::stoul(word);
+  return value < std::size(kNumberWords) ? kNumberWords[value] : "";
+}
 
 }  // namespace
 
@@ -65,6 +77,10 @@ Tokens Vocabulary::encode(const std::string& text, size_t max_tokens) const {
   for (const auto& word : words) {
     if (auto found = ids_.find(word); found != ids_.end()) {
       tokens.ids.push_back(found->second);
+      continue;
+    }
+    if (auto spelled = ids_.find(number_word(word)); spelled != ids_.end()) {
+      tokens.ids.push_back(spelled->second);
       continue;
     }
     int64_t id = kUnknownToken;

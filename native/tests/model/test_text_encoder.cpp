@@ -67,6 +67,23 @@ TEST(Tokenizer, UnknownWordsAreApproximatedOrFlaggedNeverSilent) {
   EXPECT_THROW(vocabulary.encode("  !! ", 10), std::invalid_argument);
 }
 
+TEST(Tokenizer, NumbersInDigitsAreReadAsTheWordsTheCaptionsUse) {
+  const auto vocabulary = Vocabulary::build({"a person claps three times", "a person hops two times", "jumps 7"});
+  const auto spelled = vocabulary.encode("a person claps three times", 10);
+  const auto digits = vocabulary.encode("A person claps 3 times", 10);
+  EXPECT_EQ(digits.ids, spelled.ids);
+  EXPECT_TRUE(digits.warnings.empty());
+  EXPECT_EQ(vocabulary.encode("hops 02 times", 10).ids, vocabulary.encode("hops two times", 10).ids);
+  // A number the vocabulary holds as digits stays as it is; one without a known word is flagged.
+  const auto& words = vocabulary.words();
+  EXPECT_EQ(vocabulary.encode("jumps 7", 10).ids[1], int64_t(std::find(words.begin(), words.end(), "7") - words.begin()));
+  for (const std::string text : {"claps 5 times", "claps 12 times"}) {
+    const auto flagged = vocabulary.encode(text, 10);
+    EXPECT_EQ(flagged.ids[1], flowmotion::kUnknownToken) << text;
+    EXPECT_TRUE(mentions(flagged.warnings, "ignored")) << text;
+  }
+}
+
 TEST(TextEncoder, EmbeddingsAreUnitLengthFrozenAndPaddingIndependent) {
   torch::manual_seed(0);
   flowmotion::BuiltinTextEncoder encoder(Vocabulary::build({"a person walks forward", "a person jumps"}), tiny_text());
