@@ -7,6 +7,8 @@
 #include <set>
 #include <stdexcept>
 
+#include "flowmotion/number_words.hpp"
+
 namespace flowmotion::corpus {
 
 namespace {
@@ -101,10 +103,8 @@ int roll(Rng& rng, int n) { return std::uniform_int_distribution<int>(0, n - 1)(
 bool chance(Rng& rng, double p) { return std::bernoulli_distribution(p)(rng); }
 
 const char* number_word(int n) {
-  static const char* words[] = {"zero", "one", "two", "three", "four", "five", "six", "seven",
-                                "eight", "nine", "ten"};
-  if (n < 0 || n > 10) throw std::logic_error("caption grammar: count out of range");
-  return words[n];
+  if (n < 0 || static_cast<size_t>(n) >= kNumberWords.size()) throw std::logic_error("caption grammar: count out of range");
+  return kNumberWords[static_cast<size_t>(n)];
 }
 
 // "twice", "three times", "once"; empty for count 0.

@@ -1,9 +1,10 @@
 #include "flowmotion/tokenizer.hpp"
 
 #include <algorithm>
-#include <iterator>
 #include <map>
 #include <stdexcept>
+
+#include "flowmotion/number_words.hpp"
 
 namespace flowmotion {
 namespace {
@@ -12,15 +13,12 @@ const char* const kSpecialWords[] = {"<pad>", "<unk>"};
 
 bool is_word_char(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); }
 
-const char* const kNumberWords[] = {"zero", "one", "two", "three", "four", "five",
-                                    "six",  "seven", "eight", "nine", "ten"};
-
 // The number word of a digit string 0 .. 10 ("3" -> "three"); "" for anything else.
 std::string number_word(const std::string& word) {
   if (word.empty() || word.size() > 2 || !std::all_of(word.begin(), word.end(), [](char c) { return c >= '0' && c <= '9'; }))
     return "";
   const size_t value = std::stoul(word);
-  return value < std::size(kNumberWords) ? kNumberWords[value] : "";
+  return value < kNumberWords.size() ? kNumberWords[value] : "";
 }
 
 }  // namespace
