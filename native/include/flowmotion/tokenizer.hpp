@@ -1,7 +1,9 @@
 // Words of a caption and the vocabulary learned from the training captions. No LibTorch here.
 // Text is lower-cased and split into runs of letters and digits ("Walks, then jumps!" -> walks then
 // jumps). A number written in digits that the vocabulary lacks is read as its word, 0 to 10
-// ("claps 3 times" -> claps three times), as the corpus's captions spell their counts. Another word
+// ("claps 3 times" -> claps three times), as the corpus's captions spell their counts; a hyphenated
+// compound is read as one word where the vocabulary has it joined ("counter-clockwise" ->
+// counterclockwise). Another word
 // outside the vocabulary is read as its longest known prefix of at least
 // kMinPrefixLetters letters covering at least half of it ("walkin" -> walk); failing that it becomes
 // the unknown token. Either way a warning names the word, so no prompt loses meaning silently.
@@ -34,6 +36,11 @@ class Vocabulary {
   // Restores a vocabulary from words(); throws std::invalid_argument if the specials are not first
   // or a word repeats.
   static Vocabulary from_words(std::vector<std::string> words);
+
+  // The words of `text` as encode reads them: split_words, except that a hyphenated compound whose
+  // joined form is a known word is that word ("counter-clockwise" -> counterclockwise, as most
+  // captions spell it: read apart, its "clockwise" says the opposite).
+  std::vector<std::string> words_of(const std::string& text) const;
 
   // Throws std::invalid_argument for text holding no word.
   Tokens encode(const std::string& text, size_t max_tokens) const;

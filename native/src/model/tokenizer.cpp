@@ -62,9 +62,34 @@ Vocabulary Vocabulary::from_words(std::vector<std::string> words) {
   return vocabulary;
 }
 
+std::vector<std::string> Vocabulary::words_of(const std::string& text) const {
+  std::vector<std::string> words;
+  std::string compound;  // a run of word characters and hyphens
+  const auto flush = [&] {
+    std::string joined = compound;
+    joined.erase(std::remove(joined.begin(), joined.end(), '-'), joined.end());
+    if (joined.size() < compound.size() && ids_.count(joined)) {
+      words.push_back(std::move(joined));
+    } else {
+      for (std::string& word : split_words(compound)) words.push_back(std::move(word));
+    }
+    compound.clear();
+  };
+  for (char raw : text) {
+    const char c = (raw >= 'A' && raw <= 'Z') ? static_cast<char>(raw - 'A' + 'a') : raw;
+    if (is_word_char(c) || c == '-') {
+      compound.push_back(c);
+    } else if (!compound.empty()) {
+      flush();
+    }
+  }
+  if (!compound.empty()) flush();
+  return words;
+}
+
 Tokens Vocabulary::encode(const std::string& text, size_t max_tokens) const {
   if (max_tokens < 1) throw std::invalid_argument("max_tokens must be positive");
-  std::vector<std::string> words = split_words(text);
+  std::vector<std::string> words = words_of(text);
   if (words.empty()) throw std::invalid_argument("text holds no word: '" + text + "'");
   Tokens tokens;
   if (words.size() > max_tokens) {

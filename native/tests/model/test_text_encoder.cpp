@@ -84,6 +84,17 @@ TEST(Tokenizer, NumbersInDigitsAreReadAsTheWordsTheCaptionsUse) {
   }
 }
 
+TEST(Tokenizer, HyphenatedWordsAreReadJoinedWhereTheVocabularyKnowsThemSo) {
+  const auto vocabulary = Vocabulary::build({"walks in a circle counterclockwise", "walks with the right hand up"});
+  EXPECT_EQ(vocabulary.words_of("walks in a circle Counter-Clockwise."),
+            (std::vector<std::string>{"walks", "in", "a", "circle", "counterclockwise"}));
+  EXPECT_EQ(vocabulary.encode("a circle counter-clockwise", 10).ids, vocabulary.encode("a circle counterclockwise", 10).ids);
+  // "righthand" is not a known word, so the parts stay apart; lone and doubled hyphens separate words.
+  EXPECT_EQ(vocabulary.words_of("right-hand up - walks--in"),
+            (std::vector<std::string>{"right", "hand", "up", "walks", "in"}));
+  EXPECT_THROW(vocabulary.encode(" - ", 10), std::invalid_argument);
+}
+
 TEST(TextEncoder, EmbeddingsAreUnitLengthFrozenAndPaddingIndependent) {
   torch::manual_seed(0);
   flowmotion::BuiltinTextEncoder encoder(Vocabulary::build({"a person walks forward", "a person jumps"}), tiny_text());
