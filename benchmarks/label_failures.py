@@ -1,8 +1,9 @@
 """Benchmark: which label checks a model fails, by attribute and action, one-action clips against sequences.
 
 Run: PYTHONPATH=python /usr/bin/python3 benchmarks/label_failures.py --data CORPUS
-         [--model models/flowmotion-default.pt] [--clips 400] [--steps 10]
-Takes the first CLIPS labelled clips of the test split in a seeded shuffle, generates each from one
+         [--model models/flowmotion-default.pt] [--clips 400] [--steps 10] [--split test]
+         [--time-exponent P]
+Takes the first CLIPS labelled clips of the split (test, or val to choose a setting) in a seeded shuffle, generates each from one
 of its captions (caption number id mod 5) at the clip's length with the sampler's defaults, and runs
 the corpus's label checks (metrics.label_accuracy). Prints the share passed per attribute (count,
 side, direction, turn, circle, jump, still) for one-action clips and for sequences, then per action
@@ -26,8 +27,8 @@ CAPTION_CHOICES = 5  # captions per clip in the procedural corpus
 MIN_FAILED = 3
 
 
-def _test_clips(data: str, clips: int) -> list:
-    with open(os.path.join(data, "test.txt"), encoding="utf-8") as file:
+def _labelled_clips(data: str, split: str, clips: int) -> list:
+    with open(os.path.join(data, split + ".txt"), encoding="utf-8") as file:
         ids = file.read().split()
     random.Random(SHUFFLE_SEED).shuffle(ids)
     chosen = []
@@ -52,9 +53,11 @@ def main() -> None:
     parser.add_argument("--model", default="models/flowmotion-default.pt")
     parser.add_argument("--clips", type=int, default=400)
     parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--split", default="test", choices=("test", "val"))
+    parser.add_argument("--time-exponent", type=float, help="the solver's time grid (default: the sampler's)")
     args = parser.parse_args()
     generator = flowmotion.Generator.load(args.model)
-    clips = _test_clips(args.data, args.clips)
+    clips = _labelled_clips(args.data, args.split, args.clips)
     by_length = collections.defaultdict(list)
     for index, (clip_id, labels) in enumerate(clips):
         by_length[labels["frames"]].append(index)
@@ -63,7 +66,8 @@ def main() -> None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", flowmotion.PromptWarning)
             motions = generator.generate([_caption(args.data, clips[i][0]) for i in members],
-                                         seconds=frames / generator.fps, steps=args.steps)
+                                         seconds=frames / generator.fps, steps=args.steps,
+                                         time_exponent=args.time_exponent)
         for i, motion in zip(members, motions):
             joints[i] = motion.joints
     checks = metrics.label_accuracy(joints, [labels for _, labels in clips])["checks"]
@@ -79,7 +83,9 @@ def main() -> None:
             tally[key][1] += 1
         if not check["passed"]:
             failures[(kind, family, check["attribute"], check["expected"], check["measured"])] += 1
-    print(f"{args.model}: {len(clips)} test clips, {args.steps} Euler steps, the sampler's defaults")
+    grid = "the sampler's time grid" if args.time_exponent is None else f"time grid (i / steps)^{args.time_exponent:g}"
+    print(f"{args.model}: {len(clips)} {args.split} clips, {args.steps} Euler steps, {grid}, otherwise the sampler's "
+          "defaults")
     print("| clips | attribute | passed |\n|---|---|---|")
     for key in sorted(k for k in tally if len(k) == 2):
         passed, total = tally[key]

@@ -113,6 +113,7 @@ void init_model(py::module_& m) {
   model.def("split_into_clauses", &split_into_clauses, py::arg("prompt"),
             "The clauses a prompt of several actions in a row is composed of (the prompt alone for one action)");
   model.attr("default_smoothing") = kDefaultSmoothing;
+  model.attr("default_time_exponent") = kDefaultTimeExponent;
   model.attr("diffusion_steps") = diffusion::kTrainingSteps;
 
   model.def(
@@ -188,8 +189,9 @@ void init_model(py::module_& m) {
           "generate",
           [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,
              int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel,
-             const std::string& precision, bool compose, double smoothing) {
+             const std::string& precision, bool compose, double smoothing, std::optional<double> time_exponent) {
             SampleOptions options;
+            options.time_exponent = time_exponent;
             options.compose = compose;
             options.smoothing = smoothing;
             options.precision = parse_precision(precision);
@@ -223,9 +225,11 @@ void init_model(py::module_& m) {
           py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
           py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
           py::arg("precision") = "float32", py::arg("compose") = true, py::arg("smoothing") = kDefaultSmoothing,
+          py::arg("time_exponent") = py::none(),
           "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings', "
           "'clauses', 'parts' (each clause's frames, [begin, end))}; compose: generate each clause of a prompt of several actions on its own window; smoothing: "
-          "sigma in frames of the Gaussian over time applied to the output (0: none)");
+          "sigma in frames of the Gaussian over time applied to the output (0: none); time_exponent: flow solvers' time "
+          "grid t_i = (i / steps)^time_exponent (None: the default; diffusion checkpoints take none)");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);
 }

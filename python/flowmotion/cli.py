@@ -167,6 +167,8 @@ def _add_generate(subparsers) -> Runner:
                    help="generate a prompt of several actions as one sentence, not clause by clause")
     p.add_argument("--smoothing", type=float, default=None,
                    help="sigma in frames of the output's Gaussian over time (default: the sampler's; 0: none)")
+    p.add_argument("--time-exponent", type=float,
+                   help="flow solvers' time grid (i / steps)^P (default: the sampler's, 2; 1: uniform)")
     p.add_argument("--json", action="store_true", help="print what was written as JSON, no progress bar")
     return _run_generate
 
@@ -181,7 +183,8 @@ def _run_generate(args: argparse.Namespace) -> int:
     motions = generator.generate(args.prompt, seconds=args.seconds, seed=args.seed, guidance=args.guidance,
                                  steps=args.steps, solver=args.solver, n=args.n, progress=progress,
                                  precision=args.precision, compose=args.compose,
-                                 smoothing=DEFAULT_SMOOTHING if args.smoothing is None else args.smoothing)
+                                 smoothing=DEFAULT_SMOOTHING if args.smoothing is None else args.smoothing,
+                                 time_exponent=args.time_exponent)
     stem, extension = os.path.splitext(args.out)
     written = []
     for i, motion in enumerate(motions):
@@ -405,6 +408,8 @@ def _add_protocol_arguments(p: argparse.ArgumentParser) -> None:
                    help="generate prompts of several actions as one sentence, not clause by clause")
     p.add_argument("--smoothing", type=float,
                    help="sigma in frames of the output's Gaussian over time (default: the sampler's; 0: none)")
+    p.add_argument("--time-exponent", type=float,
+                   help="flow checkpoints' solver time grid (i / steps)^P (default: the sampler's, 2; 1: uniform)")
 
 
 def _protocol(args: argparse.Namespace):
@@ -413,7 +418,8 @@ def _protocol(args: argparse.Namespace):
     base = evaluate.QUICK if args.quick else evaluate.Protocol()
     return evaluate.with_overrides(base, replications=args.replications, samples=args.samples, steps=args.steps,
                                    guidance=args.guidance, solver=args.solver, seed=args.seed,
-                                   compose=args.compose, smoothing=args.smoothing)
+                                   compose=args.compose, smoothing=args.smoothing,
+                                   time_exponent=args.time_exponent)
 
 
 def _evaluation_progress():

@@ -59,7 +59,11 @@ def _sampling(protocol: dict, rows: List[dict]) -> str:
             composition += (", and" if sized else ",") + " on equal parts for " + ", ".join(equal)
     sigma = protocol.get("smoothing", 0.0)
     smoothing = f"output smoothed over time (sigma {sigma:g} frames)" if sigma > 0 else "output not smoothed"
-    return f"{composition}; {smoothing}."
+    # Results written before the time grid had an exponent used the uniform one.
+    exponent = protocol.get("time_exponent", 1.0)
+    grid = ("flow solvers on the uniform time grid" if exponent == 1 else
+            f"flow solvers' time grid (i / steps)^{exponent:g}")
+    return f"{composition}; {smoothing}; {grid}."
 
 
 def _heading(result: dict, title: str) -> List[str]:

@@ -15,6 +15,7 @@ Jitter) points. The heavy work (generation, embedding, metrics, joint recovery) 
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from dataclasses import asdict, dataclass, replace
@@ -26,7 +27,7 @@ from . import features as motion_features
 from . import metrics
 from ._native_loader import load_native
 from .evaluator import Evaluator
-from .generate import DEFAULT_SMOOTHING, Generator
+from .generate import DEFAULT_SMOOTHING, DEFAULT_TIME_EXPONENT, Generator
 
 _native = load_native().evaluation
 
@@ -57,6 +58,8 @@ class Protocol:
     quick: bool = False
     compose: bool = True          # prompts of several actions generated clause by clause (sampler.hpp)
     smoothing: float = DEFAULT_SMOOTHING  # sigma in frames of the output's Gaussian over time (0: none)
+    # Flow checkpoints' solver time grid (i / steps)^time_exponent; diffusion ones step through their schedule.
+    time_exponent: float = DEFAULT_TIME_EXPONENT
 
     def validate(self) -> None:
         for name in ("replications", "samples", "mm_prompts", "mm_generations", "mm_pairs", "diversity_pairs",
@@ -71,6 +74,8 @@ class Protocol:
             raise ValueError(f"protocol guidance must not be negative, got {self.guidance}")
         if not self.smoothing >= 0:
             raise ValueError(f"protocol smoothing must not be negative, got {self.smoothing}")
+        if not (math.isfinite(self.time_exponent) and self.time_exponent > 0):
+            raise ValueError(f"protocol time_exponent must be a finite number > 0, got {self.time_exponent}")
 
 
 # A run that finishes in minutes on a CPU: fewer replications, texts, MultiModality prompts and
@@ -220,7 +225,9 @@ def _generate(generator: Generator, prompts: Sequence[str], lengths: Sequence[in
             result = generator._sampler.generate(prompts=[prompts[i] for i in chunk], frames=length, seed=next_seed,
                                                  guidance=variant.guidance, steps=variant.steps, solver=solver, n=n,
                                                  progress=step, compose=protocol.compose,
-                                                 smoothing=protocol.smoothing)
+                                                 smoothing=protocol.smoothing,
+                                                 time_exponent=None if generator.objective == "diffusion"
+                                                 else protocol.time_exponent)
             next_seed += count
             for position, i in enumerate(chunk):
                 for k in range(n):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
@@ -26,6 +27,7 @@ MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
 FALLBACK_SECONDS = 6.0
 # Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/sampler.hpp).
 DEFAULT_SMOOTHING = _native.model.default_smoothing
+DEFAULT_TIME_EXPONENT = _native.model.default_time_exponent  # flow solvers' time grid (i / steps)^p
 
 Cancelled = _native.model.Cancelled
 
@@ -185,6 +187,7 @@ class Generator:
         precision: str = "float32",
         compose: bool = True,
         smoothing: float = DEFAULT_SMOOTHING,
+        time_exponent: Optional[float] = None,
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
@@ -200,12 +203,16 @@ class Generator:
         precision="bfloat16" runs the network in bfloat16 (the solver stays float32): faster on CPUs with
         AVX-512-BF16.
         compose=True splits a prompt of several actions in a row ("walks forward, then jumps twice and
-        waves") into its clauses and generates each on an equal share of the motion, cross-faded over
+        waves") into its clauses and generates each on its share of the motion, cross-faded over
         0.6 s (Motion.clauses says how it was split), each clause's share in proportion to its estimated
         duration where the checkpoint has a length estimator, equal shares otherwise; compose=False
         generates the sentence at once.
         smoothing: sigma in frames of a Gaussian filter over time applied to the motion (the foot
         contacts excepted); 0 gives the network's output as it is. Raises ValueError if negative.
+        time_exponent: the flow solvers' time grid t_i = (i / steps)^time_exponent; None gives
+        DEFAULT_TIME_EXPONENT (shorter steps near the noise, which keep hops and turns at few steps),
+        1 the uniform grid. Raises ValueError unless a finite number > 0, or when given for a
+        diffusion checkpoint (its solvers step through the diffusion schedule).
         """
         prompts = _prompt_list(prompts)
         if seconds is not None:
@@ -229,6 +236,10 @@ class Generator:
         if not isinstance(compose, bool):
             raise TypeError(f"compose must be a bool, got {type(compose).__name__}")
         smoothing = _check_number("smoothing", smoothing, 0.0)
+        if time_exponent is not None:
+            time_exponent = _check_number("time_exponent", time_exponent)
+            if not (math.isfinite(time_exponent) and time_exponent > 0):
+                raise ValueError(f"time_exponent must be a finite number > 0, got {time_exponent}")
         if seconds is not None:
             frames = [_native.model.frames_for_seconds(seconds, self.fps)] * len(prompts)
         elif self.has_length_estimator:
@@ -250,7 +261,7 @@ class Generator:
                 def overall(done, total, _before=index):  # the solver steps of all runs as one count
                     progress(_before * total + done, len(runs) * total)
             result = self._sampler.generate(prompts[begin:end], frames[begin], seed + begin * n, guidance, steps,
-                                            solver, n, overall, cancel, precision, compose, smoothing)
+                                            solver, n, overall, cancel, precision, compose, smoothing, time_exponent)
             for message in result["warnings"]:
                 warnings.warn(message, PromptWarning, stacklevel=2)
             motions += [

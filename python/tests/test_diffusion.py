@@ -56,6 +56,8 @@ def test_solver_and_objective_mismatches_are_value_errors(diffusion_checkpoint, 
         diffusion.generate("a person walks", seconds=1.0, solver="euler", steps=2)
     with pytest.raises(ValueError, match="use euler, midpoint or heun"):
         flow.generate("a person walks", seconds=1.0, solver="ddim", steps=2)
+    with pytest.raises(ValueError, match="leave time_exponent unset"):
+        diffusion.generate("a person walks", seconds=1.0, steps=2, time_exponent=2.0)
     with pytest.raises(ValueError, match="steps must be 1000, got 100"):
         diffusion.generate("a person walks", seconds=1.0, solver="ddpm", steps=100)
     with pytest.raises(ValueError, match="objective"):

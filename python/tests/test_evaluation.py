@@ -92,6 +92,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert markdown.startswith("# QUICK Evaluation") and "| Real motion |" in markdown
     assert "| Label acc. ↑ | 1 action ↑ | 2-3 actions ↑ |" in markdown
     assert result["protocol"]["compose"] and "(composition on)" in markdown
+    assert result["protocol"]["time_exponent"] == 2.0 and "time grid (i / steps)^2" in markdown
     # The tiny generator has no length estimator: its composed prompts were cut into equal parts.
     assert model["length_estimator"] is False
     assert f"on equal parts for {model['label']}" in markdown
@@ -101,15 +102,19 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
 
 
-def test_eval_can_generate_every_prompt_whole(models, corpus, tmp_path, capsys):
+def test_eval_can_generate_every_prompt_whole_on_the_uniform_time_grid(models, corpus, tmp_path, capsys):
     evaluator, generator, _ = models
     out = tmp_path / "whole"
     code = cli.main(["eval", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "1",
-                     "--steps", "1", "--no-compose", "--out", str(out), str(generator)])
+                     "--steps", "2", "--no-compose", "--time-exponent", "1", "--out", str(out), str(generator)])
     assert code == cli.EXIT_OK
     capsys.readouterr()
-    assert not json.loads((out / "table.json").read_text())["protocol"]["compose"]
+    protocol = json.loads((out / "table.json").read_text())["protocol"]
+    assert not protocol["compose"] and protocol["time_exponent"] == 1.0
     assert "(composition off)" in (out / "table.md").read_text()
+    assert "uniform time grid" in (out / "table.md").read_text()
+    with pytest.raises(ValueError, match="time_exponent"):
+        evaluate.Protocol(time_exponent=0.0).validate()
 
 
 class _Labelled:
@@ -144,9 +149,11 @@ def test_label_accuracy_is_split_between_single_actions_and_sequences():
 def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
     evaluator, generator, _ = models
     out = tmp_path / "sweep"
+    # On the uniform grid the tiny generator's rows keep their Jitter close enough to one another that
+    # FID-J's outlier rule leaves all five (measured; on the default grid it drops one).
     code = cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "2",
                      "--samples", "32", "--out", str(out), str(generator), "--steps", "2", "--steps-list", "1,2",
-                     "--guidance-list", "0.5,2.5"])
+                     "--guidance-list", "0.5,2.5", "--time-exponent", "1"])
     assert code == cli.EXIT_OK
     steps = json.loads((out / "sweep_steps.json").read_text())
     assert [row["label"] for row in steps["rows"]] == [evaluate.REAL_ROW, "steps=1", "steps=2"]

@@ -11,6 +11,7 @@ import pytest
 
 import flowmotion
 from flowmotion import cli
+from flowmotion.generate import DEFAULT_TIME_EXPONENT
 
 CAPTIONS = ["a person walks forward", "someone jumps high", "the man waves", "a woman kicks"]
 TINY = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
@@ -83,6 +84,8 @@ def test_motions_recover_joints_and_save_by_extension(checkpoint, tmp_path):
         (dict(steps=0), "steps"),
         (dict(guidance=-1.0), "guidance"),
         (dict(solver="rk45"), "solver"),
+        (dict(time_exponent=0.0), "time_exponent"),
+        (dict(time_exponent=float("nan")), "time_exponent"),
     ],
 )
 def test_bad_generation_inputs_raise_value_error(checkpoint, kwargs, message):
@@ -90,6 +93,25 @@ def test_bad_generation_inputs_raise_value_error(checkpoint, kwargs, message):
     arguments = dict(prompts="a person walks", seconds=1.0, steps=2) | kwargs
     with pytest.raises(ValueError, match=message):
         generator.generate(**arguments)
+
+
+def test_the_time_exponent_shapes_the_solvers_grid(checkpoint, tmp_path, capsys):
+    generator = flowmotion.Generator.load(checkpoint)
+
+    def motion(**kwargs):
+        return generator.generate("a person walks", seconds=1.0, seed=1, **kwargs)[0].features
+
+    # One step spans the whole path whatever the grid; with more, None is the default exponent.
+    assert np.array_equal(motion(steps=1, time_exponent=1.0), motion(steps=1, time_exponent=3.0))
+    default = motion(steps=3)
+    assert np.array_equal(default, motion(steps=3, time_exponent=DEFAULT_TIME_EXPONENT))
+    uniform = motion(steps=3, time_exponent=1.0)
+    assert not np.array_equal(default, uniform)
+    out = tmp_path / "uniform.npy"
+    assert cli.main(["generate", "a person walks", "--model", str(checkpoint), "--seconds", "1", "--seed", "1",
+                     "--steps", "3", "--time-exponent", "1", "--out", str(out), "--json"]) == cli.EXIT_OK
+    capsys.readouterr()
+    assert np.allclose(np.load(out), uniform)
 
 
 def test_long_and_unknown_prompts_warn(checkpoint):

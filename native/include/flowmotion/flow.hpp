@@ -58,8 +58,10 @@ std::string solver_name(Solver solver);
 // dx/dt = field(x, t), x: [B, F, D], t a scalar time shared by the batch.
 using VelocityField = std::function<torch::Tensor(const torch::Tensor& x, double t)>;
 
-// t_i = i / steps, i = 0..steps (steps + 1 points). Throws when steps < 1.
-std::vector<double> uniform_grid(int steps);
+// t_i = (i / steps)^exponent, i = 0..steps (steps + 1 points). Exponent 1 is the uniform grid; a
+// larger one takes shorter steps near the noise at t = 0, where the paths bend most, as the spacing
+// of Karras et al. (2022) does. Throws when steps < 1 or exponent is not a finite number > 0.
+std::vector<double> time_grid(int steps, double exponent = 1.0);
 
 // Integrates from x(grid.front()) = start over the increasing grid with one fixed step per interval:
 //   euler:    x' = x + h f(x, t)

@@ -1,7 +1,7 @@
 // Generation from a trained model (the paper's Eq. 4 and 6): start from Gaussian noise, integrate the
-// flow from t = 0 to 1 with a fixed-step solver, the velocity taken from the network's target
-// prediction (or directly, for the velocity objective); for a diffusion checkpoint, denoise from step
-// T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the network's output
+// flow from t = 0 to 1 with a fixed-step solver on the time grid (i / N)^p, the velocity taken from
+// the network's target prediction (or directly, for the velocity objective); for a diffusion
+// checkpoint, denoise from step T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the network's output
 //   G = G(x, t, empty) + scale (G(x, t, c) - G(x, t, empty)),
 // the conditional and unconditional halves evaluated as one batch. Output is mapped back from the
 // normalised space with the checkpoint's Mean/Std, then smoothed over time by a Gaussian of
@@ -17,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,6 +40,13 @@ constexpr double kMinClauseSeconds = 1.0;
 // motion's. Chosen on the corpus's validation split: of sigmas in steps of 0.05, the one whose
 // generated motions' Jitter came nearest real motion's (benchmarks/output_smoothing.py).
 constexpr double kDefaultSmoothing = 0.7;
+// The flow solvers' default time grid exponent (flow::time_grid): t_i = (i / N)^2. At few steps the
+// uniform grid's long first steps, taken where the network can only predict the mean motion, flatten
+// what is left to the noise: hops came out 1 cm high and circles short of a full turn. Chosen on the
+// corpus's validation split (all 604 clips, benchmarks/label_failures.py --split val, 10 Euler steps):
+// label checks passed 0.810 on the uniform grid, 0.827-0.832 with exponents 1.5, 2, 2.5 and 3; 2 is
+// that plateau's middle. At 50 steps the grid hardly matters (0.804 against 0.808 on 400 test clips).
+constexpr double kDefaultTimeExponent = 2.0;
 // The features left unsmoothed: HumanML3D's and KIT-ML's last four, the foot contacts (0 or 1).
 constexpr int64_t kContactFeatures = 4;
 
@@ -53,6 +61,9 @@ struct SampleOptions {
   // Diffusion checkpoints: "ddpm", "ddim" (diffusion::Solver). Another name, or one for the other
   // kind of checkpoint, throws std::invalid_argument from generate().
   std::string solver = "euler";
+  // Flow checkpoints: the solver's time grid t_i = (i / steps)^time_exponent; unset,
+  // kDefaultTimeExponent. Diffusion checkpoints step through their schedule: set, generate() throws.
+  std::optional<double> time_exponent;
   int64_t per_prompt = 1;
   // The network's arithmetic; the solver's state stays float32. bfloat16 uses a copy of the weights
   // made once per Sampler.

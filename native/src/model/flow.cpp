@@ -1,5 +1,6 @@
 #include "flowmotion/flow.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace flowmotion::flow {
@@ -78,10 +79,12 @@ std::string solver_name(Solver solver) {
   throw std::invalid_argument("unknown solver");
 }
 
-std::vector<double> uniform_grid(int steps) {
+std::vector<double> time_grid(int steps, double exponent) {
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
+  if (!(std::isfinite(exponent) && exponent > 0))
+    throw std::invalid_argument("the time grid's exponent must be a finite number > 0, got " + std::to_string(exponent));
   std::vector<double> grid(static_cast<size_t>(steps) + 1);
-  for (int i = 0; i <= steps; ++i) grid[static_cast<size_t>(i)] = static_cast<double>(i) / steps;
+  for (int i = 0; i <= steps; ++i) grid[static_cast<size_t>(i)] = std::pow(static_cast<double>(i) / steps, exponent);
   return grid;
 }
 

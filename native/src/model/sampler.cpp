@@ -43,8 +43,9 @@ std::optional<diffusion::Solver> diffusion_solver(const std::string& name) {
   return parsed_or_none(diffusion::parse_solver, name);
 }
 
-// Throws std::invalid_argument when the options' solver is for the other kind of checkpoint, or when
-// ddpm is asked for another number of steps than the schedule has.
+// Throws std::invalid_argument when the options' solver is for the other kind of checkpoint, when
+// ddpm is asked for another number of steps than the schedule has, or a diffusion checkpoint for a
+// time grid exponent.
 void require_solver_fits(Objective objective, const SampleOptions& options, const diffusion::Schedule& schedule) {
   if (objective != Objective::diffusion) {
     if (!flow_solver(options.solver))
@@ -52,6 +53,9 @@ void require_solver_fits(Objective objective, const SampleOptions& options, cons
                                   "objective is '" + objective_name(objective) + "': use euler, midpoint or heun");
     return;
   }
+  if (options.time_exponent)
+    throw std::invalid_argument("time_exponent shapes the time grid of flow checkpoints' solvers; this diffusion "
+                                "checkpoint steps through its schedule (leave time_exponent unset)");
   const std::optional<diffusion::Solver> solver = diffusion_solver(options.solver);
   if (!solver)
     throw std::invalid_argument("solver '" + options.solver +
@@ -155,6 +159,8 @@ void SampleOptions::validate() const {
   if (frames < 1) throw std::invalid_argument("frames must be at least 1, got " + std::to_string(frames));
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
   if (!(guidance >= 0)) throw std::invalid_argument("guidance must not be negative, got " + std::to_string(guidance));
+  if (time_exponent && !(std::isfinite(*time_exponent) && *time_exponent > 0))
+    throw std::invalid_argument("time_exponent must be a finite number > 0, got " + std::to_string(*time_exponent));
   if (per_prompt < 1) throw std::invalid_argument("n must be at least 1, got " + std::to_string(per_prompt));
   if (!std::isfinite(smoothing) || smoothing < 0)
     throw std::invalid_argument("smoothing must be a finite number of frames >= 0, got " + std::to_string(smoothing));
@@ -318,7 +324,8 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
       const torch::Tensor g = guided(x, t);
       return target ? flow::velocity_from_target(g, x, torch::full({R}, t), s) : g;
     };
-    motion = flow::integrate(field, start, flow::uniform_grid(options.steps), *flow_solver(options.solver), progress);
+    const std::vector<double> grid = flow::time_grid(options.steps, options.time_exponent.value_or(kDefaultTimeExponent));
+    motion = flow::integrate(field, start, grid, *flow_solver(options.solver), progress);
   }
   const torch::Tensor features =
       (joined(motion, windows, N, F) * model_.std_dev + model_.mean).contiguous();  // [N, F, D]

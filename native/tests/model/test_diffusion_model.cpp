@@ -134,6 +134,11 @@ TEST(DiffusionModel, SolversOfTheOtherKindOfModelFailClearly) {
   sample.steps = 100;
   EXPECT_NE(error_of(diffusion_sampler, sample).find("steps must be 1000, got 100"), std::string::npos)
       << error_of(diffusion_sampler, sample);
+  sample.steps = 2;
+  sample.time_exponent = 2.0;  // flow solvers' time grid: not silently ignored by a diffusion checkpoint
+  EXPECT_NE(error_of(diffusion_sampler, sample).find("leave time_exponent unset"), std::string::npos)
+      << error_of(diffusion_sampler, sample);
+  sample.time_exponent.reset();
   sample.solver = "ddim";
   sample.steps = 1001;
   EXPECT_NE(error_of(diffusion_sampler, sample).find("between 1 and the schedule's 1000"), std::string::npos)

@@ -85,7 +85,7 @@ TEST(Flow, SamplingWithAPerfectTargetReachesItExactly) {
   };
   for (auto solver : {fl::Solver::euler, fl::Solver::midpoint, fl::Solver::heun})
     for (int steps : {1, 3, 10})
-      EXPECT_LT(max_abs(fl::integrate(field, x0, fl::uniform_grid(steps), solver) - x1), 1e-12)
+      EXPECT_LT(max_abs(fl::integrate(field, x0, fl::time_grid(steps), solver) - x1), 1e-12)
           << fl::solver_name(solver) << " " << steps;
 }
 
@@ -95,8 +95,8 @@ TEST(Flow, SolversConvergeAtTheirOrder) {
   const struct { fl::Solver solver; double order; } cases[] = {
       {fl::Solver::euler, 1.0}, {fl::Solver::midpoint, 2.0}, {fl::Solver::heun, 2.0}};
   for (const auto& c : cases) {
-    const double coarse = error_at_one(c.solver, fl::uniform_grid(40), rate);
-    const double fine = error_at_one(c.solver, fl::uniform_grid(80), rate);
+    const double coarse = error_at_one(c.solver, fl::time_grid(40), rate);
+    const double fine = error_at_one(c.solver, fl::time_grid(80), rate);
     EXPECT_NEAR(std::log2(coarse / fine), c.order, 0.1) << fl::solver_name(c.solver);
   }
 }
@@ -124,10 +124,25 @@ TEST(Flow, NonUniformGridsConverge) {
   const double coarse = error_at_one(fl::Solver::midpoint, grid(40), 2.0);
   const double fine = error_at_one(fl::Solver::midpoint, grid(80), 2.0);
   EXPECT_NEAR(std::log2(coarse / fine), 2.0, 0.15);
+  // One crowded near t = 0 (time_grid's exponent 2): Euler at first order, midpoint at second.
+  for (const auto& [solver, order] : {std::pair{fl::Solver::euler, 1.0}, std::pair{fl::Solver::midpoint, 2.0}}) {
+    const double power_coarse = error_at_one(solver, fl::time_grid(40, 2.0), 2.0);
+    const double power_fine = error_at_one(solver, fl::time_grid(80, 2.0), 2.0);
+    EXPECT_NEAR(std::log2(power_coarse / power_fine), order, 0.15) << fl::solver_name(solver);
+  }
+}
+
+TEST(Flow, TimeGridsArePowersOfTheUniformOne) {
+  EXPECT_EQ(fl::time_grid(4), (std::vector<double>{0.0, 0.25, 0.5, 0.75, 1.0}));
+  EXPECT_EQ(fl::time_grid(4, 2.0), (std::vector<double>{0.0, 0.0625, 0.25, 0.5625, 1.0}));
+  const auto root = fl::time_grid(2, 0.5);
+  EXPECT_NEAR(root[1], std::sqrt(0.5), 1e-15);
+  EXPECT_EQ(root.back(), 1.0);
+  for (double bad : {0.0, -1.0, std::nan(""), HUGE_VAL}) EXPECT_THROW(fl::time_grid(4, bad), std::invalid_argument);
 }
 
 TEST(Flow, BadArgumentsAreRejected) {
-  EXPECT_THROW(fl::uniform_grid(0), std::invalid_argument);
+  EXPECT_THROW(fl::time_grid(0), std::invalid_argument);
   EXPECT_THROW(fl::parse_solver("rk4"), std::invalid_argument);
   EXPECT_EQ(fl::parse_solver("heun"), fl::Solver::heun);
   const auto start = torch::ones({1, 1, 1});

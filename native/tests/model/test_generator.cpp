@@ -314,11 +314,19 @@ TEST(Generator, ATextEncoderCanBeSharedBetweenModels) {
 
 namespace {
 
-// The same Euler integration written out (s = 0).
+// The sampler of a model trained for one step: enough for the sampler's own logic.
+Sampler one_step_sampler() {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 1);
+  train(options);
+  return Sampler::load(options.out);
+}
+
+// The same Euler integration written out (s = 0), on the default time grid t_i = (i / 4)^p.
 torch::Tensor four_euler_steps(const Branch& branch, torch::Tensor x) {
   for (int i = 0; i < 4; ++i) {
-    const double t = i / 4.0;
-    x = x + 0.25 * (branch(x, t) - x) / (1.0 - t);
+    const double t = std::pow(i / 4.0, kDefaultTimeExponent), next = std::pow((i + 1) / 4.0, kDefaultTimeExponent);
+    x = x + (next - t) * (branch(x, t) - x) / (1.0 - t);
   }
   return x;
 }
@@ -505,11 +513,23 @@ TEST(Generator, ResumingOnDataWithOtherStatisticsIsAnError) {
   }
 }
 
+TEST(Generator, TheTimeExponentShapesTheSolversGrid) {
+  Sampler sampler = one_step_sampler();
+  SampleOptions sample;
+  sample.frames = 8;
+  const auto features = [&](int steps, std::optional<double> exponent) {
+    sample.steps = steps;
+    sample.time_exponent = exponent;
+    return sampler.generate({"walks"}, sample).features.data;
+  };
+  // One step spans [0, 1] whatever the exponent; with more, unset means kDefaultTimeExponent.
+  EXPECT_EQ(features(1, 1.0), features(1, 3.0));
+  EXPECT_EQ(features(4, std::nullopt), features(4, kDefaultTimeExponent));
+  EXPECT_NE(features(4, 1.0), features(4, kDefaultTimeExponent));
+}
+
 TEST(Generator, BadSamplingInputsFailClearly) {
-  const fs::path dir = flowmotion::testing::scratch_dir();
-  const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 1);
-  train(options);
-  Sampler sampler = Sampler::load(options.out);
+  Sampler sampler = one_step_sampler();
   SampleOptions sample;
   sample.frames = 8;
   sample.steps = 2;
@@ -522,6 +542,11 @@ TEST(Generator, BadSamplingInputsFailClearly) {
   bad = sample;
   bad.guidance = -0.5;
   EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument);
+  for (double exponent : {0.0, -1.0, std::nan("")}) {
+    bad = sample;
+    bad.time_exponent = exponent;
+    EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument) << exponent;
+  }
   bad = sample;
   bad.frames = 65;  // the tiny network covers 64
   EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument);
