@@ -11,10 +11,11 @@
 # order (seed 1); 6. generation-only copies, each given a length estimator (fit-lengths: durations
 # read from the words, which size the clauses of a composed prompt); 7. the evaluator; 8. the metrics of the three methods at
 # the small budget, and of the default model against the velocity baseline and the models before the
-# word tokens at the full one, every prompt generated whole and unsmoothed (the settings these tables
-# were first made with); 9. the sweeps of the default model, likewise; 10. the default model and the
-# velocity baseline at the sampler's defaults (prompts of several actions composed clause by clause,
-# the output smoothed), and the default model composed but unsmoothed.
+# word tokens at the full one, every prompt generated whole, unsmoothed, on the uniform time grid (the
+# settings these tables were first made with); 9. the sweeps of the default model, likewise; 10. the
+# default model and the velocity baseline at the sampler's defaults (prompts of several actions
+# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), and the default
+# model composed but unsmoothed.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -31,8 +32,9 @@ else
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
 EVAL=(--quick)  # the full protocol takes hours here
-# The tables first made before composition and smoothing existed: every prompt whole, unsmoothed.
-WHOLE=(--no-compose --smoothing 0)
+# The tables first made before composition, smoothing and the time grid existed: every prompt whole,
+# unsmoothed, on the uniform grid.
+WHOLE=(--no-compose --smoothing 0 --time-exponent 1)
 GENERATOR=(--batch-size 32 --learning-rate 2e-4 --ema-decay 0.995 --precision bfloat16 --threads 1
            --checkpoint-every 250 --json)
 mkdir -p "$OUT"

@@ -1,7 +1,8 @@
 // Generation from a trained model (the paper's Eq. 4 and 6): start from Gaussian noise, integrate the
 // flow from t = 0 to 1 with a fixed-step solver on the time grid (i / N)^p, the velocity taken from
 // the network's target prediction (or directly, for the velocity objective); for a diffusion
-// checkpoint, denoise from step T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the network's output
+// checkpoint, denoise from step T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the
+// network's output
 //   G = G(x, t, empty) + scale (G(x, t, c) - G(x, t, empty)),
 // the conditional and unconditional halves evaluated as one batch. Output is mapped back from the
 // normalised space with the checkpoint's Mean/Std, then smoothed over time by a Gaussian of
@@ -45,7 +46,8 @@ constexpr double kDefaultSmoothing = 0.7;
 // what is left to the noise: hops came out 1 cm high and circles short of a full turn. Chosen on the
 // corpus's validation split (all 604 clips, benchmarks/label_failures.py --split val, 10 Euler steps):
 // label checks passed 0.810 on the uniform grid, 0.827-0.832 with exponents 1.5, 2, 2.5 and 3; 2 is
-// that plateau's middle. At 50 steps the grid hardly matters (0.804 against 0.808 on 400 test clips).
+// that plateau's middle. It buys speed: on 400 test clips 10 steps passed 0.811 on it and 0.764 on
+// the uniform grid, which needed 50 steps for 0.804.
 constexpr double kDefaultTimeExponent = 2.0;
 // The features left unsmoothed: HumanML3D's and KIT-ML's last four, the foot contacts (0 or 1).
 constexpr int64_t kContactFeatures = 4;
