@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
@@ -236,10 +235,8 @@ class Generator:
         if not isinstance(compose, bool):
             raise TypeError(f"compose must be a bool, got {type(compose).__name__}")
         smoothing = _check_number("smoothing", smoothing, 0.0)
-        if time_exponent is not None:
+        if time_exponent is not None:  # the sampler checks its range
             time_exponent = _check_number("time_exponent", time_exponent)
-            if not (math.isfinite(time_exponent) and time_exponent > 0):
-                raise ValueError(f"time_exponent must be a finite number > 0, got {time_exponent}")
         if seconds is not None:
             frames = [_native.model.frames_for_seconds(seconds, self.fps)] * len(prompts)
         elif self.has_length_estimator:

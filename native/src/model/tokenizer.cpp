@@ -12,6 +12,24 @@ namespace {
 const char* const kSpecialWords[] = {"<pad>", "<unk>"};
 
 bool is_word_char(char c) { return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'); }
+bool is_compound_char(char c) { return is_word_char(c) || c == '-'; }
+
+// Lower-cased runs of the characters `keep` accepts.
+std::vector<std::string> lower_case_runs(const std::string& text, bool (*keep)(char)) {
+  std::vector<std::string> runs;
+  std::string current;
+  for (char raw : text) {
+    const char c = (raw >= 'A' && raw <= 'Z') ? static_cast<char>(raw - 'A' + 'a') : raw;
+    if (keep(c)) {
+      current.push_back(c);
+    } else if (!current.empty()) {
+      runs.push_back(std::move(current));
+      current.clear();
+    }
+  }
+  if (!current.empty()) runs.push_back(std::move(current));
+  return runs;
+}
 
 // The number word of a digit string 0 .. 10 ("3" -> "three"); "" for anything else.
 std::string number_word(const std::string& word) {
@@ -23,21 +41,7 @@ std::string number_word(const std::string& word) {
 
 }  // namespace
 
-std::vector<std::string> split_words(const std::string& text) {
-  std::vector<std::string> words;
-  std::string current;
-  for (char raw : text) {
-    const char c = (raw >= 'A' && raw <= 'Z') ? static_cast<char>(raw - 'A' + 'a') : raw;
-    if (is_word_char(c)) {
-      current.push_back(c);
-    } else if (!current.empty()) {
-      words.push_back(std::move(current));
-      current.clear();
-    }
-  }
-  if (!current.empty()) words.push_back(std::move(current));
-  return words;
-}
+std::vector<std::string> split_words(const std::string& text) { return lower_case_runs(text, is_word_char); }
 
 Vocabulary Vocabulary::build(const std::vector<std::string>& captions, int64_t min_count) {
   std::map<std::string, int64_t> counts;
@@ -64,8 +68,7 @@ Vocabulary Vocabulary::from_words(std::vector<std::string> words) {
 
 std::vector<std::string> Vocabulary::words_of(const std::string& text) const {
   std::vector<std::string> words;
-  std::string compound;  // a run of word characters and hyphens
-  const auto flush = [&] {
+  for (const std::string& compound : lower_case_runs(text, is_compound_char)) {
     std::string joined = compound;
     joined.erase(std::remove(joined.begin(), joined.end(), '-'), joined.end());
     if (joined.size() < compound.size() && ids_.count(joined)) {
@@ -73,17 +76,7 @@ std::vector<std::string> Vocabulary::words_of(const std::string& text) const {
     } else {
       for (std::string& word : split_words(compound)) words.push_back(std::move(word));
     }
-    compound.clear();
-  };
-  for (char raw : text) {
-    const char c = (raw >= 'A' && raw <= 'Z') ? static_cast<char>(raw - 'A' + 'a') : raw;
-    if (is_word_char(c) || c == '-') {
-      compound.push_back(c);
-    } else if (!compound.empty()) {
-      flush();
-    }
   }
-  if (!compound.empty()) flush();
   return words;
 }
 
