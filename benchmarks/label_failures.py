@@ -5,9 +5,10 @@ Run: PYTHONPATH=python /usr/bin/python3 benchmarks/label_failures.py --data CORP
          [--time-exponent P]
 Takes the first CLIPS labelled clips of the split (test, or val to choose a setting) in a seeded
 shuffle, generates each from one of its captions (caption number id mod 5) at the clip's length with
-the sampler's defaults, and runs the corpus's label checks (metrics.label_accuracy). Prints the share passed per attribute (count,
-side, direction, turn, circle, jump, still) for one-action clips and for sequences, then per action
-and attribute where 3 or more checks failed, then the commonest failures (expected -> measured).
+the sampler's defaults, and runs the corpus's label checks (metrics.label_accuracy). Prints the share
+passed per attribute (count, side, direction, turn, circle, jump, still) for one-action clips and for
+sequences, then per action and attribute where 3 or more checks failed, then the commonest failures
+(expected -> measured).
 """
 
 from __future__ import annotations

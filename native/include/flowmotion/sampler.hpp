@@ -2,7 +2,7 @@
 // flow from t = 0 to 1 with a fixed-step solver on the time grid (i / N)^p, the velocity taken from
 // the network's target prediction (or directly, for the velocity objective); for a diffusion
 // checkpoint, denoise from step T with DDPM or DDIM (diffusion.hpp). Classifier-free guidance on the
-// network's output
+// network's output:
 //   G = G(x, t, empty) + scale (G(x, t, c) - G(x, t, empty)),
 // the conditional and unconditional halves evaluated as one batch. Output is mapped back from the
 // normalised space with the checkpoint's Mean/Std, then smoothed over time by a Gaussian of
