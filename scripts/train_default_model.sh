@@ -14,8 +14,9 @@
 # word tokens at the full one, every prompt generated whole, unsmoothed, on the uniform time grid (the
 # settings these tables were first made with); 9. the sweeps of the default model, likewise; 10. the
 # default model and the velocity baseline at the sampler's defaults (prompts of several actions
-# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), and the default
-# model composed but unsmoothed.
+# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), the same two with
+# FID_SAMPLES texts a replication rather than QUICK's 32 (whose FID floor, real motion's own 0.19, hides
+# a difference of 0.01 between them), and the default model composed but unsmoothed.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -25,10 +26,10 @@ FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
   CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 WORD_STEPS=30 WORD_DECAY_STEPS=10
-  FINAL_REPLICATIONS=3 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
+  FINAL_REPLICATIONS=3 FID_SAMPLES=64 FID_REPLICATIONS=2 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
   CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 WORD_STEPS=6500 WORD_DECAY_STEPS=3000
-  FINAL_REPLICATIONS=10 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
+  FINAL_REPLICATIONS=10 FID_SAMPLES=256 FID_REPLICATIONS=5 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
 EVAL=(--quick)  # the full protocol takes hours here
@@ -96,6 +97,10 @@ stage "evaluation: the default model and the velocity baseline at the sampler's 
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling" \
   "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
+stage "evaluation: the same two with $FID_SAMPLES texts a replication, for FID"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --samples "$FID_SAMPLES" \
+  --replications "$FID_REPLICATIONS" --out "$OUT/eval-sampling-fid" \
+  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$WORD_STEPS.pt"
-stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/"
+stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-fid/, $OUT/eval-sampling-unsmoothed/"
