@@ -14,9 +14,9 @@
 # word tokens at the full one, every prompt generated whole, unsmoothed, on the uniform time grid (the
 # settings these tables were first made with); 9. the sweeps of the default model, likewise; 10. the
 # default model and the velocity baseline at the sampler's defaults (prompts of several actions
-# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), the same two with
-# FID_SAMPLES texts a replication rather than QUICK's 32 (whose FID floor, real motion's own 0.19, hides
-# a difference of 0.01 between them), and the default model composed but unsmoothed.
+# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), and the default
+# model composed but unsmoothed; 11. the first two again with FID_SAMPLES texts a replication rather
+# than QUICK's 32, whose FID floor (real motion against itself, 0.19) hides a difference of 0.01.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -97,10 +97,10 @@ stage "evaluation: the default model and the velocity baseline at the sampler's 
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling" \
   "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
+"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
+  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$WORD_STEPS.pt"
 stage "evaluation: the same two with $FID_SAMPLES texts a replication, for FID"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --samples "$FID_SAMPLES" \
   --replications "$FID_REPLICATIONS" --out "$OUT/eval-sampling-fid" \
   "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
-"${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
-  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$WORD_STEPS.pt"
-stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-fid/, $OUT/eval-sampling-unsmoothed/"
+stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/, $OUT/eval-sampling-fid/"
