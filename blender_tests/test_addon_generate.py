@@ -138,7 +138,7 @@ def test_test_installation_reports_engine_blas_model_and_expected_times(addon, s
     assert f"model: {bundled} ({tiny_network_parameters():,} parameters" in text
     assert "expected time of a 4-second motion: Draft " in text
     label = panel.expected_time_label(settings)
-    assert label.startswith("~") and label.endswith(" s (25 steps)")
+    assert label.startswith("~") and label.endswith(" s (10 steps)")
     assert bpy.ops.flowmotion.test_installation() == {"FINISHED"}
 
 

@@ -7,8 +7,9 @@ import bpy
 from . import keyframes, retarget
 
 QUALITY_PRESETS = {
-    # name: (sampler steps, ODE solver)
-    "DRAFT": (25, "euler"),
+    # name: (sampler steps, ODE solver). Draft is the sampler's evaluated setting: on its time grid 10
+    # steps pass as many label checks as 50 (0.829) in an eighth of the time (README, Results).
+    "DRAFT": (10, "euler"),
     "STANDARD": (50, "euler"),
     "PAPER": (100, "euler"),
 }
