@@ -40,7 +40,7 @@ BLENDER_RUN := OMP_WAIT_POLICY=PASSIVE $(BLENDER) -b --factory-startup --python-
 demo: build
 	$(BLENDER_RUN) --python scripts/demo_blender.py -- --out demo
 
-# The bundled default model from scratch (about 6 hours on this 2-core machine; models/README.md), and a small
+# The bundled default model from scratch (about 5 hours on this 2-core machine; models/README.md), and a small
 # one for smoke tests (under 10 minutes). Both leave everything they make in build/.
 model: build
 	bash scripts/train_default_model.sh build/default-model

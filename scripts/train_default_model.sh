@@ -3,20 +3,19 @@
 #   scripts/train_default_model.sh OUT_DIR [quick]
 # 1. the procedural corpus (seed 0); 2. the text encoder, pre-trained once; 3. the three methods at the
 # same small budget, sharing that text encoder, one thread each, side by side: the target objective
-# (FlowMotion), the velocity objective (MFM) and the diffusion baseline (MDM-style); 4. the target and
-# velocity runs resumed to the full budget, the learning rate constant until its last DECAY_STEPS
-# steps, which lower it linearly to 0 (the resumed run equals one run with those options); 5. both
-# warm-started from those models with word tokens added (the network also attends to the text
-# encoder's per-word features), WORD_STEPS more steps, the last WORD_DECAY_STEPS decaying, a new data
-# order (seed 1); 6. generation-only copies, each given a length estimator (fit-lengths: durations
-# read from the words, which size the clauses of a composed prompt); 7. the evaluator; 8. the metrics of the three methods at
-# the small budget, and of the default model against the velocity baseline and the models before the
-# word tokens at the full one, every prompt generated whole, unsmoothed, on the uniform time grid (the
-# settings these tables were first made with); 9. the sweeps of the default model, likewise; 10. the
-# default model and the velocity baseline at the sampler's defaults (prompts of several actions
-# composed clause by clause, the solver's time grid (i/N)^2, the output smoothed), and the default
-# model composed but unsmoothed; 11. the first two again with FID_SAMPLES texts a replication rather
-# than QUICK's 32, whose FID floor (real motion against itself, 0.19) hides a difference of 0.01.
+# (FlowMotion), the velocity objective (MFM) and the diffusion baseline (MDM-style); 4. the default
+# model and its velocity baseline at the full budget, side by side: new runs with word tokens (the
+# network also attends to the text encoder's per-word features) from their first step, STEPS steps,
+# the learning rate constant until its last DECAY_STEPS steps, which lower it linearly to 0;
+# 5. generation-only copies, each given a length estimator (fit-lengths: durations read from the words,
+# which size the clauses of a composed prompt); 6. the evaluator; 7. the metrics of the three methods at
+# the small budget, and of the default model against the velocity baseline at the full one, every
+# prompt generated whole, unsmoothed, on the uniform time grid (where the networks alone are compared);
+# 8. the sweeps of the default model, likewise; 9. the default model and the velocity baseline at the
+# sampler's defaults (prompts of several actions composed clause by clause, the solver's time grid
+# (i/N)^2, the output smoothed), and the default model composed but unsmoothed; 10. the first two again
+# with FID_SAMPLES texts a replication rather than QUICK's 32, whose FID floor (real motion against
+# itself, 0.19) hides a difference of 0.01.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -25,10 +24,10 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 WORD_STEPS=30 WORD_DECAY_STEPS=10
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20
   FINAL_REPLICATIONS=3 FID_SAMPLES=64 FID_REPLICATIONS=2 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 WORD_STEPS=6500 WORD_DECAY_STEPS=3000
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250
   FINAL_REPLICATIONS=10 FID_SAMPLES=256 FID_REPLICATIONS=5 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
@@ -56,51 +55,40 @@ wait
 for objective in target velocity diffusion; do
   "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$SMALL_STEPS.pt"
 done
-stage "target and velocity objectives: resumed to $STEPS steps (the last $DECAY_STEPS decaying), side by side"
-for objective in target velocity; do
-  "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-training.pt" --resume "$OUT/$objective-training.pt" \
-    --steps "$STEPS" --decay-steps "$DECAY_STEPS" --seed 0 "${GENERATOR[@]}" &
-done
-wait
-for objective in target velocity; do
-  "${FLOWMOTION[@]}" export "$OUT/$objective-training.pt" --out "$OUT/$objective-$STEPS.pt"
-done
-stage "target and velocity objectives with word tokens: warm-started from the $STEPS-step models, $WORD_STEPS steps (the last $WORD_DECAY_STEPS decaying), side by side"
+stage "target and velocity objectives with word tokens: $STEPS steps (the last $DECAY_STEPS decaying), side by side"
 for objective in target velocity; do
   "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/$objective-words-training.pt" --objective "$objective" \
-    --init-from "$OUT/$objective-$STEPS.pt" --word-tokens --steps "$WORD_STEPS" --decay-steps "$WORD_DECAY_STEPS" \
-    --seed 1 "${GENERATOR[@]}" &
+    --text-encoder-from "$OUT/text.pt" --word-tokens --steps "$STEPS" --decay-steps "$DECAY_STEPS" --seed 0 \
+    "${GENERATOR[@]}" &
 done
 wait
+stage "generation-only copies with length estimators (fitted to the corpus's captions of one action)"
 for objective in target velocity; do
-  "${FLOWMOTION[@]}" export "$OUT/$objective-words-training.pt" --out "$OUT/$objective-words-$WORD_STEPS.pt"
+  "${FLOWMOTION[@]}" export "$OUT/$objective-words-training.pt" --out "$OUT/$objective-words-$STEPS.pt"
+  "${FLOWMOTION[@]}" fit-lengths "$OUT/$objective-words-$STEPS.pt" --data "$OUT/corpus"
 done
-stage "length estimators of the two word-token models: fitted to the corpus's captions of one action"
-for objective in target velocity; do
-  "${FLOWMOTION[@]}" fit-lengths "$OUT/$objective-words-$WORD_STEPS.pt" --data "$OUT/corpus"
-done
-cp "$OUT/target-words-$WORD_STEPS.pt" "$OUT/target.pt"
+cp "$OUT/target-words-$STEPS.pt" "$OUT/target.pt"
 stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json
 stage "evaluation: the three methods at $SMALL_STEPS steps"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" --out "$OUT/eval-$SMALL_STEPS" \
   "$OUT/target-$SMALL_STEPS.pt" "$OUT/velocity-$SMALL_STEPS.pt" "$OUT/diffusion-$SMALL_STEPS.pt"
-stage "evaluation: the default model and the velocity baseline, with and without word tokens"
+stage "evaluation: the default model and the velocity baseline"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-final" \
-  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt" "$OUT/target-$STEPS.pt" "$OUT/velocity-$STEPS.pt"
+  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt"
 stage "sweeps of the default model: solver steps and guidance"
 "${FLOWMOTION[@]}" sweep --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" "${WHOLE[@]}" --out "$OUT/sweep" \
   --steps-list "$STEPS_LIST" --guidance-list "$GUIDANCE_LIST" "$OUT/target.pt"
 stage "evaluation: the default model and the velocity baseline at the sampler's defaults (composition, smoothing)"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling" \
-  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
+  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
-  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$WORD_STEPS.pt"
+  --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$STEPS.pt"
 stage "evaluation: the same two with $FID_SAMPLES texts a replication, for FID"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --samples "$FID_SAMPLES" \
   --replications "$FID_REPLICATIONS" --out "$OUT/eval-sampling-fid" \
-  "$OUT/target-words-$WORD_STEPS.pt" "$OUT/velocity-words-$WORD_STEPS.pt"
+  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt"
 stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/, $OUT/eval-sampling-fid/"
