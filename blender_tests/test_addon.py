@@ -131,12 +131,12 @@ def test_applying_a_variation_is_one_undo_step(addon, reference_data):
 def test_detect_mapping_fills_the_editable_list(addon):
     addon_support.enable_rigify()
     bpy.ops.object.armature_basic_human_metarig_add()
-    settings = bpy.context.scene.flowmotion
+    rig = bpy.context.active_object.flowmotion  # the list lives on the armature it maps
     assert bpy.ops.flowmotion.detect_mapping() == {"FINISHED"}
-    rows = {item.joint: item.bone for item in settings.mapping}
+    rows = {item.joint: item.bone for item in rig.mapping}
     assert len(rows) == 22
     assert rows["left_elbow"] == "forearm.L" and rows["head"] == "spine.006"
     # Editing a row overrides the preset: the list's bones are what the next retarget uses.
-    settings.mapping[[i.joint for i in settings.mapping].index("left_foot")].bone = ""
-    assert settings.mapping_overrides()["left_foot"] is None
-    assert settings.mapping_overrides()["left_elbow"] == "forearm.L"
+    rig.mapping[[i.joint for i in rig.mapping].index("left_foot")].bone = ""
+    assert rig.overrides()["left_foot"] is None
+    assert rig.overrides()["left_elbow"] == "forearm.L"

@@ -44,7 +44,8 @@ def test_generate_puts_a_new_action_on_each_kind_of_rig(addon, settings, skeleto
     expect_curves(action, mapping, root, generated_frames())
     values = np.array([k.co[1] for c in action.fcurves for k in c.keyframe_points])
     assert np.all(np.isfinite(values))
-    assert [(v.seed, v.frames) for v in settings.variation_list] == [(3, int(SECONDS * 20))]
+    # The list counts the action's frames, at the scene's rate.
+    assert [(v.seed, v.frames) for v in settings.variation_list] == [(3, generated_frames())]
 
 
 def test_invoking_headless_runs_in_place(addon, settings, skeleton):

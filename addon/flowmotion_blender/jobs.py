@@ -9,6 +9,7 @@ interface thread.
 from __future__ import annotations
 
 import dataclasses
+import re
 import threading
 import time
 from typing import Optional
@@ -74,7 +75,9 @@ class GenerationJob:
                                                   steps=r.steps, solver=r.solver, n=r.variations,
                                                   progress=self._progress, cancel=self._token,
                                                   compose=r.compose, **({} if r.smooth else {"smoothing": 0.0}))
-            self.warnings = [str(w.message) for w in caught]
+            # The generator's own warnings (flowmotion.PromptWarning is a UserWarning); a library's
+            # DeprecationWarning meanwhile is nothing the user can act on.
+            self.warnings = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
             self.motions = list(motions)
         except Exception as error:  # handed to the interface thread, which reports it
             self.error = error
@@ -127,6 +130,45 @@ class GenerationJob:
         if self.error is not None:
             raise self.error
         return self.motions
+
+
+# The generator's warnings (native/src/model/tokenizer.cpp, sampler.cpp), read for the panel's summary.
+_IGNORED = re.compile(r"^unknown word '(?P<word>.+)' ignored$")
+_READ_AS = re.compile(r"^unknown word '(?P<word>.+)' read as '(?P<known>.+)'$")
+_TRUNCATED = re.compile(r"^text of (?P<words>\d+) words truncated to the encoder's (?P<kept>\d+)\b")
+_TOO_MANY = re.compile(r" names (?P<count>\d+) actions in a row, too many for (?P<seconds>[0-9.]+) s\b.*: generated as one$")
+
+
+def warning_lines(messages) -> list:
+    """The generator's warnings about a prompt as a few short lines, for the panel and the report:
+    'ignored: una, camina', 'read as: persona as person', 'cut to its first 16 words (of 20)',
+    '3 actions too many for 2 s: generated as one'; any other warning as it is. Each word once."""
+    ignored, read_as, lines = [], [], []
+    for message in messages:
+        message = " ".join(str(message).split())
+        match = _IGNORED.match(message)
+        if match:
+            ignored.append(match["word"])
+            continue
+        match = _READ_AS.match(message)
+        if match:
+            read_as.append(f"{match['word']} as {match['known']}")
+            continue
+        match = _TRUNCATED.match(message)
+        if match:
+            lines.append(f"prompt cut to its first {match['kept']} words (of {match['words']})")
+            continue
+        match = _TOO_MANY.search(message)
+        if match:
+            lines.append(f"{match['count']} actions too many for {match['seconds']} s: generated as one")
+            continue
+        lines.append(message)
+    summary = []
+    if ignored:
+        summary.append("ignored: " + ", ".join(dict.fromkeys(ignored)))
+    if read_as:
+        summary.append("read as: " + ", ".join(dict.fromkeys(read_as)))
+    return summary + list(dict.fromkeys(lines))
 
 
 def contacts_of(motion, skeleton):

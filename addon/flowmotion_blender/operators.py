@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import random
+import re
 import time
+import types
 
 import bpy
 
@@ -15,6 +17,16 @@ MAX_SEED = 2 ** 31 - 1
 # Job states shown in the panel; the Cancel button sets CANCELLING, which the modal operator acts on.
 CANCELLING = "Cancelling..."
 CANCELLED = "Cancelled: nothing was changed"
+# An error shown to the user (status bar, popup) is one line of at most this many characters; the
+# whole message goes to the Info editor (and the console).
+MESSAGE_LIMIT = 120
+# Blender's ID names hold 63 bytes; a take's name leaves room for the ".001" Blender appends to a
+# second take of the same prompt and seed, so that its seed suffix stays whole.
+ID_NAME_BYTES = 63
+TAKE_NAME_BYTES = ID_NAME_BYTES - len(".001")
+ELLIPSIS = "\u2026"
+# A file path of a folder or more (Unix or Windows), which one_line gives by its last part.
+_PATH = re.compile(r"(?<![\w.])(?:[A-Za-z]:)?(?:[\\/][^\s\\/:'\",()]+){2,}")
 
 
 def _settings(context):
@@ -25,97 +37,256 @@ def _engine_folder(context) -> str:
     return preferences.engine_folder(preferences.get(context))
 
 
-def apply_variation(context, motion, settings, armature) -> bpy.types.Action:
-    """Puts one generated motion on armature with the panel's retargeting settings."""
-    skeleton = package.source_skeleton(_engine_folder(context))
-    contacts = jobs.contacts_of(motion, skeleton) if settings.foot_lock else None
-    overrides = settings.mapping_overrides() if len(settings.mapping) else None
-    return api.apply_motion(
-        armature, motion.joints, contacts, preset=settings.mapping_preset, overrides=overrides,
-        foot_lock=settings.foot_lock and contacts is not None, in_place=settings.root_motion == "IN_PLACE",
-        start_frame=settings.start_frame, target=settings.result_target, source_fps=motion.fps,
-        name=f"FlowMotion {motion.prompt[:40]} [seed {motion.seed}]", scene=context.scene, skeleton=skeleton)
+def one_line(message, limit: int = MESSAGE_LIMIT) -> str:
+    """message as one readable line of at most limit characters: white space collapsed, then as far
+    as needed file paths given by their file names, a long list after the last colon shortened to its
+    first items ('..., left_knee and 11 more'), the rest cut at a word."""
+    text = " ".join(str(message).split())
+    if len(text) <= limit:
+        return text
+    text = _PATH.sub(lambda match: re.split(r"[\\/]", match.group(0))[-1], text)
+    if len(text) <= limit:
+        return text
+    head, colon, tail = text.rpartition(": ")
+    items = tail.split(", ")
+    if colon and len(items) > 2 and max(len(item) for item in items[:-1]) <= 60:  # a list, not prose
+        for keep in range(len(items) - 1, 0, -1):
+            line = f"{head}: {', '.join(items[:keep])} and {len(items) - keep} more"
+            if len(line) <= limit:
+                return line
+    cut = text[:limit - len(ELLIPSIS)]
+    cut = cut.rsplit(" ", 1)[0] if " " in cut else cut
+    return cut.rstrip(" ,;:") + ELLIPSIS
 
 
-def _check_target(settings, context, armature):
-    """Raises with a plain message when generation cannot start: no armature, bad mapping."""
+def report_line(operator, kind: str, message) -> str:
+    """Reports message to the user as one line of kind (ERROR, WARNING, INFO) -> that line; a longer
+    message goes whole to the Info editor and the console first, where its details can be read."""
+    full = str(message).strip()
+    line = one_line(full)
+    if line != full:
+        operator.report({"INFO"}, f"FlowMotion, in full: {full}")
+        if not bpy.app.background:  # headless Blender prints every report itself
+            print(f"FlowMotion: {full}")
+    operator.report({kind}, line)
+    return line
+
+
+def report_error(operator, error) -> str:
+    return report_line(operator, "ERROR", error)
+
+
+def take_name(prompt: str, seed: int) -> str:
+    """The action name of a take: the prompt cut at a word boundary and its seed suffix whole,
+    e.g. 'a person walks forward, turns around and\u2026 [seed 3]', within TAKE_NAME_BYTES (UTF-8)."""
+    suffix = f" [seed {seed}]"
+    words = " ".join(prompt.split())
+    room = TAKE_NAME_BYTES - len(suffix.encode())
+
+    def size(text):
+        return len(text.encode())
+
+    if size(words) > room:
+        kept = ""
+        for word in words.split(" "):
+            longer = f"{kept} {word}" if kept else word
+            if size(longer.rstrip(",;:.") + ELLIPSIS) > room:
+                break
+            kept = longer
+        if not kept:  # one word longer than the room: cut it on a character boundary
+            kept = words.encode()[:room - size(ELLIPSIS)].decode("utf-8", "ignore")
+        words = kept.rstrip(",;:.") + ELLIPSIS
+    return words + suffix
+
+
+def _armature_named(name: str):
+    armature = bpy.data.objects.get(name)
+    if armature is None or armature.type != "ARMATURE":
+        armatures = ", ".join(o.name for o in bpy.data.objects if o.type == "ARMATURE") or "none"
+        raise ValueError(f"no armature named {name!r} (armatures: {armatures})")
+    return armature
+
+
+def generation_values(operator, context) -> types.SimpleNamespace:
+    """The Generate operator's settings: each argument given to the operator, else the panel's value.
+    The armature and the prompt's text block are given by name; seconds given without auto_duration
+    means that duration; a mapping_preset given is used as it is (CUSTOM: the armature's mapping
+    list), else the armature's own preset and mapping list."""
+    settings = _settings(context)
+
+    def given(name):
+        return operator.properties.is_property_set(name)
+
+    values = {name: getattr(operator if given(name) else settings, name) for name in properties.GENERATE_SETTINGS}
+    values["target"] = _armature_named(operator.target) if given("target") and operator.target else settings.target
+    if given("prompt") and operator.prompt.strip():
+        prompt = operator.prompt.strip()
+    elif given("prompt_text") and operator.prompt_text:
+        text = bpy.data.texts.get(operator.prompt_text)
+        if text is None:
+            raise ValueError(f"no text block named {operator.prompt_text!r}")
+        prompt = text.as_string().strip()
+    else:
+        prompt = settings.prompt_string()
+    values["prompt"] = prompt
+    if given("seconds") and not given("auto_duration"):
+        values["auto_duration"] = False
+    armature = values["target"] or settings.armature(context)
+    values["armature"] = armature
+    rig = armature.flowmotion if armature is not None else None
+    if given("mapping_preset"):
+        values["mapping_preset"] = operator.mapping_preset
+        values["overrides"] = rig.overrides() if rig is not None and operator.mapping_preset == "CUSTOM" else None
+    else:
+        values["mapping_preset"] = rig.mapping_preset if rig is not None else "AUTO"
+        values["overrides"] = rig.overrides() if rig is not None else None
+    return types.SimpleNamespace(**values)
+
+
+def panel_values(context) -> types.SimpleNamespace:
+    """The panel's settings, as generation_values gives them (for putting a variation on the armature)."""
+    settings = _settings(context)
+    values = {name: getattr(settings, name) for name in properties.GENERATE_SETTINGS}
+    armature = settings.armature(context)
+    rig = armature.flowmotion if armature is not None else None
+    values.update(prompt=settings.prompt_string(), armature=armature,
+                  mapping_preset=rig.mapping_preset if rig is not None else "AUTO",
+                  overrides=rig.overrides() if rig is not None else None)
+    return types.SimpleNamespace(**values)
+
+
+def check_target(context, values) -> list:
+    """Raises with a plain message when the motion cannot go on the armature: none, or a bone mapping
+    that does not fit it. A mapping list naming none of the armature's bones (copied from another
+    rig) is replaced by detection from the preset. -> notes for the report."""
+    armature = values.armature
     if armature is None:
         raise ValueError("no armature selected: select one, or pick it as the target in the FlowMotion panel")
-    overrides = settings.mapping_overrides() if len(settings.mapping) else None
     source = retarget.SourceSkeleton.of(package.source_skeleton(_engine_folder(context)))
     rig = keyframes.rig_of(armature)
-    _, mapping = retarget.detect_mapping(rig.bone_names, source, settings.mapping_preset, overrides)
-    retarget.validate_mapping(mapping, source, rig)
+    notes = []
+    listed = {bone for bone in (values.overrides or {}).values() if bone}
+    if listed and not listed & set(rig.bone_names):
+        notes.append(f"the mapping list of {armature.name} names none of its bones: mapped by name instead "
+                     "(Detect mapping fills the list again)")
+        values.overrides = None
+        if values.mapping_preset == "CUSTOM":
+            values.mapping_preset = "AUTO"
+    try:
+        _, mapping = retarget.detect_mapping(rig.bone_names, source, values.mapping_preset, values.overrides)
+        retarget.validate_mapping(mapping, source, rig)
+    except retarget.MappingError as error:
+        raise retarget.MappingError(f"{armature.name}: {error}") from error
+    return notes
+
+
+def fit_frame_range(scene, action) -> None:
+    """Sets the scene's frame range to the action's frames."""
+    start, end = action.frame_range
+    scene.frame_start, scene.frame_end = int(round(start)), max(int(round(end)), int(round(start)))
+
+
+def apply_variation(context, motion, values) -> bpy.types.Action:
+    """Puts one generated motion on values.armature with the retargeting settings in values (a take:
+    an action named after its prompt and seed, kept in the saved file though no longer shown)."""
+    skeleton = package.source_skeleton(_engine_folder(context))
+    contacts = jobs.contacts_of(motion, skeleton) if values.foot_lock else None
+    action = api.apply_motion(
+        values.armature, motion.joints, contacts, preset=values.mapping_preset, overrides=values.overrides,
+        foot_lock=values.foot_lock and contacts is not None, in_place=values.root_motion == "IN_PLACE",
+        start_frame=values.start_frame, target=values.result_target, source_fps=motion.fps,
+        name=take_name(motion.prompt, motion.seed), scene=context.scene, skeleton=skeleton)
+    # A take replaced by the next one has no user left; without a fake user, saving drops it.
+    action.use_fake_user = True
+    if values.fit_frame_range:
+        fit_frame_range(context.scene, action)
+    return action
+
+
+def _plural(count: int, word: str) -> str:
+    return f"{count} {word}" + ("" if count == 1 else "s")
 
 
 class FLOWMOTION_OT_generate(bpy.types.Operator):
     """Generate a motion from the prompt and put it on the armature"""
     bl_idname = "flowmotion.generate"
     bl_label = "Generate"
-    bl_options = {"REGISTER", "UNDO"}
+    # UNDO without REGISTER: one undo step removes the result, and there is no "Adjust Last Operation"
+    # panel, whose redo would generate again synchronously (no progress, no Esc) with fields of its own.
+    bl_options = {"UNDO"}
 
-    prompt: bpy.props.StringProperty(name="Prompt", options={"SKIP_SAVE"})
+    # Every panel setting is an argument (properties.operator_arguments); one left out takes the panel's.
+    __annotations__ = properties.operator_arguments()
 
     _job = None
     _timer = None
 
-    def _request(self, context):
-        settings = _settings(context)
-        prompt = self.prompt.strip() or settings.prompt_string()
-        if not prompt:
+    def _request(self, values):
+        if not values.prompt:
             raise ValueError("the prompt is empty: describe the motion, e.g. 'a person jumps forward'")
-        steps, solver = properties.QUALITY_PRESETS[settings.quality]
-        seconds = None if settings.auto_duration else settings.seconds
-        return jobs.GenerationRequest(prompt=prompt, seconds=seconds, seed=settings.seed,
-                                      variations=settings.variations, guidance=settings.guidance,
-                                      steps=steps, solver=solver, compose=settings.compose,
-                                      smooth=settings.smooth)
+        steps, solver = properties.QUALITY_PRESETS[values.quality]
+        seconds = None if values.auto_duration else values.seconds
+        return jobs.GenerationRequest(prompt=values.prompt, seconds=seconds, seed=values.seed,
+                                      variations=values.variations, guidance=values.guidance,
+                                      steps=steps, solver=solver, compose=values.compose,
+                                      smooth=values.smooth)
 
     def _prepare(self, context):
-        settings = _settings(context)
-        request = self._request(context)
-        armature = settings.armature(context)
-        _check_target(settings, context, armature)
+        context.window_manager.flowmotion_job.warnings = ""
+        values = generation_values(self, context)
+        request = self._request(values)
+        notes = check_target(context, values)
         generator = preferences.load_generator(preferences.get(context))
         token = package.cancel_token(_engine_folder(context))
-        return jobs.GenerationJob(generator, request, token), armature
+        return jobs.GenerationJob(generator, request, token), values, notes
 
-    def _finish(self, context, job, armature):
+    def _finish(self, context, job, values, notes):
         motions = job.result()
         settings = _settings(context)
         request = job.request
         jobs.LAST_MOTIONS[context.scene.name] = motions
-        jobs.record_timing(job.finished - job.started, steps=request.steps, motions=request.variations,
-                           seconds=motions[0].seconds)
         settings.variation_list.clear()
         for motion in motions:
             item = settings.variation_list.add()
-            item.seed, item.frames = motion.seed, motion.joints.shape[0]
+            item.seed, item.source_frames, item.source_fps = motion.seed, motion.joints.shape[0], motion.fps
+            item.seconds = item.source_frames / motion.fps
         settings.variation_index = 0
-        action = apply_variation(context, motions[0], settings, armature)
-        for warning in job.warnings:
-            self.report({"WARNING"}, f"FlowMotion: {warning}")
+        seconds = settings.generated_seconds = settings.variation_list[0].seconds  # what was made, not asked
+        jobs.record_timing(job.finished - job.started, steps=request.steps, motions=request.variations,
+                           seconds=seconds)
+        action = apply_variation(context, motions[0], values)
+        lines = jobs.warning_lines(job.warnings) + notes
+        context.window_manager.flowmotion_job.warnings = "\n".join(lines)
+        for warning in job.warnings:  # the generator's own words, for the Info editor
+            self.report({"INFO"}, f"FlowMotion: {warning}")
         clauses = motions[0].clauses
         composed = f", {len(clauses)} actions: " + " | ".join(clauses) if len(clauses) > 1 else ""
-        self.report({"INFO"}, f"FlowMotion: {action.name} ({len(motions)} variation(s){composed})")
+        self.report({"INFO"}, f"FlowMotion: '{action.name}' on {values.armature.name}, {seconds:.1f} s "
+                              f"({_plural(len(motions), 'variation')}{composed})")
+        for line in lines:  # last, so that the status bar shows it
+            self.report({"WARNING"}, f"FlowMotion: {line}")
+
+    def _failed(self, context, error):
+        line = report_error(self, error)
+        context.window_manager.flowmotion_job.status = f"Failed: {line}"
+        return {"CANCELLED"}
 
     def execute(self, context):
         try:
-            job, armature = self._prepare(context)
-            self._finish(context, job.run(), armature)
+            job, values, notes = self._prepare(context)
+            self._finish(context, job.run(), values, notes)
         except (ValueError, RuntimeError) as error:
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
+            return self._failed(context, error)
+        context.window_manager.flowmotion_job.status = f"Done in {job.finished - job.started:.1f} s"
         return {"FINISHED"}
 
     def invoke(self, context, _event):
         if context.window is None:  # headless (blender -b): no event loop to run a modal operator in
             return self.execute(context)
         try:
-            self._job, self._armature = self._prepare(context)
+            self._job, self._values, self._notes = self._prepare(context)
         except (ValueError, RuntimeError) as error:
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
+            return self._failed(context, error)
         self._job.start()
         state = context.window_manager.flowmotion_job
         state.running, state.progress, state.status = True, 0.0, "Generating... (Esc to cancel)"
@@ -157,11 +328,10 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         if not job.done:
             return {"RUNNING_MODAL"}
         try:
-            self._finish(context, job, self._armature)
+            self._finish(context, job, self._values, self._notes)
         except (ValueError, RuntimeError) as error:
-            self._end(context, f"Failed: {error}")
-            self.report({"ERROR"}, str(error))
-            return {"CANCELLED"}
+            self._end(context, "")
+            return self._failed(context, error)
         self._end(context, f"Done in {time.perf_counter() - job.started:.1f} s")
         return {"FINISHED"}
 
@@ -190,25 +360,25 @@ class FLOWMOTION_OT_random_seed(bpy.types.Operator):
 
 
 class FLOWMOTION_OT_detect_mapping(bpy.types.Operator):
-    """Fill the mapping list from the bone names of the target armature"""
+    """Fill the target armature's mapping list from its bone names (each armature keeps its own)"""
     bl_idname = "flowmotion.detect_mapping"
     bl_label = "Detect mapping"
     bl_options = {"REGISTER", "UNDO"}
 
     def execute(self, context):
-        settings = _settings(context)
-        armature = settings.armature(context)
+        armature = _settings(context).armature(context)
         if armature is None:
             self.report({"ERROR"}, "no armature selected")
             return {"CANCELLED"}
+        rig = armature.flowmotion
         try:
-            properties.fill_mapping_list(settings, armature, package.source_skeleton(_engine_folder(context)))
+            properties.fill_mapping_list(rig, armature, package.source_skeleton(_engine_folder(context)))
         except (ValueError, RuntimeError) as error:
-            self.report({"ERROR"}, str(error))
+            report_error(self, error)
             return {"CANCELLED"}
-        unmapped = [i.joint for i in settings.mapping if not i.bone and i.joint in retarget.REQUIRED_JOINTS]
+        unmapped = [i.joint for i in rig.mapping if not i.bone and i.joint in retarget.REQUIRED_JOINTS]
         if unmapped:
-            self.report({"WARNING"}, "required joints left unmapped: " + ", ".join(unmapped))
+            report_line(self, "WARNING", f"{armature.name}: required joints left unmapped: " + ", ".join(unmapped))
         return {"FINISHED"}
 
 
@@ -226,13 +396,39 @@ class FLOWMOTION_OT_apply_variation(bpy.types.Operator):
         if not 0 <= self.index < len(motions):
             self.report({"ERROR"}, "that variation is no longer in memory: generate again")
             return {"CANCELLED"}
+        values = panel_values(context)
         try:
-            action = apply_variation(context, motions[self.index], settings, settings.armature(context))
+            for note in check_target(context, values):
+                report_line(self, "WARNING", f"FlowMotion: {note}")
+            action = apply_variation(context, motions[self.index], values)
         except (ValueError, RuntimeError) as error:
-            self.report({"ERROR"}, str(error))
+            report_error(self, error)
             return {"CANCELLED"}
         settings.variation_index = self.index
-        self.report({"INFO"}, f"FlowMotion: {action.name}")
+        self.report({"INFO"}, f"FlowMotion: '{action.name}' on {values.armature.name}")
+        return {"FINISHED"}
+
+
+class FLOWMOTION_OT_fit_frame_range(bpy.types.Operator):
+    """Set the scene's start and end frames to the target armature's action (or its NLA strips)"""
+    bl_idname = "flowmotion.fit_frame_range"
+    bl_label = "Fit frame range"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        armature = _settings(context).armature(context)
+        animation = armature.animation_data if armature is not None else None
+        scene = context.scene
+        if animation is not None and animation.action is not None:
+            fit_frame_range(scene, animation.action)
+        else:
+            strips = [s for track in (animation.nla_tracks if animation else ()) for s in track.strips]
+            if not strips:
+                self.report({"ERROR"}, "no action to fit: the target armature has none")
+                return {"CANCELLED"}
+            scene.frame_start = int(round(min(s.frame_start for s in strips)))
+            scene.frame_end = int(round(max(s.frame_end for s in strips)))
+        self.report({"INFO"}, f"FlowMotion: frames {scene.frame_start} to {scene.frame_end}")
         return {"FINISHED"}
 
 
@@ -247,7 +443,7 @@ class FLOWMOTION_OT_create_preview_skeleton(bpy.types.Operator):
         try:
             skeleton = package.source_skeleton(_engine_folder(context))
         except RuntimeError as error:
-            self.report({"ERROR"}, str(error))
+            report_error(self, error)
             return {"CANCELLED"}
         if context.mode != "OBJECT":
             bpy.ops.object.mode_set(mode="OBJECT")
@@ -260,7 +456,8 @@ class FLOWMOTION_OT_create_preview_skeleton(bpy.types.Operator):
 
 
 CLASSES = (FLOWMOTION_OT_generate, FLOWMOTION_OT_cancel, FLOWMOTION_OT_random_seed,
-           FLOWMOTION_OT_detect_mapping, FLOWMOTION_OT_apply_variation, FLOWMOTION_OT_create_preview_skeleton)
+           FLOWMOTION_OT_detect_mapping, FLOWMOTION_OT_apply_variation, FLOWMOTION_OT_fit_frame_range,
+           FLOWMOTION_OT_create_preview_skeleton)
 
 # Each module registers its own classes (in order) and unregisters them in reverse.
 register, unregister = bpy.utils.register_classes_factory(CLASSES)

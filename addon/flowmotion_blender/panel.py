@@ -1,31 +1,114 @@
-"""The FlowMotion tab in the 3D Viewport's sidebar."""
+"""The FlowMotion tab in the 3D Viewport's sidebar.
+
+Laid out for the sidebar's default width (220 pixels at UI scale 1, about 166 of them inside a panel):
+fields that Blender labels with a third of their width (menus, pickers) get their label above them or
+beside them in a split, check boxes and buttons sit one a row, and long texts (the status, the
+generator's warnings, the expected time) are wrapped to the panel's width rather than cut.
+"""
 
 from __future__ import annotations
 
+import blf
 import bpy
 
 from . import jobs, properties, retarget
 
+# Pixels at UI scale 1 between the sidebar region's width and a panel's content: the category tabs
+# (a unit), the panel's borders and the layout's own margins.
+SIDEBAR_MARGIN = 54
+DEFAULT_SIDEBAR_WIDTH = 220
+# Pixels a label adds around its text, and an icon's width.
+TEXT_PADDING, ICON_WIDTH = 16, 20
+# Share of a split row that its label takes.
+LABEL_SPLIT = 0.4
+
+
+def text_width(text: str) -> float:
+    """text's width in pixels at UI scale 1 in the interface font (blf's default font at the widget
+    style's size)."""
+    styles = bpy.context.preferences.ui_styles
+    blf.size(0, styles[0].widget.points if len(styles) else 11)
+    return blf.dimensions(0, text)[0]
+
+
+def content_width(context) -> float:
+    """The width in pixels at UI scale 1 that a panel of the sidebar lays its content out in."""
+    region = getattr(context, "region", None)
+    width = region.width if region is not None and region.width > 1 else DEFAULT_SIDEBAR_WIDTH
+    scale = bpy.context.preferences.system.ui_scale or 1.0  # 0 in headless Blender
+    return width / scale - SIDEBAR_MARGIN
+
+
+def wrap(text: str, width: float) -> list:
+    """text in lines that fit width (pixels at UI scale 1, the label's padding taken off): at spaces,
+    a word longer than a line cut where it must."""
+    room = max(width - TEXT_PADDING, 20.0)
+    lines = []
+    for paragraph in str(text).splitlines() or [""]:
+        line = ""
+        for word in paragraph.split():
+            longer = f"{line} {word}" if line else word
+            if text_width(longer) <= room:
+                line = longer
+                continue
+            if line:
+                lines.append(line)
+            while text_width(word) > room and len(word) > 1:
+                cut = len(word) - 1
+                while cut > 1 and text_width(word[:cut]) > room:
+                    cut -= 1
+                lines.append(word[:cut])
+                word = word[cut:]
+            line = word
+        lines.append(line)
+    return lines
+
+
+def wrapped_label(layout, text: str, width: float, icon: str = "NONE") -> None:
+    """text as labels wrapped to width; the first line carries icon, the others are indented as far."""
+    column = layout.column(align=True)
+    room = width - (ICON_WIDTH if icon != "NONE" else 0)
+    for number, line in enumerate(wrap(text, room)):
+        column.label(text=line, icon=icon if number == 0 else ("BLANK1" if icon != "NONE" else "NONE"))
+
+
+def labelled(layout, data, name: str, text: str, **options) -> None:
+    """A field under its own label (Blender gives a menu's or picker's label a third of the row)."""
+    column = layout.column(align=True)
+    column.label(text=text)
+    column.prop(data, name, text="", **options)
+
+
+def joint_label(joint: str) -> str:
+    """A source joint's short name for the mapping list: 'left_shoulder' -> 'L shoulder', 'spine3' ->
+    'Spine 3'."""
+    side, _, rest = joint.partition("_")
+    if side in ("left", "right") and rest:
+        return f"{side[0].upper()} {rest.replace('_', ' ')}"
+    stem = joint.rstrip("0123456789")
+    number = joint[len(stem):]
+    return stem.replace("_", " ").capitalize() + (f" {number}" if number else "")
+
 
 class FLOWMOTION_UL_mapping(bpy.types.UIList):
-    """Each source joint and the bone it drives; unmapped joints are marked."""
+    """Each source joint and the bone it drives on this armature; unmapped joints are marked."""
 
-    def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_property, _index):
-        armature = context.scene.flowmotion.armature(context)
-        row = layout.row(align=True)
+    def draw_item(self, _context, layout, data, item, _icon, _active_data, _active_property, _index):
+        armature = data.id_data  # the mapping list lives on the armature object
         required = item.joint in retarget.REQUIRED_JOINTS
         icon = "BONE_DATA" if item.bone else ("ERROR" if required else "RADIOBUT_OFF")
-        row.label(text=item.joint, icon=icon)
-        if armature is not None:
-            row.prop_search(item, "bone", armature.data, "bones", text="")
+        split = layout.split(factor=0.5, align=True)
+        split.label(text=joint_label(item.joint))
+        if getattr(armature, "type", None) == "ARMATURE":
+            split.prop_search(item, "bone", armature.data, "bones", text="", icon=icon)
         else:
-            row.prop(item, "bone", text="")
+            split.prop(item, "bone", text="", icon=icon)
 
 
 class FLOWMOTION_UL_variations(bpy.types.UIList):
     def draw_item(self, _context, layout, _data, item, _icon, _active_data, _active_property, index):
         row = layout.row(align=True)
-        row.label(text=f"Variation {index + 1}: seed {item.seed}, {item.frames} frames")
+        row.label(text=f"Seed {item.seed}")
         row.operator("flowmotion.apply_variation", text="", icon="PLAY").index = index
 
 
@@ -41,6 +124,13 @@ def expected_time_label(settings) -> str:
     return f"~{expected:.1f} s ({steps} steps{per})"
 
 
+def duration_label(settings) -> str:
+    """The duration shown while it comes from the prompt: the last take's own, once there is one."""
+    if settings.generated_seconds > 0.0:
+        return f"Last take: {settings.generated_seconds:.1f} s"
+    return "Duration: from prompt"
+
+
 class _Sidebar:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
@@ -52,32 +142,42 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
+        width = content_width(context)
         settings = context.scene.flowmotion
         state = context.window_manager.flowmotion_job
         layout.prop(settings, "prompt", text="")
         layout.prop(settings, "prompt_text", text="Text")
         layout.prop(settings, "auto_duration")
-        row = layout.row()
-        row.active = not settings.auto_duration
-        row.prop(settings, "seconds")
+        if settings.auto_duration:
+            row = layout.row()
+            row.active = False
+            row.label(text=duration_label(settings), icon="TIME")
+        else:
+            layout.prop(settings, "seconds")
         row = layout.row(align=True)
         row.prop(settings, "seed")
         row.operator("flowmotion.random_seed", text="", icon="FILE_REFRESH")
         layout.prop(settings, "variations")
         layout.prop(settings, "guidance")
+        layout.prop(settings, "compose")
+        layout.prop(settings, "smooth")
+        split = layout.split(factor=LABEL_SPLIT)
+        split.label(text="Quality")
+        split.prop(settings, "quality", text="")
         row = layout.row()
-        row.prop(settings, "compose")
-        row.prop(settings, "smooth")
-        row = layout.row()
-        row.prop(settings, "quality")
-        row.label(text=expected_time_label(settings))
+        row.active = False
+        wrapped_label(row, expected_time_label(settings), width)
         if state.running:
             layout.prop(state, "progress", text="Progress", slider=True)
             layout.operator("flowmotion.cancel", icon="CANCEL")
         else:
             layout.operator("flowmotion.generate", icon="PLAY")
         if state.status:
-            layout.label(text=state.status)
+            wrapped_label(layout, state.status, width)
+        if state.warnings and not state.running:
+            box = layout.box()
+            for line in state.warnings.splitlines():
+                wrapped_label(box, line, width - TEXT_PADDING, icon="ERROR")
 
 
 class VIEW3D_PT_flowmotion_target(_Sidebar, bpy.types.Panel):
@@ -86,19 +186,28 @@ class VIEW3D_PT_flowmotion_target(_Sidebar, bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
+        width = content_width(context)
         settings = context.scene.flowmotion
-        layout.prop(settings, "target")
-        if settings.armature(context) is None:
-            layout.label(text="No armature: select one or create the preview skeleton", icon="INFO")
+        armature = settings.armature(context)
+        labelled(layout, settings, "target", "Armature")
+        if armature is None:
+            wrapped_label(layout, "No armature: select one or create the preview skeleton", width, icon="INFO")
         layout.operator("flowmotion.create_preview_skeleton", icon="ARMATURE_DATA")
-        row = layout.row(align=True)
-        row.prop(settings, "mapping_preset")
-        row.operator("flowmotion.detect_mapping", text="", icon="VIEWZOOM")
-        layout.template_list("FLOWMOTION_UL_mapping", "", settings, "mapping", settings, "mapping_index", rows=5)
-        layout.prop(settings, "root_motion")
+        if armature is not None:
+            rig = armature.flowmotion
+            column = layout.column(align=True)
+            column.label(text="Bone mapping")
+            row = column.row(align=True)
+            row.prop(rig, "mapping_preset", text="")
+            row.operator("flowmotion.detect_mapping", text="", icon="VIEWZOOM")
+            layout.template_list("FLOWMOTION_UL_mapping", "", rig, "mapping", rig, "mapping_index", rows=5)
+        labelled(layout, settings, "root_motion", "Root motion", expand=True)
         layout.prop(settings, "foot_lock")
         layout.prop(settings, "start_frame")
-        layout.prop(settings, "result_target")
+        labelled(layout, settings, "result_target", "Result")
+        row = layout.row(align=True)
+        row.prop(settings, "fit_frame_range")
+        row.operator("flowmotion.fit_frame_range", text="", icon="PREVIEW_RANGE")
 
 
 class VIEW3D_PT_flowmotion_variations(_Sidebar, bpy.types.Panel):
@@ -111,6 +220,10 @@ class VIEW3D_PT_flowmotion_variations(_Sidebar, bpy.types.Panel):
 
     def draw(self, context):
         settings = context.scene.flowmotion
+        variations = settings.variation_list
+        first = variations[0]
+        each = " each" if len(variations) > 1 else ""
+        wrapped_label(self.layout, f"{first.frames} frames ({first.seconds:.1f} s){each}", content_width(context))
         self.layout.template_list("FLOWMOTION_UL_variations", "", settings, "variation_list", settings,
                                   "variation_index", rows=3)
 

@@ -78,10 +78,12 @@ class FLOWMOTION_OT_test_installation(bpy.types.Operator):
     bl_description = "Load the engine and the model, and report what is in use and how fast it generates"
 
     def execute(self, context):
+        from . import operators  # imports this module
+
         try:
             lines = installation_report(get(context))
         except Exception as error:  # any failure is the user's answer here, in plain words
-            self.report({"ERROR"}, str(error))
+            operators.report_error(self, error)
             return {"CANCELLED"}
         for line in lines:
             self.report({"INFO"}, line)

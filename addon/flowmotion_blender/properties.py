@@ -1,7 +1,12 @@
-"""The add-on's settings: the scene's FlowMotion panel fields, the mapping list, the variations."""
+"""The add-on's settings: the scene's FlowMotion panel fields, each armature's bone mapping, the variations.
 
-from __future__ import annotations
+Every setting of the panel is also an argument of the Generate operator (operator_arguments): a script
+can write bpy.ops.flowmotion.generate(prompt=..., seconds=..., seed=...), and what it leaves out comes
+from the panel.
+"""
 
+# No `from __future__ import annotations` here: operator_arguments reads the settings' property
+# definitions from the classes' annotations, which must stay objects rather than strings.
 import bpy
 
 from . import keyframes, retarget
@@ -37,15 +42,49 @@ def _is_armature(_settings, obj):
     return obj.type == "ARMATURE"
 
 
+def scene_fps(scene) -> float:
+    return scene.render.fps / scene.render.fps_base
+
+
+def frames_at(source_frames: int, source_fps: float, fps: float) -> int:
+    """The frames a motion of source_frames at source_fps has once resampled to fps (retarget.resample)."""
+    if source_frames < 1:
+        return 0
+    return int((source_frames - 1) * fps / source_fps + 1e-9) + 1
+
+
 class FlowMotionMappingItem(bpy.types.PropertyGroup):
     joint: bpy.props.StringProperty(name="Joint", description="Source joint (HumanML3D)")
     bone: bpy.props.StringProperty(name="Bone", description="The target bone this joint drives; "
                                    "empty leaves the joint unmapped")
 
 
+class FlowMotionRig(bpy.types.PropertyGroup):
+    """An armature's own bone mapping (on the armature object: each rig in a scene keeps its own)."""
+    mapping_preset: bpy.props.EnumProperty(name="Bone mapping", items=MAPPING_PRESET_ITEMS, default="AUTO",
+                                           description="How source joints find this armature's bones")
+    mapping: bpy.props.CollectionProperty(type=FlowMotionMappingItem)
+    mapping_index: bpy.props.IntProperty()
+
+    def overrides(self):
+        """The mapping list as overrides, {joint: bone or None}; None while the list is empty."""
+        return {item.joint: (item.bone or None) for item in self.mapping} if len(self.mapping) else None
+
+
+def _variation_frames(variation) -> int:
+    # The frames the variation's action has at the scene's frame rate (the scene owns the list).
+    scene = variation.id_data
+    fps = scene_fps(scene) if isinstance(scene, bpy.types.Scene) else variation.source_fps
+    return frames_at(variation.source_frames, variation.source_fps, fps)
+
+
 class FlowMotionVariation(bpy.types.PropertyGroup):
     seed: bpy.props.IntProperty(name="Seed")
-    frames: bpy.props.IntProperty(name="Frames")
+    source_frames: bpy.props.IntProperty(name="Source frames", description="Frames at the generator's rate")
+    source_fps: bpy.props.FloatProperty(name="Source rate", default=retarget.SOURCE_FPS)
+    seconds: bpy.props.FloatProperty(name="Duration", unit="TIME_ABSOLUTE")
+    frames: bpy.props.IntProperty(name="Frames", get=_variation_frames,
+                                  description="Frames of the action at the scene's frame rate")
 
 
 class FlowMotionSettings(bpy.types.PropertyGroup):
@@ -78,16 +117,22 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
                                    "which removes the network's frame-to-frame tremor; off: its output as is")
     target: bpy.props.PointerProperty(name="Armature", type=bpy.types.Object, poll=_is_armature,
                                       description="Armature to animate (the active one when empty)")
-    mapping_preset: bpy.props.EnumProperty(name="Bone mapping", items=MAPPING_PRESET_ITEMS, default="AUTO")
-    mapping: bpy.props.CollectionProperty(type=FlowMotionMappingItem)
-    mapping_index: bpy.props.IntProperty()
     root_motion: bpy.props.EnumProperty(name="Root motion", items=ROOT_MOTION_ITEMS, default="KEEP")
     foot_lock: bpy.props.BoolProperty(name="Foot lock", default=True,
                                       description="Keep planted feet from sliding (from the motion's contacts)")
-    start_frame: bpy.props.IntProperty(name="Start frame", default=1)
-    result_target: bpy.props.EnumProperty(name="Result", items=keyframes.RESULT_TARGETS, default="NEW")
+    start_frame: bpy.props.IntProperty(name="Start frame", default=1,
+                                       description="The frame the motion starts on")
+    result_target: bpy.props.EnumProperty(name="Result", items=keyframes.RESULT_TARGETS, default="NEW",
+                                          description="Where the motion goes on the armature")
+    fit_frame_range: bpy.props.BoolProperty(
+        name="Fit frame range", default=False,
+        description="Set the scene's start and end frames to the generated action's frames")
+    # What the last generation made (shown in the panel; saved and undone with the scene).
     variation_list: bpy.props.CollectionProperty(type=FlowMotionVariation)
     variation_index: bpy.props.IntProperty()
+    generated_seconds: bpy.props.FloatProperty(
+        name="Generated duration", unit="TIME_ABSOLUTE",
+        description="The duration of the last generated motion (0: none yet)")
 
     def armature(self, context):
         """The target armature: the chosen one, else the active object when it is an armature."""
@@ -101,32 +146,57 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
             return self.prompt_text.as_string().strip()
         return self.prompt.strip()
 
-    def mapping_overrides(self) -> dict:
-        """The mapping list as overrides: {joint: bone or None}."""
-        return {item.joint: (item.bone or None) for item in self.mapping}
 
-
-def fill_mapping_list(settings, armature, skeleton) -> None:
-    """Shows the preset's mapping for armature in the editable list (every source joint, unmapped ones
-    with an empty bone)."""
+def fill_mapping_list(rig, armature, skeleton) -> None:
+    """Shows the preset's mapping for armature in its editable list (rig: armature.flowmotion; every
+    source joint, unmapped ones with an empty bone)."""
     source = retarget.SourceSkeleton.of(skeleton)
     bone_names = [b.name for b in armature.data.bones]
-    preset = settings.mapping_preset if settings.mapping_preset != "CUSTOM" else "AUTO"
+    preset = rig.mapping_preset if rig.mapping_preset != "CUSTOM" else "AUTO"
     _, mapping = retarget.detect_mapping(bone_names, source, preset)
-    settings.mapping.clear()
+    rig.mapping.clear()
     for joint in source.joint_names:
-        item = settings.mapping.add()
+        item = rig.mapping.add()
         item.joint, item.bone = joint, mapping.get(joint, "")
 
 
+# The Generate operator's arguments: every panel setting (the rig's bone mapping preset included), by
+# the setting's name. ID pointers (the armature, the prompt's text block) are given by name.
+GENERATE_SETTINGS = ("prompt", "prompt_text", "auto_duration", "seconds", "seed", "variations", "guidance",
+                     "quality", "compose", "smooth", "target", "root_motion", "foot_lock", "start_frame",
+                     "result_target", "fit_frame_range")
+RIG_SETTINGS = ("mapping_preset",)
+
+
+def operator_arguments() -> dict:
+    """{name: operator property} for every panel setting: each the setting's own definition, not kept
+    between calls (an argument left out takes the panel's value, see operators.generation_values)."""
+    arguments = {}
+    for owner, names in ((FlowMotionSettings, GENERATE_SETTINGS), (FlowMotionRig, RIG_SETTINGS)):
+        for name in names:
+            deferred = owner.__annotations__[name]
+            keywords = dict(deferred.keywords, options={"SKIP_SAVE"})
+            if deferred.function is bpy.props.PointerProperty:
+                kind = keywords["type"].__name__.lower()
+                arguments[name] = bpy.props.StringProperty(
+                    name=keywords["name"], options={"SKIP_SAVE"},
+                    description=f"{keywords.get('description', '')} (the {kind}'s name)".strip())
+            else:
+                arguments[name] = deferred.function(**keywords)
+    return arguments
+
+
 class FlowMotionJobState(bpy.types.PropertyGroup):
-    """Progress of the running generation, on the window manager (not saved, not undone)."""
+    """Progress of the running generation and what the last one said, on the window manager (not
+    saved, not undone)."""
     running: bpy.props.BoolProperty()
     progress: bpy.props.FloatProperty(subtype="PERCENTAGE", min=0.0, max=100.0)
     status: bpy.props.StringProperty()
+    # The generator's warnings about the last prompt, one summary line each ("ignored: una, camina").
+    warnings: bpy.props.StringProperty()
 
 
-CLASSES = (FlowMotionMappingItem, FlowMotionVariation, FlowMotionSettings, FlowMotionJobState)
+CLASSES = (FlowMotionMappingItem, FlowMotionRig, FlowMotionVariation, FlowMotionSettings, FlowMotionJobState)
 
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
@@ -135,10 +205,12 @@ _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLAS
 def register():
     _register_classes()
     bpy.types.Scene.flowmotion = bpy.props.PointerProperty(type=FlowMotionSettings)
+    bpy.types.Object.flowmotion = bpy.props.PointerProperty(type=FlowMotionRig)
     bpy.types.WindowManager.flowmotion_job = bpy.props.PointerProperty(type=FlowMotionJobState)
 
 
 def unregister():
     del bpy.types.WindowManager.flowmotion_job
+    del bpy.types.Object.flowmotion
     del bpy.types.Scene.flowmotion
     _unregister_classes()
