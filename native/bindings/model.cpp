@@ -185,22 +185,10 @@ void init_model(py::module_& m) {
             return tensor_to_numpy(embeddings);
           },
           py::arg("prompts"), "The frozen text encoder's sentence embeddings of the prompts: [N, E], unit length")
+      .def_property_readonly("fastest_speed", &Sampler::fastest_speed)
       .def(
           "generate",
-          [](Sampler& sampler, const std::vector<std::string>& prompts, int64_t frames, uint64_t seed, double guidance,
-             int steps, const std::string& solver, int64_t n, py::object progress, std::shared_ptr<CancelToken> cancel,
-             const std::string& precision, bool compose, double smoothing, std::optional<double> time_exponent) {
-            SampleOptions options;
-            options.time_exponent = time_exponent;
-            options.compose = compose;
-            options.smoothing = smoothing;
-            options.precision = parse_precision(precision);
-            options.frames = frames;
-            options.seed = seed;
-            options.guidance = guidance;
-            options.steps = steps;
-            options.solver = solver;
-            options.per_prompt = n;
+          [](Sampler& sampler, const GenerationRequest& request, py::object progress, std::shared_ptr<CancelToken> cancel) {
             flow::StepCallback callback = [progress, cancel](int done, int total) {
               if (!progress.is_none()) {
                 py::gil_scoped_acquire gil;
@@ -211,25 +199,23 @@ void init_model(py::module_& m) {
             Samples samples;
             {
               py::gil_scoped_release release;
-              samples = sampler.generate(prompts, options, callback);
+              samples = sampler.generate(request, callback);
             }
+            py::list features;
+            for (const FloatArray& f : samples.features) features.append(to_numpy(f));
             py::dict out;
-            out["features"] = to_numpy(samples.features);
+            out["features"] = features;
             out["prompts"] = samples.prompts;
             out["seeds"] = samples.seeds;
             out["warnings"] = samples.warnings;
             out["clauses"] = samples.clauses;
             out["parts"] = samples.parts;
+            out["placements"] = samples.placements;
             return out;
           },
-          py::arg("prompts"), py::arg("frames"), py::arg("seed") = 0, py::arg("guidance") = 2.5, py::arg("steps") = 100,
-          py::arg("solver") = "euler", py::arg("n") = 1, py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
-          py::arg("precision") = "float32", py::arg("compose") = true, py::arg("smoothing") = kDefaultSmoothing,
-          py::arg("time_exponent") = py::none(),
-          "Generates n motions per prompt: {'features': [N, F, D] denormalised, 'prompts', 'seeds', 'warnings', "
-          "'clauses', 'parts' (each clause's frames, [begin, end))}; compose: generate each clause of a prompt of several actions on its own window; smoothing: "
-          "sigma in frames of the Gaussian over time applied to the output (0: none); time_exponent: flow solvers' time "
-          "grid t_i = (i / steps)^time_exponent (None: the default; diffusion checkpoints take none)");
+          py::arg("request"), py::arg("progress") = py::none(), py::arg("cancel") = nullptr,
+          "Generates what the GenerationRequest asks: {'features': N arrays [F_i, D] denormalised, 'prompts', "
+          "'seeds', 'warnings', 'clauses', 'parts' (each clause's frames, [begin, end)), 'placements'}");
 
   py::register_exception<flow::Cancelled>(model, "Cancelled", PyExc_RuntimeError);
 }

@@ -7,6 +7,7 @@ PYBIND11_MODULE(_native, m) {
   flowmotion::bindings::init_features(m);
   flowmotion::bindings::init_io(m);
   flowmotion::bindings::init_corpus(m);
+  flowmotion::bindings::init_generation(m);
   flowmotion::bindings::init_model(m);
   flowmotion::bindings::init_metrics(m);
   flowmotion::bindings::init_evaluation(m);

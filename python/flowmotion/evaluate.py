@@ -222,12 +222,18 @@ def _generate(generator: Generator, prompts: Sequence[str], lengths: Sequence[in
 
             # The sampler itself: the split's lengths (up to 196 frames) may exceed what the
             # Generator's seconds range allows at KIT-ML's 12.5 fps.
-            result = generator._sampler.generate(prompts=[prompts[i] for i in chunk], frames=length, seed=next_seed,
-                                                 guidance=variant.guidance, steps=variant.steps, solver=solver, n=n,
-                                                 progress=step, compose=protocol.compose,
-                                                 smoothing=protocol.smoothing,
-                                                 time_exponent=None if generator.objective == "diffusion"
-                                                 else protocol.time_exponent)
+            request = load_native().model.GenerationRequest()
+            request.prompts = [prompts[i] for i in chunk]
+            request.frames = [length] * len(chunk)
+            request.seed = next_seed
+            request.guidance = variant.guidance
+            request.steps = variant.steps
+            request.solver = solver
+            request.per_prompt = n
+            request.compose = protocol.compose
+            request.smoothing = protocol.smoothing
+            request.time_exponent = None if generator.objective == "diffusion" else protocol.time_exponent
+            result = generator._sampler.generate(request, step)
             next_seed += count
             for position, i in enumerate(chunk):
                 for k in range(n):

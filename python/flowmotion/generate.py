@@ -21,9 +21,10 @@ SOLVERS = FLOW_SOLVERS + DIFFUSION_SOLVERS
 # Steps when none are given: ddpm runs every step of the diffusion schedule and takes no other number.
 DEFAULT_STEPS = {"euler": 100, "midpoint": 100, "heun": 100, "ddim": 50, "ddpm": _native.model.diffusion_steps}
 PRECISIONS = ("float32", "bfloat16")
-MIN_SECONDS, MAX_SECONDS = 0.5, 9.8
+MIN_SECONDS, MAX_SECONDS = _native.model.min_seconds, _native.model.max_seconds  # one window of the network
+MAX_TIMELINE_SECONDS = _native.model.max_timeline_seconds
 # The duration of a motion asked for without one, from a checkpoint without a length estimator.
-FALLBACK_SECONDS = 6.0
+FALLBACK_SECONDS = _native.model.fallback_seconds
 # Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/sampler.hpp).
 DEFAULT_SMOOTHING = _native.model.default_smoothing
 DEFAULT_TIME_EXPONENT = _native.model.default_time_exponent  # flow solvers' time grid (i / steps)^p
@@ -237,34 +238,27 @@ class Generator:
         smoothing = _check_number("smoothing", smoothing, 0.0)
         if time_exponent is not None:  # the sampler checks its range
             time_exponent = _check_number("time_exponent", time_exponent)
-        if seconds is not None:
-            frames = [_native.model.frames_for_seconds(seconds, self.fps)] * len(prompts)
-        elif self.has_length_estimator:
-            frames = self._sampler.estimated_frames(prompts, compose)
-        else:
-            frames = [_native.model.frames_for_seconds(FALLBACK_SECONDS, self.fps)] * len(prompts)
-        # One native call for each run of prompts of one length (a call's motions share it); prompt
-        # p's motions keep their seeds, seed + p * n + m, whatever the runs.
-        runs = []
-        for p, length in enumerate(frames):
-            if runs and frames[runs[-1][0]] == length:
-                runs[-1][1] = p + 1
-            else:
-                runs.append([p, p + 1])
-        motions = []
-        for index, (begin, end) in enumerate(runs):
-            overall = None
-            if progress is not None:
-                def overall(done, total, _before=index):  # the solver steps of all runs as one count
-                    progress(_before * total + done, len(runs) * total)
-            result = self._sampler.generate(prompts[begin:end], frames[begin], seed + begin * n, guidance, steps,
-                                            solver, n, overall, cancel, precision, compose, smoothing, time_exponent)
-            for message in result["warnings"]:
-                warnings.warn(message, PromptWarning, stacklevel=2)
-            motions += [
-                Motion(features=result["features"][i], fps=self.fps, skeleton=self.skeleton, prompt=prompt,
-                       seed=int(s), clauses=tuple(clauses), clause_frames=tuple(map(tuple, parts)))
-                for i, (prompt, s, clauses, parts) in enumerate(
-                    zip(result["prompts"], result["seeds"], result["clauses"], result["parts"]))
-            ]
-        return motions
+        request = _native.model.GenerationRequest()
+        request.prompts = prompts
+        request.seconds = seconds
+        request.seed = seed
+        request.guidance = guidance
+        request.steps = steps
+        request.solver = solver
+        request.per_prompt = n
+        request.precision = precision
+        request.compose = compose
+        request.smoothing = smoothing
+        request.time_exponent = time_exponent
+        return self._run(request, progress, cancel)
+
+    def _run(self, request, progress, cancel) -> list[Motion]:
+        result = self._sampler.generate(request, progress, cancel)
+        for message in result["warnings"]:
+            warnings.warn(message, PromptWarning, stacklevel=3)
+        return [
+            Motion(features=features, fps=self.fps, skeleton=self.skeleton, prompt=prompt, seed=int(s),
+                   clauses=tuple(clauses), clause_frames=tuple(map(tuple, parts)))
+            for features, prompt, s, clauses, parts in zip(
+                result["features"], result["prompts"], result["seeds"], result["clauses"], result["parts"])
+        ]

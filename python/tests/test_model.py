@@ -324,14 +324,14 @@ def test_fit_lengths_gives_prompts_their_durations_and_composed_clauses_their_sh
     two = f"{CAPTIONS[0]}, then {CAPTIONS[3]}"
     assert generator.estimate_seconds(two)[0] == pytest.approx(6.0)
 
-    # Without seconds, each prompt gets its own duration; seeds stay seed + p * n + m across the runs
-    # of prompts of one length.
+    # Without seconds, each prompt gets its own duration, all in one batch (shorter ones padded);
+    # seeds stay seed + p * n + m.
     steps_reported = []
     motions = generator.generate([CAPTIONS[0], CAPTIONS[1], two], seed=7, n=2, steps=2,
                                  progress=lambda done, total: steps_reported.append((done, total)))
     assert [m.seconds for m in motions] == [2.0, 2.0, 2.4, 2.4, 6.0, 6.0]
     assert [m.seed for m in motions] == [7, 8, 9, 10, 11, 12]
-    assert steps_reported == [(1, 6), (2, 6), (3, 6), (4, 6), (5, 6), (6, 6)]
+    assert steps_reported == [(1, 2), (2, 2)]
     alone = generator.generate(CAPTIONS[1], seed=9, steps=2)[0]
     np.testing.assert_allclose(alone.features, motions[2].features, atol=1e-5)  # batched apart from the others
     # The composed prompt's clauses in proportion to their estimates, 40 and 80 frames.

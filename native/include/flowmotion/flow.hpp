@@ -34,6 +34,11 @@ torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch:
 torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t,
                                    const torch::Tensor& t, double sigma_min);
 
+// Its inverse, the clean motion a velocity points at: x1 = (1 - (1 - s) t) v + (1 - s) x_t, exact on
+// the path; how the velocity objective's predictions are projected onto constraints.
+torch::Tensor target_from_velocity(const torch::Tensor& velocity, const torch::Tensor& x_t, const torch::Tensor& t,
+                                   double sigma_min);
+
 // One training step's regression: the network sees (x_t, time) and is trained towards `target`.
 struct TrainingExample {
   torch::Tensor x_t;     // [B, F, D]

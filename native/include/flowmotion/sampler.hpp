@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "flowmotion/array.hpp"
+#include "flowmotion/constraints.hpp"
 #include "flowmotion/flow.hpp"
 #include "flowmotion/diffusion.hpp"
 #include "flowmotion/flow_model.hpp"
@@ -31,7 +32,10 @@
 namespace flowmotion {
 
 constexpr double kMinSeconds = 0.5;
-constexpr double kMaxSeconds = 9.8;
+constexpr double kMaxSeconds = 9.8;  // one window of the network: the corpus's longest clip
+constexpr double kMaxTimelineSeconds = 60.0;
+// The duration of a motion asked for without one, from a checkpoint without a length estimator.
+constexpr double kFallbackSeconds = 6.0;
 // Composition: each window reaches this many frames into its neighbours (0.3 s at 20 fps), and a
 // prompt is composed only when every clause gets at least kMinClauseSeconds.
 constexpr int64_t kJoinFrames = 6;
@@ -52,8 +56,31 @@ constexpr double kDefaultTimeExponent = 2.0;
 // The features left unsmoothed: HumanML3D's and KIT-ML's last four, the foot contacts (0 or 1).
 constexpr int64_t kContactFeatures = 4;
 
-struct SampleOptions {
-  int64_t frames = 120;
+struct TimelineSegment {
+  std::string prompt;
+  double seconds = 0.0;
+};
+
+// A prompt for some body parts (body_parts.hpp) of the same motion: "walks forward" for the whole
+// body with a layer ("waves with the right hand", {"right_arm"}) walks while waving. Every solver step
+// takes each layer's prediction for its parts' features and the motion's own prompt's for the rest.
+struct Layer {
+  std::string prompt;
+  std::vector<std::string> parts;
+};
+
+// One generation: what to generate, how, and what it must do besides what its prompts say.
+struct GenerationRequest {
+  // One motion (per_prompt draws) per prompt; or, with `timeline` set instead, one motion of its
+  // segments in a row, each generated from its prompt, up to kMaxTimelineSeconds in all.
+  std::vector<std::string> prompts;
+  std::vector<TimelineSegment> timeline;
+  // The durations: frames for every prompt or one each (at most the network's max_frames); or `seconds` for every
+  // prompt (kMinSeconds .. kMaxSeconds); neither: each prompt's estimated duration (a checkpoint with
+  // a length estimator) or kFallbackSeconds, lengthened to reach the last keyframe or path point and
+  // to carry on for that long after a start. A keep motion sets the duration itself.
+  std::vector<int64_t> frames;
+  std::optional<double> seconds;
   uint64_t seed = 0;  // sample i (prompt-major, n per prompt) draws its noise from seed + i
   double guidance = 2.5;
   // Flow checkpoints: the solver steps. Diffusion: the DDIM steps (1 .. 1000); ddpm always runs the
@@ -74,8 +101,13 @@ struct SampleOptions {
   bool compose = true;
   // Sigma in frames of the Gaussian applied over time to the output (0: the network's output as is).
   double smoothing = kDefaultSmoothing;
+  std::vector<Layer> layers;
+  Constraints constraints;  // applied to every motion of the request (constraints.hpp)
 
-  void validate() const;  // throws std::invalid_argument naming the option
+  // Throws std::invalid_argument naming the option: bad numbers, no prompt or an empty one, both
+  // prompts and a timeline, a timeline over kMaxTimelineSeconds or asked to loop, layers that claim
+  // a joint twice.
+  void validate() const;
 };
 
 // One window of a composed motion: frames [begin, end) and its share of each in the joined motion.
@@ -99,15 +131,17 @@ std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses);
 int64_t frames_for_seconds(double seconds, double fps);
 
 struct Samples {
-  FloatArray features;               // [N, F, D], denormalised
-  std::vector<std::string> prompts;  // N, the prompt of each sample
+  std::vector<FloatArray> features;  // N, each [F_i, D] denormalised
+  std::vector<std::string> prompts;  // N, the prompt of each sample (a timeline's joined by " | ")
   std::vector<uint64_t> seeds;       // N
-  // N: the clauses each sample was generated from, in order (the prompt alone when not composed).
+  // N: the texts each sample was generated from, in order: its clauses (the prompt alone when not
+  // composed), a timeline's segments' clauses.
   std::vector<std::vector<std::string>> clauses;
   // N: each clause's own part of the motion, [begin, end) in frames, in order, the parts tiling the
   // motion (cross-faded over kJoinFrames either side of each cut).
   std::vector<std::vector<std::pair<int64_t, int64_t>>> parts;
-  std::vector<std::string> warnings; // from the text encoder (unknown words, truncation)
+  std::vector<Placement> placements;  // N: where each motion's canonical coordinates lie in the world
+  std::vector<std::string> warnings;  // from the text encoder (unknown words, truncation) and the constraints
 };
 
 class Sampler {
@@ -115,11 +149,14 @@ class Sampler {
   explicit Sampler(FlowModel model);
   static Sampler load(const std::string& checkpoint) { return Sampler(load_checkpoint(checkpoint)); }
 
-  // Throws std::invalid_argument for an empty list, an empty or whitespace prompt, or bad options.
-  // `progress(done, total)` is called after each solver step and may return false to stop, which
-  // throws flow::Cancelled.
-  Samples generate(const std::vector<std::string>& prompts, const SampleOptions& options,
-                   const flow::StepCallback& progress = {});
+  // Throws std::invalid_argument for a bad request (GenerationRequest::validate, and what the
+  // constraints' checks find, constraints.hpp). `progress(done, total)` is called after each solver
+  // step and may return false to stop, which throws flow::Cancelled.
+  Samples generate(const GenerationRequest& request, const flow::StepCallback& progress = {});
+
+  // Metres a second beyond which a path draws a warning: the root's speed three standard deviations
+  // above its mean in the checkpoint's data statistics.
+  double fastest_speed() const;
 
   // Per prompt, the length in frames its words imply: the sum of its clauses' estimates (compose) or
   // the whole sentence's, rounded and kept within kMinSeconds .. kMaxSeconds and the network's

@@ -56,6 +56,13 @@ torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const
   return (target_prediction - (1.0 - sigma_min) * x_t) / (1.0 - (1.0 - sigma_min) * tt);
 }
 
+torch::Tensor target_from_velocity(const torch::Tensor& velocity, const torch::Tensor& x_t, const torch::Tensor& t,
+                                   double sigma_min) {
+  require_same_shape(velocity, x_t, "target_from_velocity(v, x_t)");
+  const torch::Tensor tt = per_sample(t, x_t);
+  return (1.0 - (1.0 - sigma_min) * tt) * velocity + (1.0 - sigma_min) * x_t;
+}
+
 TrainingExample training_example(const torch::Tensor& x1, double sigma_min, Prediction prediction) {
   const torch::Tensor x0 = torch::randn_like(x1);
   const torch::Tensor t = torch::rand({x1.size(0)});

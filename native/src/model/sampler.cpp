@@ -8,7 +8,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "flowmotion/body_parts.hpp"
 #include "flowmotion/prompt_clauses.hpp"
+#include "flowmotion/skeleton.hpp"
 #include "flowmotion/temporal_filter.hpp"
 
 namespace flowmotion {
@@ -46,7 +48,7 @@ std::optional<diffusion::Solver> diffusion_solver(const std::string& name) {
 // Throws std::invalid_argument when the options' solver is for the other kind of checkpoint, when
 // ddpm is asked for another number of steps than the schedule has, or a diffusion checkpoint for a
 // time grid exponent.
-void require_solver_fits(Objective objective, const SampleOptions& options, const diffusion::Schedule& schedule) {
+void require_solver_fits(Objective objective, const GenerationRequest& options, const diffusion::Schedule& schedule) {
   if (objective != Objective::diffusion) {
     if (!flow_solver(options.solver))
       throw std::invalid_argument("solver '" + options.solver + "' is for diffusion checkpoints; this checkpoint's "
@@ -67,34 +69,72 @@ void require_solver_fits(Objective objective, const SampleOptions& options, cons
                                 " (ddim takes fewer)");
 }
 
-// One row of the batch: a window of sample `sample`, generated from text `text`.
-struct Window {
+// The windows of a motion of `frames` frames whose parts begin at `cuts` (cuts[0] = 0, increasing):
+// each window reaches kJoinFrames into its neighbours; across a cut the later window's share rises
+// linearly and the earlier one's falls by as much, so the shares of every frame sum to 1.
+std::vector<ClauseWindow> windows_at_cuts(int64_t frames, const std::vector<int64_t>& cuts) {
+  const int64_t J = kJoinFrames;
+  const size_t parts = cuts.size();
+  // The later window's share across the cut at b: rising linearly over [b - J, b + J).
+  const auto rising = [&](int64_t f, int64_t b) {
+    return std::clamp((static_cast<double>(f - (b - J)) + 0.5) / (2.0 * J), 0.0, 1.0);
+  };
+  std::vector<ClauseWindow> windows;
+  for (size_t j = 0; j < parts; ++j) {
+    ClauseWindow w;
+    w.begin = j == 0 ? 0 : std::max<int64_t>(0, cuts[j] - J);
+    w.end = j + 1 == parts ? frames : std::min<int64_t>(frames, cuts[j + 1] + J);
+    w.part_begin = cuts[j];
+    w.part_end = j + 1 == parts ? frames : cuts[j + 1];
+    for (int64_t f = w.begin; f < w.end; ++f) {
+      double share = 1.0;
+      if (j > 0) share *= rising(f, cuts[j]);
+      if (j + 1 < parts) share *= 1.0 - rising(f, cuts[j + 1]);
+      w.weight.push_back(static_cast<float>(share));
+    }
+    windows.push_back(std::move(w));
+  }
+  return windows;
+}
+
+// One row of the batch: a window of sample `sample`, generated from text `text` for layer `layer`
+// (0: the motion's own prompt).
+struct Row {
   int64_t sample;
-  size_t text;
+  size_t layer;
+  int64_t text;
   ClauseWindow frames;
 };
 
-// [N, F, D] per sample -> [R, W, D] per window, zero past each window's end (W: the longest window).
-torch::Tensor windowed(const torch::Tensor& per_sample, const std::vector<Window>& windows, int64_t longest) {
-  torch::Tensor out = torch::zeros({static_cast<int64_t>(windows.size()), longest, per_sample.size(2)});
-  for (size_t r = 0; r < windows.size(); ++r) {
-    const ClauseWindow& w = windows[r].frames;
-    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(per_sample[windows[r].sample].slice(0, w.begin, w.end));
+// Per sample [F_i, D] -> [R, W, D] per row, zero past each window's end (W: the longest window).
+torch::Tensor windowed(const std::vector<torch::Tensor>& per_sample, const std::vector<Row>& rows, int64_t longest) {
+  torch::Tensor out = torch::zeros({static_cast<int64_t>(rows.size()), longest, per_sample.front().size(1)});
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const ClauseWindow& w = rows[r].frames;
+    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(per_sample[static_cast<size_t>(rows[r].sample)].slice(0, w.begin, w.end));
   }
   return out;
 }
 
-// [R, W, D] per window -> [N, F, D] per sample: the windows cross-faded by their weights.
-torch::Tensor joined(const torch::Tensor& per_window, const std::vector<Window>& windows, int64_t samples,
-                     int64_t frames) {
-  torch::Tensor out = torch::zeros({samples, frames, per_window.size(2)});
-  for (size_t r = 0; r < windows.size(); ++r) {
-    const ClauseWindow& w = windows[r].frames;
-    out[windows[r].sample].slice(0, w.begin, w.end) +=
-        torch::tensor(w.weight).unsqueeze(1) * per_window[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
+// [R, W, D] per row -> per sample [F_i, D]: each layer's windows cross-faded by their weights, the
+// layers put together by their feature masks ([D] each, summing to 1).
+std::vector<torch::Tensor> joined(const torch::Tensor& per_row, const std::vector<Row>& rows,
+                                  const std::vector<int64_t>& frames, const std::vector<torch::Tensor>& layer_masks) {
+  std::vector<torch::Tensor> out;
+  for (int64_t f : frames) out.push_back(torch::zeros({f, per_row.size(2)}));
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const ClauseWindow& w = rows[r].frames;
+    out[static_cast<size_t>(rows[r].sample)].slice(0, w.begin, w.end) +=
+        torch::tensor(w.weight).unsqueeze(1) * layer_masks[rows[r].layer] * per_row[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
   }
   return out;
 }
+
+// The parts of one motion: where each begins and the text it is generated from.
+struct Part {
+  int64_t begin;
+  int64_t text;
+};
 
 }  // namespace
 
@@ -124,27 +164,7 @@ std::vector<ClauseWindow> clause_windows(int64_t frames, const std::vector<doubl
   std::vector<int64_t> cuts = {0};  // cuts[j]: where clause j's part begins
   double sum = 0.0;
   for (size_t j = 0; j + 1 < clauses; ++j) cuts.push_back(std::llround(sum += parts[j]));
-  const int64_t J = kJoinFrames;
-  // The later window's share across the cut at b: rising linearly over [b - J, b + J).
-  const auto rising = [&](int64_t f, int64_t b) {
-    return std::clamp((static_cast<double>(f - (b - J)) + 0.5) / (2.0 * J), 0.0, 1.0);
-  };
-  std::vector<ClauseWindow> windows;
-  for (size_t j = 0; j < clauses; ++j) {
-    ClauseWindow w;
-    w.begin = j == 0 ? 0 : std::max<int64_t>(0, cuts[j] - J);
-    w.end = j + 1 == clauses ? frames : std::min<int64_t>(frames, cuts[j + 1] + J);
-    w.part_begin = cuts[j];
-    w.part_end = j + 1 == clauses ? frames : cuts[j + 1];
-    for (int64_t f = w.begin; f < w.end; ++f) {
-      double share = 1.0;
-      if (j > 0) share *= rising(f, cuts[j]);
-      if (j + 1 < clauses) share *= 1.0 - rising(f, cuts[j + 1]);
-      w.weight.push_back(static_cast<float>(share));
-    }
-    windows.push_back(std::move(w));
-  }
-  return windows;
+  return windows_at_cuts(frames, cuts);
 }
 
 std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
@@ -152,11 +172,10 @@ std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
   return clause_windows(frames, std::vector<double>(clauses, 1.0));
 }
 
-void SampleOptions::validate() const {
+void GenerationRequest::validate() const {
   if (!flow_solver(solver) && !diffusion_solver(solver))
     throw std::invalid_argument("solver must be one of euler, midpoint, heun (flow checkpoints) or ddpm, ddim "
                                 "(diffusion checkpoints); got '" + solver + "'");
-  if (frames < 1) throw std::invalid_argument("frames must be at least 1, got " + std::to_string(frames));
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
   if (!(guidance >= 0)) throw std::invalid_argument("guidance must not be negative, got " + std::to_string(guidance));
   if (time_exponent && !(std::isfinite(*time_exponent) && *time_exponent > 0))
@@ -164,6 +183,44 @@ void SampleOptions::validate() const {
   if (per_prompt < 1) throw std::invalid_argument("n must be at least 1, got " + std::to_string(per_prompt));
   if (!std::isfinite(smoothing) || smoothing < 0)
     throw std::invalid_argument("smoothing must be a finite number of frames >= 0, got " + std::to_string(smoothing));
+  if (!timeline.empty()) {
+    if (!prompts.empty()) throw std::invalid_argument("give prompts or a timeline, not both");
+    if (!frames.empty() || seconds) throw std::invalid_argument("a timeline's segments set its duration: give no frames or seconds");
+    if (constraints.loop) throw std::invalid_argument("a timeline cannot loop: loop one prompt, or chain the timeline's end into its start");
+    double total = 0.0;
+    for (size_t i = 0; i < timeline.size(); ++i) {
+      if (blank(timeline[i].prompt)) throw std::invalid_argument("timeline segment " + std::to_string(i) + "'s prompt is empty");
+      if (!(timeline[i].seconds >= kMinSeconds) || !std::isfinite(timeline[i].seconds))
+        throw std::invalid_argument("timeline segment " + std::to_string(i) + " lasts " + seconds_text(timeline[i].seconds) +
+                                    " s; each needs at least " + seconds_text(kMinSeconds) + " s");
+      total += timeline[i].seconds;
+    }
+    if (total > kMaxTimelineSeconds + 1e-9)
+      throw std::invalid_argument("the timeline lasts " + seconds_text(total) + " s, more than the " +
+                                  seconds_text(kMaxTimelineSeconds) + " s one generation takes");
+  } else {
+    require_prompts(prompts);
+    if (frames.size() > 1 && frames.size() != prompts.size())
+      throw std::invalid_argument("frames gives " + std::to_string(frames.size()) + " lengths for " +
+                                  std::to_string(prompts.size()) + " prompts (give one for all, or one each)");
+    for (int64_t f : frames)
+      if (f < 1) throw std::invalid_argument("frames must be at least 1, got " + std::to_string(f));
+    if (!frames.empty() && seconds) throw std::invalid_argument("give frames or seconds, not both");
+  }
+  std::vector<std::string> claimed(64);
+  for (size_t l = 0; l < layers.size(); ++l) {
+    const std::string name = "layer " + std::to_string(l) + " ('" + layers[l].prompt + "')";
+    if (blank(layers[l].prompt)) throw std::invalid_argument("layer " + std::to_string(l) + "'s prompt is empty");
+    if (layers[l].parts.empty()) throw std::invalid_argument(name + " names no body part");
+    for (const std::string& part : layers[l].parts)
+      for (int j : body_part_joints(part, humanml3d_skeleton())) {
+        std::string& owner = claimed[static_cast<size_t>(j)];
+        if (!owner.empty())
+          throw std::invalid_argument(name + " claims joint " + humanml3d_skeleton().joint_names[static_cast<size_t>(j)] +
+                                      " (part '" + part + "'), which " + owner + " claims already");
+        owner = name;
+      }
+  }
 }
 
 int64_t frames_for_seconds(double seconds, double fps) {
@@ -204,65 +261,181 @@ MotionTransformer& Sampler::network(Precision precision) {
   return bfloat16_network_;
 }
 
-Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleOptions& options,
-                          const flow::StepCallback& progress) {
-  options.validate();
+double Sampler::fastest_speed() const {
+  const FeatureLayout& l = skeleton_by_name(model_.config.skeleton).layout;
+  const double mx = model_.mean[l.linear_velocity].item<double>(), mz = model_.mean[l.linear_velocity + 1].item<double>();
+  return (std::hypot(mx, mz) + 3.0 * model_.std_dev[l.linear_velocity + 1].item<double>()) * model_.config.fps;
+}
+
+Samples Sampler::generate(const GenerationRequest& request, const flow::StepCallback& progress) {
+  request.validate();
   const bool diffusion_model = model_.config.objective == Objective::diffusion;
   const diffusion::Schedule schedule = diffusion::Schedule::cosine();
-  require_solver_fits(model_.config.objective, options, schedule);
-  require_prompts(prompts);
+  require_solver_fits(model_.config.objective, request, schedule);
+  const Skeleton& skeleton = skeleton_by_name(model_.config.skeleton);
   const NetworkConfig& net = model_.config.network;
-  if (options.frames > net.max_frames)
-    throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +
-                                std::to_string(options.frames));
+  const double fps = model_.config.fps;
+  const int64_t D = net.motion_features, J = kJoinFrames;
+  const int64_t fewest_frames = std::llround(kMinClauseSeconds * fps);
+  const int64_t longest_window = std::min<int64_t>(net.max_frames, std::llround(std::floor(kMaxSeconds * fps)));
+  const Constraints& constraints = request.constraints;
   torch::NoGradGuard no_grad;
-
   Samples out;
-  const int64_t P = static_cast<int64_t>(prompts.size()), N = P * options.per_prompt, F = options.frames;
-  const int64_t D = net.motion_features;
-  // The texts to encode (each prompt's clauses), then the windows they are generated on.
-  std::vector<std::string> texts;
-  std::vector<size_t> first_text_of_prompt, clauses_of_prompt;
-  const int64_t fewest_frames = std::llround(kMinClauseSeconds * model_.config.fps);
-  for (int64_t p = 0; p < P; ++p) {
-    const std::string& prompt = prompts[static_cast<size_t>(p)];
-    std::vector<std::string> clauses = options.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt};
-    if (clauses.size() > 1 && F < fewest_frames * static_cast<int64_t>(clauses.size())) {
-      out.warnings.push_back("'" + prompt + "' names " + std::to_string(clauses.size()) +
-                             " actions in a row, too many for " + seconds_text(static_cast<double>(F) / model_.config.fps) +
-                             " s (each needs " + seconds_text(kMinClauseSeconds) + " s): generated as one");
-      clauses = {prompt};
+
+  // The motions to make: a prompt each, or the timeline as one, with the pieces of text each is
+  // made of (a prompt's clauses; each segment's clauses) and the frames each piece starts at.
+  struct Piece {
+    std::string prompt;
+    std::vector<std::string> clauses;
+    int64_t begin = 0, frames = 0;  // frames 0: the prompt's duration, decided below
+    int64_t first_text = 0;          // texts[first_text ..]: the clauses, then (several) the whole prompt
+  };
+  struct Motion {
+    std::string prompt;
+    std::vector<Piece> pieces;
+    int64_t frames = 0;
+  };
+  std::vector<Motion> motions;
+  const auto piece_of = [&](const std::string& prompt, int64_t begin, int64_t frames) {
+    return Piece{prompt, request.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt}, begin, frames, 0};
+  };
+  if (request.timeline.empty()) {
+    for (const std::string& prompt : request.prompts) motions.push_back({prompt, {piece_of(prompt, 0, 0)}, 0});
+  } else {
+    Motion timeline;
+    for (const TimelineSegment& segment : request.timeline) {
+      const int64_t frames = std::llround(segment.seconds * fps);
+      timeline.pieces.push_back(piece_of(segment.prompt, timeline.frames, frames));
+      timeline.prompt += (timeline.prompt.empty() ? "" : " | ") + segment.prompt;
+      timeline.frames += frames;
     }
-    first_text_of_prompt.push_back(texts.size());
-    clauses_of_prompt.push_back(clauses.size());
-    texts.insert(texts.end(), clauses.begin(), clauses.end());
-    for (int64_t m = 0; m < options.per_prompt; ++m) out.clauses.push_back(clauses);
+    motions.push_back(std::move(timeline));
   }
+  // One text-encoding pass: every clause (and the whole prompt, in case its motion is too short to
+  // compose), then every layer's prompt.
+  std::vector<std::string> texts;
+  for (Motion& m : motions)
+    for (Piece& piece : m.pieces) {
+      piece.first_text = static_cast<int64_t>(texts.size());
+      texts.insert(texts.end(), piece.clauses.begin(), piece.clauses.end());
+      if (piece.clauses.size() > 1) texts.push_back(piece.prompt);
+    }
+  const int64_t first_layer_text = static_cast<int64_t>(texts.size());
+  for (const Layer& layer : request.layers) texts.push_back(layer.prompt);
   TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
   const LengthEstimator& lengths = model_.length_estimator;
-  const torch::Tensor clause_frames = lengths.fitted() ? lengths.frames(encoded.embeddings) : torch::Tensor();  // [T]
-  std::vector<Window> windows;
+  std::vector<double> text_frames(texts.size(), 0.0);  // each text's estimated duration in frames
+  if (lengths.fitted()) {
+    const torch::Tensor estimated = lengths.frames(encoded.embeddings).to(torch::kDouble).contiguous();  // [T]
+    text_frames.assign(estimated.data_ptr<double>(), estimated.data_ptr<double>() + estimated.numel());
+  }
+
+  // Durations.
+  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps));
+  int64_t reach = 0;  // the last frame a constraint names, + 1
+  for (const JointKey& key : constraints.keyframes) reach = std::max(reach, key.frame + 1);
+  for (const PathPoint& point : constraints.path)
+    if (point.frame) reach = std::max<int64_t>(reach, static_cast<int64_t>(std::ceil(*point.frame)) + 1);
+  const int64_t start_frames = constraints.start_features ? constraints.start_features->dim(0)
+                               : constraints.start_joints ? constraints.start_joints->dim(0) : 0;
+  if (request.timeline.empty())
+    for (size_t p = 0; p < motions.size(); ++p) {
+      Motion& m = motions[p];
+      Piece& piece = m.pieces[0];
+      if (!request.frames.empty()) m.frames = request.frames[request.frames.size() == 1 ? 0 : p];
+      else if (request.seconds) m.frames = frames_for_seconds(*request.seconds, fps);
+      else if (constraints.keep_features) m.frames = constraints.keep_features->dim(0);
+      else {
+        double estimate = 0.0;
+        for (size_t c = 0; c < piece.clauses.size(); ++c) estimate += text_frames[static_cast<size_t>(piece.first_text) + c];
+        m.frames = lengths.fitted() ? std::clamp<int64_t>(std::llround(estimate), shortest, longest_window)
+                                    : frames_for_seconds(kFallbackSeconds, fps);
+        m.frames = std::max(m.frames + std::max<int64_t>(0, start_frames - 1), reach);
+      }
+      if (m.frames > net.max_frames)
+        throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +
+                                    std::to_string(m.frames) + " (a timeline makes longer motions)");
+      piece.frames = m.frames;
+    }
+
+  // Each motion's parts: a clause each, in proportion to the clauses' estimated durations.
+  std::vector<std::vector<Part>> parts_of_motion;
+  for (Motion& m : motions) {
+    std::vector<Part> parts;
+    for (const Piece& piece : m.pieces) {
+      const size_t count = piece.clauses.size();
+      if (count > 1 && piece.frames < fewest_frames * static_cast<int64_t>(count)) {
+        out.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
+                               seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
+                               seconds_text(kMinClauseSeconds) + " s): generated as one");
+        parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
+        continue;
+      }
+      std::vector<double> shares(count, 1.0);
+      if (lengths.fitted() && count > 1)
+        for (size_t j = 0; j < count; ++j) shares[j] = text_frames[static_cast<size_t>(piece.first_text) + j];
+      const std::vector<ClauseWindow> windows = clause_windows(piece.frames, shares, fewest_frames);
+      for (size_t j = 0; j < count; ++j) parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
+    }
+    parts_of_motion.push_back(std::move(parts));
+  }
+
+  // Samples, rows and the constraints of each motion.
+  const int64_t P = static_cast<int64_t>(motions.size()), N = P * request.per_prompt;
+  std::vector<int64_t> sample_frames;
+  std::vector<Row> rows;
+  std::vector<ConstraintProjection> projections;
+  std::vector<size_t> projection_of_sample;
+  ConstraintWarnings constraint_warnings;
   for (int64_t p = 0; p < P; ++p) {
-    const size_t first = first_text_of_prompt[static_cast<size_t>(p)], count = clauses_of_prompt[static_cast<size_t>(p)];
-    std::vector<double> shares(count, 1.0);
-    if (lengths.fitted() && count > 1)
-      for (size_t j = 0; j < count; ++j) shares[j] = clause_frames[static_cast<int64_t>(first + j)].item<double>();
-    const std::vector<ClauseWindow> prompt_windows = clause_windows(F, shares, fewest_frames);
-    std::vector<std::pair<int64_t, int64_t>> parts;
-    for (const ClauseWindow& w : prompt_windows) parts.emplace_back(w.part_begin, w.part_end);
-    for (int64_t m = 0; m < options.per_prompt; ++m) {
-      size_t text = first;
-      for (const ClauseWindow& w : prompt_windows) windows.push_back({p * options.per_prompt + m, text++, w});
-      out.parts.push_back(parts);
+    const Motion& m = motions[static_cast<size_t>(p)];
+    std::vector<int64_t> cuts;
+    std::vector<int64_t> part_texts;
+    std::vector<std::pair<int64_t, int64_t>> own_parts;
+    std::vector<std::string> own_clauses;
+    const std::vector<Part>& parts = parts_of_motion[static_cast<size_t>(p)];
+    for (size_t j = 0; j < parts.size(); ++j) {
+      const int64_t end = j + 1 < parts.size() ? parts[j + 1].begin : m.frames;
+      own_parts.emplace_back(parts[j].begin, end);
+      own_clauses.push_back(texts[static_cast<size_t>(parts[j].text)]);
+      const int64_t pieces = (end - parts[j].begin + longest_window - 2 * J - 1) / (longest_window - 2 * J);
+      for (int64_t k = 0; k < pieces; ++k) {
+        cuts.push_back(parts[j].begin + (end - parts[j].begin) * k / pieces);
+        part_texts.push_back(parts[j].text);
+      }
+    }
+    const std::vector<ClauseWindow> windows = windows_at_cuts(m.frames, cuts);
+    projections.emplace_back(constraints, m.frames, skeleton, fps, fastest_speed(), constraint_warnings);
+    for (int64_t draw = 0; draw < request.per_prompt; ++draw) {
+      const int64_t sample = p * request.per_prompt + draw;
+      sample_frames.push_back(m.frames);
+      projection_of_sample.push_back(projections.size() - 1);
+      for (size_t layer = 0; layer <= request.layers.size(); ++layer)
+        for (size_t w = 0; w < windows.size(); ++w)
+          rows.push_back({sample, layer, layer == 0 ? part_texts[w] : first_layer_text + static_cast<int64_t>(layer) - 1, windows[w]});
+      out.prompts.push_back(m.prompt);
+      out.clauses.push_back(own_clauses);
+      out.parts.push_back(own_parts);
+      out.placements.push_back(projections.back().placement());
     }
   }
-  const int64_t R = static_cast<int64_t>(windows.size());
+  for (std::string& warning : constraint_warnings.messages)
+    if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end()) out.warnings.push_back(std::move(warning));
+  // Each layer's share of every feature: its parts' features, the motion's own prompt the rest.
+  std::vector<torch::Tensor> layer_masks = {torch::ones({D})};
+  for (const Layer& layer : request.layers) {
+    const std::vector<bool> mask = joint_feature_mask(body_parts_joints(layer.parts, skeleton), skeleton);
+    layer_masks.push_back(torch::tensor(std::vector<float>(mask.begin(), mask.end())));
+    layer_masks[0] = layer_masks[0] - layer_masks.back();
+  }
+
+  const int64_t R = static_cast<int64_t>(rows.size());
   int64_t W = 0;  // the longest window
   std::vector<int64_t> text_of_row, length_of_row;
-  for (const Window& w : windows) {
-    length_of_row.push_back(w.frames.end - w.frames.begin);
+  for (const Row& r : rows) {
+    length_of_row.push_back(r.frames.end - r.frames.begin);
     W = std::max(W, length_of_row.back());
-    text_of_row.push_back(static_cast<int64_t>(w.text));
+    text_of_row.push_back(r.text);
   }
   // [R, W]: each window's own frames; the rest is padding.
   const torch::Tensor valid = torch::arange(W).unsqueeze(0) < torch::tensor(length_of_row, torch::kLong).unsqueeze(1);
@@ -270,13 +443,13 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   for (std::string& warning : encoded.warnings)  // once each: the clauses of a prompt repeat its subject
     if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end())
       out.warnings.push_back(std::move(warning));
-  const torch::Tensor rows = torch::tensor(text_of_row, torch::kLong);
+  const torch::Tensor row_texts = torch::tensor(text_of_row, torch::kLong);
   // Conditional rows first, then the empty condition (a zero embedding, no word): one batch of 2R.
-  const torch::Tensor text = encoded.embeddings.index_select(0, rows);  // [R, E]
+  const torch::Tensor text = encoded.embeddings.index_select(0, row_texts);  // [R, E]
   const torch::Tensor both_text = torch::cat({text, torch::zeros_like(text)});
-  const torch::Tensor words = encoded.words.index_select(0, rows);  // [R, L, W]
+  const torch::Tensor words = encoded.words.index_select(0, row_texts);  // [R, L, W]
   const torch::Tensor both_words = torch::cat({words, torch::zeros_like(words)});
-  const torch::Tensor word_valid = encoded.word_valid.index_select(0, rows);  // [R, L]
+  const torch::Tensor word_valid = encoded.word_valid.index_select(0, row_texts);  // [R, L]
   const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
   const torch::Tensor both_valid = torch::cat({valid, valid});  // [2R, W]
   const bool with_words = net.word_features > 0;
@@ -285,19 +458,19 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
   // depend on what it is batched with; its windows take their frames of it, so overlaps share noise.
   std::vector<at::Generator> generators;
   for (int64_t i = 0; i < N; ++i) {
-    const uint64_t seed = options.seed + static_cast<uint64_t>(i);
+    const uint64_t seed = request.seed + static_cast<uint64_t>(i);
     generators.push_back(at::detail::createCPUGenerator(seed));
     out.seeds.push_back(seed);
-    out.prompts.push_back(prompts[static_cast<size_t>(i / options.per_prompt)]);
   }
   const diffusion::NoiseSource draw_noise = [&] {
     std::vector<torch::Tensor> per_sample;
-    for (auto& generator : generators) per_sample.push_back(torch::randn({F, D}, generator, torch::kFloat32));
-    return windowed(torch::stack(per_sample), windows, W);  // [R, W, D]
+    for (int64_t i = 0; i < N; ++i)
+      per_sample.push_back(torch::randn({sample_frames[static_cast<size_t>(i)], D}, generators[static_cast<size_t>(i)], torch::kFloat32));
+    return windowed(per_sample, rows, W);  // [R, W, D]
   };
 
   // The network's guided output at network time `time` in [0, 1].  x: [R, W, D] -> [R, W, D] float32.
-  MotionTransformer& network_in_use = network(options.precision);
+  MotionTransformer& network_in_use = network(request.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
     const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * R}, time);
     const torch::Tensor both =
@@ -305,33 +478,60 @@ Samples Sampler::generate(const std::vector<std::string>& prompts, const SampleO
                     : network_in_use->forward(x2, t2, both_text, both_valid))
             .to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
-    return unconditional + options.guidance * (conditional - unconditional);
+    return unconditional + request.guidance * (conditional - unconditional);
   };
+
+  // Per sample, the predicted clean motion put together from its rows and projected onto its
+  // constraints (denormalised for that, as constraints are in metres).  x1: [R, W, D] normalised.
+  const auto projected = [&](const torch::Tensor& per_row) {
+    std::vector<torch::Tensor> motion = joined(per_row, rows, sample_frames, layer_masks);
+    for (int64_t i = 0; i < N; ++i) {
+      const ConstraintProjection& projection = projections[projection_of_sample[static_cast<size_t>(i)]];
+      if (projection.empty()) continue;
+      torch::Tensor& x = motion[static_cast<size_t>(i)];
+      x = (projection.project(x * model_.std_dev + model_.mean) - model_.mean) / model_.std_dev;
+    }
+    return motion;
+  };
+  // A row per sample, no layers, no constraints: the network's prediction stands as it is.
+  const bool direct = R == N && request.layers.empty() && constraints.empty();
+  const auto refined = [&](const torch::Tensor& x1) { return direct ? x1 : windowed(projected(x1), rows, W); };
 
   const torch::Tensor start = draw_noise();
   torch::Tensor motion;
   if (diffusion_model) {
     const diffusion::CleanPredictor predict = [&](const torch::Tensor& x, int t) {
-      return guided(x, schedule.network_time(t));
+      return refined(guided(x, schedule.network_time(t)));
     };
-    motion = *diffusion_solver(options.solver) == diffusion::Solver::ddpm
+    motion = *diffusion_solver(request.solver) == diffusion::Solver::ddpm
                  ? diffusion::sample_ddpm(schedule, predict, start, draw_noise, progress)
-                 : diffusion::sample_ddim(schedule, predict, start, options.steps, progress);
+                 : diffusion::sample_ddim(schedule, predict, start, request.steps, progress);
   } else {
     const double s = model_.config.sigma_min;
     const bool target = model_.config.objective == Objective::target;
     const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
-      const torch::Tensor g = guided(x, t);
-      return target ? flow::velocity_from_target(g, x, torch::full({R}, t), s) : g;
+      const torch::Tensor g = guided(x, t), times = torch::full({R}, t);
+      if (direct) return target ? flow::velocity_from_target(g, x, times, s) : g;
+      return flow::velocity_from_target(refined(target ? g : flow::target_from_velocity(g, x, times, s)), x, times, s);
     };
-    const std::vector<double> grid = flow::time_grid(options.steps, options.time_exponent.value_or(kDefaultTimeExponent));
-    motion = flow::integrate(field, start, grid, *flow_solver(options.solver), progress);
+    const std::vector<double> grid = flow::time_grid(request.steps, request.time_exponent.value_or(kDefaultTimeExponent));
+    motion = flow::integrate(field, start, grid, *flow_solver(request.solver), progress);
   }
-  const torch::Tensor features =
-      (joined(motion, windows, N, F) * model_.std_dev + model_.mean).contiguous();  // [N, F, D]
-  out.features = gaussian_over_time(
-      FloatArray({N, F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),
-      options.smoothing, std::max<int64_t>(0, D - kContactFeatures));
+  std::vector<torch::Tensor> finals = joined(motion, rows, sample_frames, layer_masks);
+  for (int64_t i = 0; i < N; ++i) {
+    const torch::Tensor features = (finals[static_cast<size_t>(i)] * model_.std_dev + model_.mean).contiguous();  // [F, D]
+    const int64_t F = features.size(0);
+    FloatArray smoothed = gaussian_over_time(
+        FloatArray({F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),
+        request.smoothing, std::max<int64_t>(0, D - kContactFeatures));
+    // The smoothing moves constrained frames by millimetres: meet the constraints once more.
+    const ConstraintProjection& projection = projections[projection_of_sample[static_cast<size_t>(i)]];
+    if (!projection.empty()) {
+      const torch::Tensor met = projection.project(torch::from_blob(smoothed.data.data(), {F, D}).clone()).contiguous();
+      smoothed.data.assign(met.data_ptr<float>(), met.data_ptr<float>() + met.numel());
+    }
+    out.features.push_back(std::move(smoothed));
+  }
   return out;
 }
 

@@ -22,9 +22,9 @@ TrainOptions tiny_diffusion(const fs::path& dir, int64_t steps) {
   return options;
 }
 
-std::string error_of(Sampler& sampler, const SampleOptions& options) {
+std::string error_of(Sampler& sampler, const GenerationRequest& options) {
   try {
-    sampler.generate({kCaptions[0]}, options);
+    generate(sampler, {kCaptions[0]}, options);
   } catch (const std::invalid_argument& error) {
     return error.what();
   }
@@ -32,7 +32,7 @@ std::string error_of(Sampler& sampler, const SampleOptions& options) {
 }
 
 bool all_finite(const Samples& samples) {
-  for (float v : samples.features.data)
+  for (float v : values(samples))
     if (!std::isfinite(v)) return false;
   return true;
 }
@@ -53,40 +53,40 @@ TEST(DiffusionModel, LossFallsAndBothSolversGenerateSeededFiniteMotions) {
 
   Sampler sampler = Sampler::load(options.out);
   EXPECT_EQ(sampler.model().config.objective, Objective::diffusion);  // the checkpoint keeps it
-  SampleOptions sample;
-  sample.frames = kFrames;
+  GenerationRequest sample;
+  sample.frames = {kFrames};
   sample.solver = "ddim";
   sample.steps = 10;
   sample.seed = 5;
   int reported = 0;
-  const Samples ddim = sampler.generate(kCaptions, sample, [&](int done, int total) {
+  const Samples ddim = generate(sampler, kCaptions, sample, [&](int done, int total) {
     EXPECT_EQ(total, 10);
     reported = done;
     return true;
   });
   EXPECT_EQ(reported, 10);
-  ASSERT_EQ(ddim.features.shape, (std::vector<int64_t>{4, kFrames, 263}));
+  ASSERT_EQ(shape(ddim), (std::vector<int64_t>{4, kFrames, 263}));
   EXPECT_TRUE(all_finite(ddim));
-  EXPECT_EQ(sampler.generate(kCaptions, sample).features.data, ddim.features.data);
+  EXPECT_EQ(values(generate(sampler, kCaptions, sample)), values(ddim));
   sample.seed = 6;
-  EXPECT_NE(sampler.generate(kCaptions, sample).features.data, ddim.features.data);
+  EXPECT_NE(values(generate(sampler, kCaptions, sample)), values(ddim));
 
   sample.solver = "ddpm";
   sample.steps = 1000;
-  sample.frames = 12;
-  const Samples ddpm = sampler.generate({kCaptions[1]}, sample, [&](int done, int total) {
+  sample.frames = {12};
+  const Samples ddpm = generate(sampler, {kCaptions[1]}, sample, [&](int done, int total) {
     EXPECT_EQ(total, 1000);
     reported = done;
     return true;
   });
   EXPECT_EQ(reported, 1000);
-  ASSERT_EQ(ddpm.features.shape, (std::vector<int64_t>{1, 12, 263}));
+  ASSERT_EQ(shape(ddpm), (std::vector<int64_t>{1, 12, 263}));
   EXPECT_TRUE(all_finite(ddpm));
-  EXPECT_EQ(sampler.generate({kCaptions[1]}, sample).features.data, ddpm.features.data);
+  EXPECT_EQ(values(generate(sampler, {kCaptions[1]}, sample)), values(ddpm));
   // A sample's noise, DDPM's per-step noise included, does not depend on its batch.
-  const Samples pair = sampler.generate({kCaptions[1], kCaptions[2]}, sample);
+  const Samples pair = generate(sampler, {kCaptions[1], kCaptions[2]}, sample);
   EXPECT_LT((sample_tensor(pair, 0) - sample_tensor(ddpm, 0)).abs().max().item<float>(), 1e-4f);
-  EXPECT_THROW(sampler.generate({kCaptions[1]}, sample, [](int, int) { return false; }), flow::Cancelled);
+  EXPECT_THROW(generate(sampler, {kCaptions[1]}, sample, [](int, int) { return false; }), flow::Cancelled);
 }
 
 TEST(DiffusionModel, GuidanceOneEqualsThePlainConditionalModel) {
@@ -113,8 +113,8 @@ TEST(DiffusionModel, SolversOfTheOtherKindOfModelFailClearly) {
   train(flow_options);
   Sampler flow_sampler = Sampler::load(flow_options.out);
 
-  SampleOptions sample;
-  sample.frames = 8;
+  GenerationRequest sample;
+  sample.frames = {8};
   sample.steps = 2;
   for (const char* solver : {"euler", "midpoint", "heun"}) {
     sample.solver = solver;

@@ -33,19 +33,19 @@ double distance_to_clip(const torch::Tensor& motion, int clip) {
 // "A, then B" over 64 frames is clip A on its window [0, 38) and clip B on its window [26, 64)
 // (the windows' own frames counted from their starts), with the cross-fade over [26, 38).
 void compose_two_captions(Sampler& sampler, const Samples& composed_by_default) {
-  SampleOptions sample;
-  sample.frames = kFrames;
+  GenerationRequest sample;
+  sample.frames = {kFrames};
   sample.steps = 20;
   sample.seed = 5;
   sample.compose = false;
-  const Samples whole = sampler.generate(kCaptions, sample);
-  EXPECT_EQ(whole.features.data, composed_by_default.features.data);
+  const Samples whole = generate(sampler, kCaptions, sample);
+  EXPECT_EQ(values(whole), values(composed_by_default));
   EXPECT_EQ(composed_by_default.clauses[1], std::vector<std::string>{kCaptions[1]});
 
   sample.compose = true;
-  sample.frames = 64;
+  sample.frames = {64};
   const std::string prompt = kCaptions[0] + ", then " + kCaptions[1];
-  const Samples two = sampler.generate({prompt}, sample);
+  const Samples two = generate(sampler, {prompt}, sample);
   ASSERT_EQ(two.clauses[0], (std::vector<std::string>{kCaptions[0], kCaptions[1]}));
   const torch::Tensor motion = sample_tensor(two, 0);
   // Window 0's frames before the cross-fade, and window 1's after it (its frames 12..37).
@@ -63,8 +63,8 @@ void compose_two_captions(Sampler& sampler, const Samples& composed_by_default) 
   EXPECT_LT(distance_from(second, 1, 12), 0.4);
 
   // Too short to give each clause a second: generated whole, with a warning.
-  sample.frames = 30;
-  const Samples short_one = sampler.generate({prompt}, sample);
+  sample.frames = {30};
+  const Samples short_one = generate(sampler, {prompt}, sample);
   EXPECT_EQ(short_one.clauses[0], std::vector<std::string>{prompt});
   // (The tiny vocabulary also warns about "then".)
   EXPECT_EQ(std::count_if(short_one.warnings.begin(), short_one.warnings.end(),
@@ -99,12 +99,12 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
   EXPECT_LT(late, ratio * early) << "first losses " << early / 20 << ", last " << late / 20;
 
   Sampler sampler = Sampler::load(options.out);
-  SampleOptions sample;
-  sample.frames = kFrames;
+  GenerationRequest sample;
+  sample.frames = {kFrames};
   sample.steps = 20;
   sample.seed = 5;
-  const Samples samples = sampler.generate(kCaptions, sample);
-  ASSERT_EQ(samples.features.shape, (std::vector<int64_t>{4, kFrames, 263}));
+  const Samples samples = generate(sampler, kCaptions, sample);
+  ASSERT_EQ(shape(samples), (std::vector<int64_t>{4, kFrames, 263}));
 
   // Each caption reproduces its clip. Distinct clips lie about 0.8 RMS apart. Measured here: the
   // target objective's samples lie 0.07-0.27 from their own clip; the velocity objective's samples
@@ -122,10 +122,10 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
     compose_two_captions(sampler, samples);
 
   // Deterministic per seed, different across seeds.
-  const Samples again = sampler.generate(kCaptions, sample);
-  EXPECT_EQ(again.features.data, samples.features.data);
+  const Samples again = generate(sampler, kCaptions, sample);
+  EXPECT_EQ(values(again), values(samples));
   sample.seed = 6;
-  EXPECT_NE(sampler.generate(kCaptions, sample).features.data, samples.features.data);
+  EXPECT_NE(values(generate(sampler, kCaptions, sample)), values(samples));
 }
 
 }  // namespace
@@ -216,13 +216,13 @@ TEST(Generator, BFloat16SamplingIsSeededAndCloseToFloat32) {
   const auto options = tiny_training(write_clips(dir / "data"), dir / "model.pt", 30);
   train(options);
   Sampler sampler = Sampler::load(options.out);
-  SampleOptions sample;
-  sample.frames = kFrames;
+  GenerationRequest sample;
+  sample.frames = {kFrames};
   sample.steps = 10;
-  const torch::Tensor exact = sample_tensor(sampler.generate(kCaptions, sample), 1);
+  const torch::Tensor exact = sample_tensor(generate(sampler, kCaptions, sample), 1);
   sample.precision = Precision::bfloat16;
-  const Samples half = sampler.generate(kCaptions, sample);
-  EXPECT_EQ(sampler.generate(kCaptions, sample).features.data, half.features.data);
+  const Samples half = generate(sampler, kCaptions, sample);
+  EXPECT_EQ(values(generate(sampler, kCaptions, sample)), values(half));
   const torch::Tensor rounded = sample_tensor(half, 1);
   ASSERT_TRUE(torch::isfinite(rounded).all().item<bool>());
   // bfloat16 keeps 8 significant bits (relative rounding 2^-9 = 0.2%); ten steps of rounded network
@@ -270,10 +270,10 @@ TEST(Generator, AWarmStartCopiesTheSharedWeightsAndAddsWordTokens) {
 
   // The warm-started model samples; it cannot be combined with resuming, a second text-encoder donor,
   // or another objective.
-  SampleOptions sample;
-  sample.frames = 12;
+  GenerationRequest sample;
+  sample.frames = {12};
   sample.steps = 2;
-  EXPECT_EQ(Sampler::load(warm.out).generate({kCaptions[0]}, sample).features.shape,
+  EXPECT_EQ(shape(generate(Sampler::load(warm.out), {kCaptions[0]}, sample)),
             (std::vector<int64_t>{1, 12, 263}));
   auto both = warm;
   both.resume = warm.out;
@@ -515,12 +515,12 @@ TEST(Generator, ResumingOnDataWithOtherStatisticsIsAnError) {
 
 TEST(Generator, TheTimeExponentShapesTheSolversGrid) {
   Sampler sampler = one_step_sampler();
-  SampleOptions sample;
-  sample.frames = 8;
+  GenerationRequest sample;
+  sample.frames = {8};
   const auto features = [&](int steps, std::optional<double> exponent) {
     sample.steps = steps;
     sample.time_exponent = exponent;
-    return sampler.generate({"walks"}, sample).features.data;
+    return values(generate(sampler, {"walks"}, sample));
   };
   // One step spans [0, 1] whatever the exponent; with more, unset means kDefaultTimeExponent.
   EXPECT_EQ(features(1, 1.0), features(1, 3.0));
@@ -530,26 +530,26 @@ TEST(Generator, TheTimeExponentShapesTheSolversGrid) {
 
 TEST(Generator, BadSamplingInputsFailClearly) {
   Sampler sampler = one_step_sampler();
-  SampleOptions sample;
-  sample.frames = 8;
+  GenerationRequest sample;
+  sample.frames = {8};
   sample.steps = 2;
-  EXPECT_THROW(sampler.generate({""}, sample), std::invalid_argument);
-  EXPECT_THROW(sampler.generate({"  \t"}, sample), std::invalid_argument);
-  EXPECT_THROW(sampler.generate({}, sample), std::invalid_argument);
+  EXPECT_THROW(generate(sampler, {""}, sample), std::invalid_argument);
+  EXPECT_THROW(generate(sampler, {"  \t"}, sample), std::invalid_argument);
+  EXPECT_THROW(generate(sampler, {}, sample), std::invalid_argument);
   auto bad = sample;
   bad.steps = 0;
-  EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument);
+  EXPECT_THROW(generate(sampler, {"walks"}, bad), std::invalid_argument);
   bad = sample;
   bad.guidance = -0.5;
-  EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument);
+  EXPECT_THROW(generate(sampler, {"walks"}, bad), std::invalid_argument);
   for (double exponent : {0.0, -1.0, std::nan("")}) {
     bad = sample;
     bad.time_exponent = exponent;
-    EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument) << exponent;
+    EXPECT_THROW(generate(sampler, {"walks"}, bad), std::invalid_argument) << exponent;
   }
   bad = sample;
-  bad.frames = 65;  // the tiny network covers 64
-  EXPECT_THROW(sampler.generate({"walks"}, bad), std::invalid_argument);
+  bad.frames = {65};  // the tiny network covers 64
+  EXPECT_THROW(generate(sampler, {"walks"}, bad), std::invalid_argument);
   EXPECT_EQ(frames_for_seconds(6.0, 20.0), 120);
   EXPECT_EQ(frames_for_seconds(0.5, 12.5), 6);
   for (double seconds : {0.4, 9.9, std::nan("")}) {
@@ -561,7 +561,7 @@ TEST(Generator, BadSamplingInputsFailClearly) {
     }
   }
   // Longer than the encoder's 8 tokens: truncated, with a warning; unknown words are named.
-  const auto samples = sampler.generate({"a person walks forward and then jumps high and waves"}, sample);
+  const auto samples = generate(sampler, {"a person walks forward and then jumps high and waves"}, sample);
   bool truncated = false, unknown = false;
   for (const auto& w : samples.warnings) {
     truncated = truncated || w.find("truncated") != std::string::npos;
@@ -570,5 +570,5 @@ TEST(Generator, BadSamplingInputsFailClearly) {
   EXPECT_TRUE(truncated);
   EXPECT_TRUE(unknown);
   // A cancelled generation throws.
-  EXPECT_THROW(sampler.generate({"walks"}, sample, [](int, int) { return false; }), flow::Cancelled);
+  EXPECT_THROW(generate(sampler, {"walks"}, sample, [](int, int) { return false; }), flow::Cancelled);
 }

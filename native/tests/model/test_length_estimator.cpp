@@ -142,14 +142,14 @@ TEST(LengthEstimator, ComposedWindowsFollowTheClausesEstimates) {
   const std::string two = kCaptions[0] + ", then " + kCaptions[1];
   EXPECT_EQ(sampler.estimated_frames({two}, true), std::vector<int64_t>{80});
 
-  SampleOptions sample;
+  GenerationRequest sample;
   sample.steps = 2;
-  sample.frames = 100;  // three quarters to the first clause
-  const Samples composed = sampler.generate({two, kCaptions[2]}, sample);
+  sample.frames = {100};  // three quarters to the first clause
+  const Samples composed = generate(sampler, {two, kCaptions[2]}, sample);
   using Parts = std::vector<std::pair<int64_t, int64_t>>;
   EXPECT_EQ(composed.parts[0], (Parts{{0, 75}, {75, 100}}));
   EXPECT_EQ(composed.parts[1], (Parts{{0, 100}}));
   // The shorter clause still gets its second (20 frames).
-  sample.frames = 50;
-  EXPECT_EQ(sampler.generate({two}, sample).parts[0], (Parts{{0, 30}, {30, 50}}));
+  sample.frames = {50};
+  EXPECT_EQ(generate(sampler, {two}, sample).parts[0], (Parts{{0, 30}, {30, 50}}));
 }

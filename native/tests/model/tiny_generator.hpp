@@ -66,9 +66,36 @@ inline TrainOptions tiny_training(const fs::path& data, const fs::path& out, int
 }
 
 // Sample `index` of generated features as a [F, D] tensor.
+// The request's prompts set to `prompts`, generated.
+inline Samples generate(Sampler& sampler, std::vector<std::string> prompts, GenerationRequest request,
+                        const flow::StepCallback& progress = {}) {
+  request.prompts = std::move(prompts);
+  return sampler.generate(request, progress);
+}
+inline Samples generate(Sampler&& sampler, std::vector<std::string> prompts, GenerationRequest request) {
+  return generate(sampler, std::move(prompts), std::move(request));
+}
+
+// Every sample's features, one after another.
+inline std::vector<float> values(const Samples& samples) {
+  std::vector<float> out;
+  for (const FloatArray& f : samples.features) out.insert(out.end(), f.data.begin(), f.data.end());
+  return out;
+}
+
+// [N, F, D] of samples of one length ({} when their lengths differ).
+inline std::vector<int64_t> shape(const Samples& samples) {
+  std::vector<int64_t> out = {static_cast<int64_t>(samples.features.size())};
+  for (const FloatArray& f : samples.features)
+    if (f.shape != samples.features.front().shape) return {};
+  out.insert(out.end(), samples.features.front().shape.begin(), samples.features.front().shape.end());
+  return out;
+}
+
+// Sample `index`'s features: [F, D].
 inline torch::Tensor sample_tensor(const Samples& samples, int64_t index) {
-  const auto& shape = samples.features.shape;
-  return torch::from_blob(const_cast<float*>(samples.features.data.data()), {shape[0], shape[1], shape[2]})[index].clone();
+  const FloatArray& f = samples.features.at(static_cast<size_t>(index));
+  return torch::from_blob(const_cast<float*>(f.data.data()), {f.dim(0), f.dim(1)}).clone();
 }
 
 // The network's conditional branch alone for one prompt: x [1, F, D] at network time `time` -> [1, F, D].
@@ -84,14 +111,14 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
                                  const ConditionalSampling& sampling) {
   train(options);
   Sampler sampler = Sampler::load(options.out);
-  SampleOptions sample;
-  sample.frames = 12;
+  GenerationRequest sample;
+  sample.frames = {12};
   sample.steps = 4;
   sample.solver = solver;
   sample.guidance = 1.0;
   sample.seed = 9;
   sample.smoothing = 0.0;  // the solver's output as the loop below computes it
-  const Samples guided = sampler.generate({kCaptions[1]}, sample);
+  const Samples guided = generate(sampler, {kCaptions[1]}, sample);
 
   FlowModel model = sampler.model();  // shares the weights
   torch::NoGradGuard no_grad;
@@ -109,8 +136,8 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
   EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
 
   sample.guidance = 0.0;
-  EXPECT_LT((sample_tensor(sampler.generate({kCaptions[0]}, sample), 0) -
-             sample_tensor(sampler.generate({kCaptions[2]}, sample), 0)).abs().max().item<float>(), 1e-5f);
+  EXPECT_LT((sample_tensor(generate(sampler, {kCaptions[0]}, sample), 0) -
+             sample_tensor(generate(sampler, {kCaptions[2]}, sample), 0)).abs().max().item<float>(), 1e-5f);
 }
 
 }  // namespace flowmotion::testing::tiny
