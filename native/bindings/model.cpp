@@ -186,6 +186,7 @@ void init_model(py::module_& m) {
           },
           py::arg("prompts"), "The frozen text encoder's sentence embeddings of the prompts: [N, E], unit length")
       .def_property_readonly("fastest_speed", &Sampler::fastest_speed)
+      .def_property_readonly("joint_names", [](const Sampler& s) { return skeleton_by_name(s.model().config.skeleton).joint_names; })
       .def(
           "generate",
           [](Sampler& sampler, const GenerationRequest& request, py::object progress, std::shared_ptr<CancelToken> cancel) {

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, Optional, Sequence
 import warnings
 
 import numpy as np
 
 from . import features as motion_features
+from . import directing
 from . import io as motion_io
 from ._native_loader import load_native
 
@@ -51,6 +52,9 @@ class Motion:
     # Each clause's own frames, (begin, end) in order, tiling the motion (the cross-fades reach 0.3 s
     # either side of each cut).
     clause_frames: tuple = ()
+    # Where the features' canonical coordinates (frame 0 at the origin, facing +Z) lie in the world:
+    # x, z in metres and yaw in radians; a directed motion stands where its constraints put it.
+    placement: _native.model.Placement = field(default_factory=_native.model.Placement)
 
     @property
     def seconds(self) -> float:
@@ -58,13 +62,20 @@ class Motion:
 
     @property
     def joints(self) -> np.ndarray:
-        """(F, J, 3) joint positions in metres, recovered from the features."""
-        return motion_features.recover_joints(self.features, self.skeleton)
+        """(F, J, 3) joint positions in world metres, recovered from the features and placed."""
+        return _native.model.place_joints(motion_features.recover_joints(self.features, self.skeleton), self.placement)
 
     @property
     def rotations(self) -> np.ndarray:
-        """(F, J, 4) local rotations (w, x, y, z), the format's rotation route (no twist)."""
-        return motion_features.recover_rotations(self.features, self.skeleton).local_rotations
+        """(F, J, 4) local rotations (w, x, y, z), the format's rotation route (no twist); the root's
+        includes the placement's yaw."""
+        rotations = motion_features.recover_rotations(self.features, self.skeleton).local_rotations
+        half = 0.5 * self.placement.yaw
+        w, y = rotations[:, 0, 0].copy(), rotations[:, 0, 2].copy()
+        x, z = rotations[:, 0, 1].copy(), rotations[:, 0, 3].copy()
+        c, s = np.cos(half), np.sin(half)  # (c, 0, s, 0) * (w, x, y, z)
+        rotations[:, 0] = np.stack([c * w - s * y, c * x + s * z, c * y + s * w, c * z - s * x], axis=1)
+        return rotations
 
     def save(self, path: str | os.PathLike) -> None:
         """Writes the motion, the format chosen by the name: results.npy (MDM's layout), .npy (the
@@ -145,6 +156,10 @@ class Generator:
         return self._sampler.objective
 
     @property
+    def joint_names(self) -> list[str]:
+        return self._sampler.joint_names
+
+    @property
     def parameters(self) -> int:
         """Trainable scalars of the generator network (the text encoder not counted)."""
         return self._sampler.parameters
@@ -188,6 +203,14 @@ class Generator:
         compose: bool = True,
         smoothing: float = DEFAULT_SMOOTHING,
         time_exponent: Optional[float] = None,
+        *,
+        start=None,
+        start_frames: Optional[int] = None,
+        keyframes=None,
+        path=None,
+        loop=False,
+        layers=None,
+        keep=None,
     ) -> list[Motion]:
         """n motions per prompt, prompt-major; motion i uses noise seed `seed + i`.
 
@@ -213,8 +236,30 @@ class Generator:
         DEFAULT_TIME_EXPONENT (shorter steps near the noise, which keep hops and turns at few steps),
         1 the uniform grid. Raises ValueError unless a finite number > 0, or when given for a
         diffusion checkpoint (its solvers step through the diffusion schedule).
+
+        Directing (world coordinates: metres, Y up, frames at `fps`; docs/directing.md):
+        start: a Motion to continue (its last `start_frames` frames, DEFAULT_START_FRAMES unless
+        given, become the new motion's first frames, where they stood), a pose [J, 3] or joints
+        [K, J, 3] the motion starts with, where they stand and facing the way they face.
+        keyframes: {frame: pose [J, 3] | {joint name or index: (x, y, z)}}; the motion passes
+        through them (the pelvis's position is a place in the world, not only a pose).
+        path: the pelvis's path on the ground, rows (x, z) covered over the motion at the prompt's
+        own speed, or (t, x, z[, heading]) with t in seconds and heading a yaw in radians (0 faces
+        +Z, pi/2 +X); the first point is where the motion starts unless a start or a keyframe at
+        frame 0 says otherwise.
+        loop: True makes the last frame flow into the first (the motion repeats every F - 1
+        frames, travelling as it goes); "in_place" also brings the pelvis back.
+        layers: [(prompt, parts)]: those body parts (directing.BODY_PARTS) follow their own prompt
+        at the same time, the rest this one ("walks forward" with ("waves with the right hand",
+        "right_arm")).
+        keep: (motion, parts): those parts of an existing motion stay exactly as they are, the rest is
+        generated from the prompt; the new motion has its length.
+        Without seconds the motion lasts what the prompt implies, lengthened to reach the last
+        keyframe or timed path point, and by a start's frames. Bad constraints raise ValueError
+        naming the value; a path faster than the training data's motion warns (PromptWarning).
         """
-        prompts = _prompt_list(prompts)
+        timeline = prompts if isinstance(prompts, list) and prompts and isinstance(prompts[0], _native.model.TimelineSegment) else None
+        prompts = [] if timeline else _prompt_list(prompts)
         if seconds is not None:
             seconds = _check_number("seconds", seconds)
             if not MIN_SECONDS <= seconds <= MAX_SECONDS:
@@ -239,7 +284,10 @@ class Generator:
         if time_exponent is not None:  # the sampler checks its range
             time_exponent = _check_number("time_exponent", time_exponent)
         request = _native.model.GenerationRequest()
-        request.prompts = prompts
+        if timeline:
+            request.timeline = timeline
+        else:
+            request.prompts = prompts
         request.seconds = seconds
         request.seed = seed
         request.guidance = guidance
@@ -250,7 +298,32 @@ class Generator:
         request.compose = compose
         request.smoothing = smoothing
         request.time_exponent = time_exponent
+        request.constraints = directing.build_constraints(self, start=start, start_frames=start_frames,
+                                                          keyframes=keyframes, path=path, loop=loop, keep=keep)
+        if layers is not None:
+            request.layers = directing.layer_list(layers)
         return self._run(request, progress, cancel)
+
+    def generate_timeline(self, segments: Sequence[tuple], seed: int = 0, **options) -> Motion:
+        """One motion of consecutive (prompt, seconds) segments, up to MAX_TIMELINE_SECONDS in all,
+        generated at once on windows of at most MAX_SECONDS that agree where they overlap, so the
+        segments join without a seam. `options`: generate()'s guidance, steps, solver, progress, cancel,
+        precision, compose, smoothing, time_exponent and start, keyframes, path, layers, keep
+        (frames count from the timeline's start). A loop is refused: it would need the end to meet
+        the start."""
+        timeline = []
+        for i, segment in enumerate(segments):
+            if not (isinstance(segment, (tuple, list)) and len(segment) == 2 and isinstance(segment[0], str)):
+                raise TypeError(f"timeline segment {i} must be (prompt, seconds), got {segment!r}")
+            timeline.append(_native.model.TimelineSegment(segment[0], _check_number(f"segment {i}'s seconds", segment[1])))
+        if not timeline:
+            raise ValueError("the timeline has no segment")
+        if options.get("loop"):
+            raise ValueError("a timeline cannot loop: loop one prompt, or chain the timeline's end into its start")
+        for name in ("seconds", "n"):
+            if name in options:
+                raise TypeError(f"generate_timeline takes no {name!r}: the segments set the duration, one motion")
+        return self.generate(timeline, seed=seed, **options)[0]
 
     def _run(self, request, progress, cancel) -> list[Motion]:
         result = self._sampler.generate(request, progress, cancel)
@@ -258,7 +331,8 @@ class Generator:
             warnings.warn(message, PromptWarning, stacklevel=3)
         return [
             Motion(features=features, fps=self.fps, skeleton=self.skeleton, prompt=prompt, seed=int(s),
-                   clauses=tuple(clauses), clause_frames=tuple(map(tuple, parts)))
-            for features, prompt, s, clauses, parts in zip(
-                result["features"], result["prompts"], result["seeds"], result["clauses"], result["parts"])
+                   clauses=tuple(clauses), clause_frames=tuple(map(tuple, parts)), placement=placement)
+            for features, prompt, s, clauses, parts, placement in zip(
+                result["features"], result["prompts"], result["seeds"], result["clauses"], result["parts"],
+                result["placements"])
         ]

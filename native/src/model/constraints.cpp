@@ -240,12 +240,16 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     keys.push_back(key);
   }
 
-  // The path, checked, in world coordinates.
-  const bool timed = !c.path.empty() && c.path.front().frame.has_value();
-  const bool headed = !c.path.empty() && c.path.front().heading.has_value();
-  if (c.path.size() == 1) throw std::invalid_argument("a path needs at least 2 points, got 1");
-  for (size_t i = 0; i < c.path.size(); ++i) {
-    const PathPoint& p = c.path[i];
+  // The path, checked, in world coordinates; a point at the motion's end (frame F, its duration)
+  // is taken at its last frame.
+  std::vector<PathPoint> path = c.path;
+  for (PathPoint& p : path)
+    if (p.frame && *p.frame > static_cast<double>(F - 1) && *p.frame <= static_cast<double>(F)) p.frame = static_cast<double>(F - 1);
+  const bool timed = !path.empty() && path.front().frame.has_value();
+  const bool headed = !path.empty() && path.front().heading.has_value();
+  if (path.size() == 1) throw std::invalid_argument("a path needs at least 2 points, got 1");
+  for (size_t i = 0; i < path.size(); ++i) {
+    const PathPoint& p = path[i];
     const std::string name = "path point " + std::to_string(i);
     require_finite(p.x, name + "'s x");
     require_finite(p.z, name + "'s z");
@@ -254,22 +258,22 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     if (p.heading) require_finite(*p.heading, name + "'s heading");
     if (timed) {
       require_finite(*p.frame, name + "'s time");
-      if (*p.frame < 0 || *p.frame > static_cast<double>(F - 1))
+      if (*p.frame < 0 || *p.frame > static_cast<double>(F))
         throw std::invalid_argument(name + " at frame " + number(*p.frame) + " lies outside " + motion_frames);
-      if (i > 0 && !(*p.frame > *c.path[i - 1].frame))
+      if (i > 0 && !(*p.frame > *path[i - 1].frame))
         throw std::invalid_argument("path times must increase: point " + std::to_string(i) + " at frame " + number(*p.frame) +
-                                    " follows frame " + number(*c.path[i - 1].frame));
+                                    " follows frame " + number(*path[i - 1].frame));
     }
   }
-  if (!c.path.empty()) {
+  if (!path.empty()) {
     double asked = 0.0;  // metres a second
     if (timed) {
-      for (size_t i = 1; i < c.path.size(); ++i)
-        asked = std::max(asked, std::hypot(c.path[i].x - c.path[i - 1].x, c.path[i].z - c.path[i - 1].z) /
-                                    ((*c.path[i].frame - *c.path[i - 1].frame) / fps));
+      for (size_t i = 1; i < path.size(); ++i)
+        asked = std::max(asked, std::hypot(path[i].x - path[i - 1].x, path[i].z - path[i - 1].z) /
+                                    ((*path[i].frame - *path[i - 1].frame) / fps));
     } else {
       std::vector<std::pair<double, double>> line;
-      for (const PathPoint& p : c.path) line.emplace_back(p.x, p.z);
+      for (const PathPoint& p : path) line.emplace_back(p.x, p.z);
       asked = polyline_length(line) / (static_cast<double>(F - 1 - std::max<int64_t>(0, start_frames_ - 1)) / fps);
     }
     if (asked > fastest)
@@ -285,9 +289,9 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   } else if (whole_key_at_zero != keys.end()) {
     const float* p = whole_key_at_zero->positions.data.data();
     placement_ = {p[0], p[2], facing_yaw(p, skeleton)};
-  } else if (!c.path.empty()) {
-    const PathPoint& a = c.path.front();
-    const PathPoint& b = c.path[1];
+  } else if (!path.empty()) {
+    const PathPoint& a = path.front();
+    const PathPoint& b = path[1];
     placement_ = {a.x, a.z, a.heading ? *a.heading : std::atan2(b.x - a.x, b.z - a.z)};
   } else {
     for (const JointKey& k : keys)
@@ -315,21 +319,21 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
 
   // The path, canonical.
   std::vector<std::pair<double, double>> line;
-  for (const PathPoint& p : c.path) {
+  for (const PathPoint& p : path) {
     const auto q = to_canonical(placement_, p.x, 0.0, p.z);
     line.emplace_back(q[0], q[2]);
   }
   const auto path_position_at = [&](double frame) -> std::optional<std::pair<double, double>> {
-    for (size_t i = 1; i < c.path.size(); ++i)
-      if (frame >= *c.path[i - 1].frame && frame <= *c.path[i].frame) {
-        const double u = (frame - *c.path[i - 1].frame) / (*c.path[i].frame - *c.path[i - 1].frame);
+    for (size_t i = 1; i < path.size(); ++i)
+      if (frame >= *path[i - 1].frame && frame <= *path[i].frame) {
+        const double u = (frame - *path[i - 1].frame) / (*path[i].frame - *path[i - 1].frame);
         return std::make_pair(line[i - 1].first + u * (line[i].first - line[i - 1].first),
                               line[i - 1].second + u * (line[i].second - line[i - 1].second));
       }
     return std::nullopt;
   };
   for (const Anchor& root : roots_) {
-    if (c.path.empty() || root.frame < start_frames_) continue;
+    if (path.empty() || root.frame < start_frames_) continue;
     const double off = timed ? [&] {
       const auto at = path_position_at(static_cast<double>(root.frame));
       return at ? std::hypot(root.value[0] - at->first, root.value[1] - at->second) : 0.0;
@@ -340,10 +344,10 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
                                   " m from the path, which passes elsewhere then (at most " + number(kPathTolerance) + " m)");
   }
   if (timed) {
-    const int64_t first = static_cast<int64_t>(std::ceil(*c.path.front().frame)),
-                  last = static_cast<int64_t>(std::floor(*c.path.back().frame));
+    const int64_t first = static_cast<int64_t>(std::ceil(*path.front().frame)),
+                  last = static_cast<int64_t>(std::floor(*path.back().frame));
     std::vector<double> unwrapped_heading;
-    for (const PathPoint& p : c.path)
+    for (const PathPoint& p : path)
       if (p.heading) {
         double h = *p.heading - placement_.yaw;
         if (!unwrapped_heading.empty()) h += 2 * kPiValue * std::round((unwrapped_heading.back() - h) / (2 * kPiValue));
@@ -354,15 +358,15 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
       const auto at = path_position_at(static_cast<double>(f));
       roots_.push_back({f, {at->first, at->second}});
       if (headed) {
-        for (size_t i = 1; i < c.path.size(); ++i)
-          if (static_cast<double>(f) <= *c.path[i].frame) {
-            const double u = (static_cast<double>(f) - *c.path[i - 1].frame) / (*c.path[i].frame - *c.path[i - 1].frame);
+        for (size_t i = 1; i < path.size(); ++i)
+          if (static_cast<double>(f) <= *path[i].frame) {
+            const double u = (static_cast<double>(f) - *path[i - 1].frame) / (*path[i].frame - *path[i - 1].frame);
             facing.emplace(f, unwrapped_heading[i - 1] + u * (unwrapped_heading[i] - unwrapped_heading[i - 1]));
             break;
           }
       }
     }
-  } else if (!c.path.empty()) {
+  } else if (!path.empty()) {
     untimed_path_ = line;
     if (headed)
       warnings.messages.push_back("an untimed path's headings are left to the prompt: give the points times to set the facing");
