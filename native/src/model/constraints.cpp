@@ -498,7 +498,7 @@ torch::Tensor ConstraintProjection::meet_root(torch::Tensor x) const {
     if (start_from_features_) anchors[start_frames_ - 1] = {0.0};
     for (const Anchor& h : heights_) anchors[h.frame] = {h.value[0] - v[static_cast<size_t>(h.frame * D + l.root_height)]};
     const auto offset = correction_field(F, anchors, 1, Reach::fade, kConstraintFadeFrames);
-    for (int64_t t = std::max<int64_t>(0, start_frames_); t < F; ++t) v[static_cast<size_t>(t * D + l.root_height)] += offset[static_cast<size_t>(t)][0];
+    for (int64_t t = 0; t < F; ++t) v[static_cast<size_t>(t * D + l.root_height)] += offset[static_cast<size_t>(t)][0];
   }
   return torch::tensor(std::vector<float>(v.begin(), v.end())).reshape({F, D});
 }
@@ -547,7 +547,14 @@ torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const
   x = meet_headings(x);
   x = meet_root(x);
   x = meet_pose(x);
-  return x * (1 - fixed_mask_) + fixed_values_ * fixed_mask_;
+  x = x * (1 - fixed_mask_) + fixed_values_ * fixed_mask_;
+  if (loop_) {
+    // The root's corrections changed frame 0's velocities: the last frame, which stands for the next
+    // cycle's first, moves as it does (no joint of the motion itself depends on its velocities).
+    const FeatureLayout& l = skeleton_->layout;
+    x[frames_ - 1].slice(0, l.angular_velocity, l.root_height) = x[0].slice(0, l.angular_velocity, l.root_height);
+  }
+  return x;
 }
 
 }  // namespace flowmotion
