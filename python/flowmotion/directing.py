@@ -58,10 +58,11 @@ def keyframe_list(keyframes: Mapping, joint_names: Sequence[str]) -> list:
     """{frame: joints [J, 3] | {joint name or index: (x, y, z)}} -> the core's JointKeys."""
     if not isinstance(keyframes, Mapping):
         raise TypeError(f"keyframes must map frames to poses, got {type(keyframes).__name__}")
-    keys = []
-    for frame, pose in sorted(keyframes.items(), key=lambda item: item[0]):
+    for frame in keyframes:  # before sorting: a str among ints would fail there without naming it
         if isinstance(frame, bool) or not isinstance(frame, (int, np.integer)):
             raise TypeError(f"keyframe frames must be ints, got {frame!r}")
+    keys = []
+    for frame, pose in sorted(keyframes.items(), key=lambda item: item[0]):
         what = f"the keyframe at frame {frame}"
         if isinstance(pose, Mapping):
             joints = [_joint_index(j, joint_names, what) for j in pose]
@@ -98,6 +99,8 @@ def build_constraints(generator, *, start=None, start_frames: Optional[int] = No
 
     names = generator.joint_names
     c = _native.model.Constraints()
+    if start is None and start_frames is not None:
+        raise ValueError(f"start_frames ({start_frames!r}) needs a start")
     if start is not None:
         if isinstance(start, Motion):
             count = DEFAULT_START_FRAMES if start_frames is None else start_frames
@@ -114,7 +117,10 @@ def build_constraints(generator, *, start=None, start_frames: Optional[int] = No
                 raise ValueError(f"start must be a Motion, a pose ({len(names)}, 3) or joints (frames, {len(names)}, 3), "
                                  f"got shape {joints.shape}")
             if start_frames is not None:
-                joints = joints[-start_frames:]
+                if (isinstance(start_frames, bool) or not isinstance(start_frames, (int, np.integer))
+                        or not 1 <= start_frames <= joints.shape[0]):
+                    raise ValueError(f"start_frames must be 1..{joints.shape[0]} (the start's frames), got {start_frames!r}")
+                joints = joints[-int(start_frames):]
             c.start_joints = joints.astype(np.float32)
     if keyframes is not None:
         c.keyframes = keyframe_list(keyframes, names)
