@@ -23,6 +23,11 @@ DEFAULT_START_FRAMES = 4
 Placement = _native.model.Placement
 
 
+def body_part_joints(part: str, skeleton: str = "humanml3d") -> list[int]:
+    """The joints of a body part (BODY_PARTS), ascending; ValueError naming the parts otherwise."""
+    return _native.model.body_part_joints(part, skeleton)
+
+
 def parts_list(parts: Union[str, Sequence[str]], what: str) -> list[str]:
     """One part or several as a list of known body part names; ValueError naming the unknown one."""
     listed = [parts] if isinstance(parts, str) else list(parts)
