@@ -100,6 +100,7 @@ class ConstraintProjection {
     double x, y, z;  // canonical
   };
   torch::Tensor meet_loop(torch::Tensor x) const;
+  torch::Tensor meet_fixed(const torch::Tensor& x) const;
   torch::Tensor meet_headings(torch::Tensor x) const;
   torch::Tensor meet_root(torch::Tensor x) const;
   torch::Tensor meet_pose(torch::Tensor x) const;
@@ -115,6 +116,7 @@ class ConstraintProjection {
   int64_t start_frames_ = 0;  // frames [0, start_frames_) are the start's
   bool start_from_features_ = false;
   bool root_kept_ = false;
+  torch::Tensor rebase_spread_;  // [3, D]: kept parts on another root, their velocities re-based
   std::vector<Anchor> headings_;  // value: {a} in the format's half-angle
   std::vector<Anchor> roots_;     // value: {x, z} canonical
   std::vector<Anchor> heights_;   // value: {y}

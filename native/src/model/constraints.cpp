@@ -404,6 +404,12 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     if (root_kept_ && (!roots_.empty() || !headings_.empty() || !untimed_path_.empty()))
       throw std::invalid_argument("the kept parts include the root, which keyframes of the pelvis or a path would move");
     const std::vector<bool> mask = joint_feature_mask(kept, skeleton);
+    // The joints whose velocities follow another root: the generated ones when the root is kept,
+    // the kept ones otherwise.
+    rebase_spread_ = torch::zeros({3, D});
+    for (int j = 0; j < J; ++j)
+      if ((std::find(kept.begin(), kept.end(), j) != kept.end()) != root_kept_)
+        for (int k = 0; k < 3; ++k) rebase_spread_[k][skeleton.layout.velocities + 3 * j + k] = 1.0f;
     const torch::Tensor m = torch::tensor(std::vector<float>(mask.begin(), mask.end())).unsqueeze(0).expand({F, D});
     fixed_values_ = fixed_values_ + m * torch::from_blob(const_cast<float*>(k.data.data()), {F, D}).clone();
     fixed_mask_ = torch::maximum(fixed_mask_, m);
@@ -491,6 +497,13 @@ torch::Tensor ConstraintProjection::meet_root(torch::Tensor x) const {
       const auto [fx, fz] = turn(dx + offset[i][0] - offset[i - 1][0], dz + offset[i][1] - offset[i - 1][1], 2.0 * r.a[i]);
       v[(i - 1) * D + l.linear_velocity] = fx;
       v[(i - 1) * D + l.linear_velocity + 1] = fz;
+      // The whole body moves with its root: every joint's local velocity (turned by r[t-1], the
+      // format's quirk) takes the root's change.
+      const auto [jx, jz] = turn(offset[i][0] - offset[i - 1][0], offset[i][1] - offset[i - 1][1], 2.0 * r.a[i - 1]);
+      for (int j = 0; j < skeleton_->joint_count(); ++j) {
+        v[(i - 1) * D + static_cast<size_t>(l.velocities + 3 * j)] += jx;
+        v[(i - 1) * D + static_cast<size_t>(l.velocities + 3 * j + 2)] += jz;
+      }
     }
   }
   if (!heights_.empty()) {
@@ -498,7 +511,17 @@ torch::Tensor ConstraintProjection::meet_root(torch::Tensor x) const {
     if (start_from_features_) anchors[start_frames_ - 1] = {0.0};
     for (const Anchor& h : heights_) anchors[h.frame] = {h.value[0] - v[static_cast<size_t>(h.frame * D + l.root_height)]};
     const auto offset = correction_field(F, anchors, 1, Reach::fade, kConstraintFadeFrames);
-    for (int64_t t = 0; t < F; ++t) v[static_cast<size_t>(t * D + l.root_height)] += offset[static_cast<size_t>(t)][0];
+    // The body rises and sinks with its pelvis: every joint's height (ric y is a height above the
+    // floor) and vertical velocity with it.
+    for (int64_t t = 0; t < F; ++t) {
+      const double dy = offset[static_cast<size_t>(t)][0];
+      const double step = t + 1 < F ? offset[static_cast<size_t>(t + 1)][0] - dy : 0.0;
+      v[static_cast<size_t>(t * D + l.root_height)] += dy;
+      for (int j = 0; j < skeleton_->joint_count(); ++j) {
+        if (j > 0) v[static_cast<size_t>(t * D + l.ric + 3 * (j - 1) + 1)] += dy;
+        v[static_cast<size_t>(t * D + l.velocities + 3 * j + 1)] += step;
+      }
+    }
   }
   return torch::tensor(std::vector<float>(v.begin(), v.end())).reshape({F, D});
 }
@@ -528,13 +551,23 @@ torch::Tensor ConstraintProjection::meet_pose(torch::Tensor x) const {
   return torch::tensor(std::vector<float>(v.begin(), v.end())).reshape({F, D});
 }
 
+torch::Tensor ConstraintProjection::meet_fixed(const torch::Tensor& x) const {
+  torch::Tensor out = x * (1 - fixed_mask_) + fixed_values_ * fixed_mask_;
+  if (!rebase_spread_.defined()) return out;
+  // Joints kept from one motion on a root from another: their local velocities, which carry the
+  // root's, re-based on the root they now move with.
+  const int64_t v0 = skeleton_->layout.velocities;
+  const torch::Tensor change = out.slice(1, v0, v0 + 3) - (root_kept_ ? x : fixed_values_).slice(1, v0, v0 + 3);  // [F, 3]
+  return out + torch::matmul(change, rebase_spread_);
+}
+
 torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const {
   if (empty_) return features;
   torch::Tensor x = features.to(torch::kFloat32).contiguous();  // [F, D]
   if (loop_) x = meet_loop(x);
   {
     const torch::Tensor before = x;
-    x = x * (1 - fixed_mask_) + fixed_values_ * fixed_mask_;
+    x = meet_fixed(x);
     if (start_from_features_) {
       // The start block's last residual fades out over the frames after it, so the motion takes over smoothly.
       const torch::Tensor residual = x[start_frames_ - 1] - before[start_frames_ - 1];  // [D]
@@ -547,12 +580,11 @@ torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const
   x = meet_headings(x);
   x = meet_root(x);
   x = meet_pose(x);
-  x = x * (1 - fixed_mask_) + fixed_values_ * fixed_mask_;
+  x = meet_fixed(x);
   if (loop_) {
-    // The root's corrections changed frame 0's velocities: the last frame, which stands for the next
-    // cycle's first, moves as it does (no joint of the motion itself depends on its velocities).
-    const FeatureLayout& l = skeleton_->layout;
-    x[frames_ - 1].slice(0, l.angular_velocity, l.root_height) = x[0].slice(0, l.angular_velocity, l.root_height);
+    // The corrections since meet_loop reach frame 0 (its velocities, where the root was moved): the
+    // last frame, which stands for the next cycle's first, follows it.
+    x[frames_ - 1] = x[0];
   }
   return x;
 }

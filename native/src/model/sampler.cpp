@@ -106,26 +106,54 @@ struct Row {
   ClauseWindow frames;
 };
 
-// Per sample [F_i, D] -> [R, W, D] per row, zero past each window's end (W: the longest window).
-torch::Tensor windowed(const std::vector<torch::Tensor>& per_sample, const std::vector<Row>& rows, int64_t longest) {
-  torch::Tensor out = torch::zeros({static_cast<int64_t>(rows.size()), longest, per_sample.front().size(1)});
+// Per sample [F_i, D] (or per sample and layer) -> [R, W, D] per row, zero past each window's end
+// (W: the longest window).
+torch::Tensor windowed(const std::vector<std::vector<torch::Tensor>>& per_sample_layer, const std::vector<Row>& rows,
+                       int64_t longest) {
+  torch::Tensor out = torch::zeros({static_cast<int64_t>(rows.size()), longest, per_sample_layer.front().front().size(1)});
   for (size_t r = 0; r < rows.size(); ++r) {
     const ClauseWindow& w = rows[r].frames;
-    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(per_sample[static_cast<size_t>(rows[r].sample)].slice(0, w.begin, w.end));
+    const std::vector<torch::Tensor>& source = per_sample_layer[static_cast<size_t>(rows[r].sample)];
+    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(source[std::min(rows[r].layer, source.size() - 1)].slice(0, w.begin, w.end));
   }
   return out;
 }
 
-// [R, W, D] per row -> per sample [F_i, D]: each layer's windows cross-faded by their weights, the
-// layers put together by their feature masks ([D] each, summing to 1).
-std::vector<torch::Tensor> joined(const torch::Tensor& per_row, const std::vector<Row>& rows,
-                                  const std::vector<int64_t>& frames, const std::vector<torch::Tensor>& layer_masks) {
-  std::vector<torch::Tensor> out;
-  for (int64_t f : frames) out.push_back(torch::zeros({f, per_row.size(2)}));
+// How the layers of a motion are put together: each layer's feature mask ([D], summing to 1 over
+// the layers) and, for the layers whose parts do not hold the root, its joints' local velocities
+// re-based on the root's layer: every joint's velocity carries its root's, and a part from a standing
+// prompt would otherwise tell a walking body to stop. spreads[l]: [3, D], 1 at (c, velocity c of each
+// of its joints).
+struct LayerMix {
+  std::vector<torch::Tensor> masks;
+  std::vector<torch::Tensor> spreads;
+  int64_t root_velocity = 0;  // the first of the root's three local-velocity features
+  size_t root_layer = 0;
+};
+
+// [R, W, D] per row -> per sample and layer [F_i, D]: each layer's windows cross-faded by their weights.
+std::vector<std::vector<torch::Tensor>> joined(const torch::Tensor& per_row, const std::vector<Row>& rows,
+                                               const std::vector<int64_t>& frames, size_t layers) {
+  std::vector<std::vector<torch::Tensor>> per_layer(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i)
+    for (size_t l = 0; l < layers; ++l) per_layer[i].push_back(torch::zeros({frames[i], per_row.size(2)}));
   for (size_t r = 0; r < rows.size(); ++r) {
     const ClauseWindow& w = rows[r].frames;
-    out[static_cast<size_t>(rows[r].sample)].slice(0, w.begin, w.end) +=
-        torch::tensor(w.weight).unsqueeze(1) * layer_masks[rows[r].layer] * per_row[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
+    per_layer[static_cast<size_t>(rows[r].sample)][rows[r].layer].slice(0, w.begin, w.end) +=
+        torch::tensor(w.weight).unsqueeze(1) * per_row[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin);
+  }
+  return per_layer;
+}
+
+// One sample's layers [F, D] each -> the motion they make together, as `mix` says.
+torch::Tensor mixed(const std::vector<torch::Tensor>& layers, const LayerMix& mix) {
+  if (layers.size() == 1) return layers[0];
+  const torch::Tensor root = layers[mix.root_layer].slice(1, mix.root_velocity, mix.root_velocity + 3);  // [F, 3]
+  torch::Tensor out = torch::zeros_like(layers[0]);
+  for (size_t l = 0; l < layers.size(); ++l) {
+    out += layers[l] * mix.masks[l];
+    if (l != mix.root_layer)
+      out += torch::matmul(root - layers[l].slice(1, mix.root_velocity, mix.root_velocity + 3), mix.spreads[l]);
   }
   return out;
 }
@@ -422,12 +450,22 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   for (std::string& warning : constraint_warnings.messages)
     if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end()) out.warnings.push_back(std::move(warning));
   // Each layer's share of every feature: its parts' features, the motion's own prompt the rest.
-  std::vector<torch::Tensor> layer_masks = {torch::ones({D})};
+  const int64_t v0 = skeleton.layout.velocities;
+  const auto spread_of = [&](const torch::Tensor& mask) {
+    torch::Tensor spread = torch::zeros({3, D});
+    for (int j = 0; j < skeleton.joint_count(); ++j)
+      if (mask[v0 + 3 * j].item<float>() > 0.5f)
+        for (int c = 0; c < 3; ++c) spread[c][v0 + 3 * j + c] = 1.0f;
+    return spread;
+  };
+  LayerMix mix{{torch::ones({D})}, {}, v0, 0};
   for (const Layer& layer : request.layers) {
     const std::vector<bool> mask = joint_feature_mask(body_parts_joints(layer.parts, skeleton), skeleton);
-    layer_masks.push_back(torch::tensor(std::vector<float>(mask.begin(), mask.end())));
-    layer_masks[0] = layer_masks[0] - layer_masks.back();
+    mix.masks.push_back(torch::tensor(std::vector<float>(mask.begin(), mask.end())));
+    mix.masks[0] = mix.masks[0] - mix.masks.back();
+    if (mask[static_cast<size_t>(v0)]) mix.root_layer = mix.masks.size() - 1;
   }
+  for (const torch::Tensor& mask : mix.masks) mix.spreads.push_back(spread_of(mask));
 
   const int64_t R = static_cast<int64_t>(rows.size());
   int64_t W = 0;  // the longest window
@@ -466,7 +504,9 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     std::vector<torch::Tensor> per_sample;
     for (int64_t i = 0; i < N; ++i)
       per_sample.push_back(torch::randn({sample_frames[static_cast<size_t>(i)], D}, generators[static_cast<size_t>(i)], torch::kFloat32));
-    return windowed(per_sample, rows, W);  // [R, W, D]
+    std::vector<std::vector<torch::Tensor>> sources;
+    for (torch::Tensor& noise : per_sample) sources.push_back({noise});
+    return windowed(sources, rows, W);  // [R, W, D]
   };
 
   // The network's guided output at network time `time` in [0, 1].  x: [R, W, D] -> [R, W, D] float32.
@@ -482,16 +522,29 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   };
 
   // Per sample, the predicted clean motion put together from its rows and projected onto its
-  // constraints (denormalised for that, as constraints are in metres).  x1: [R, W, D] normalised.
+  // constraints (denormalised for that, as constraints are in metres); with layers, the root's layer
+  // also keeps a motion of its own, projected too, so that what it is told to do is not drowned by
+  // parts from prompts that stand still. -> per sample: the motion, then the root layer's own.
+  // x1: [R, W, D] normalised.
   const auto projected = [&](const torch::Tensor& per_row) {
-    std::vector<torch::Tensor> motion = joined(per_row, rows, sample_frames, layer_masks);
+    std::vector<std::vector<torch::Tensor>> layers = joined(per_row, rows, sample_frames, mix.masks.size());
+    std::vector<std::vector<torch::Tensor>> out;
     for (int64_t i = 0; i < N; ++i) {
       const ConstraintProjection& projection = projections[projection_of_sample[static_cast<size_t>(i)]];
-      if (projection.empty()) continue;
-      torch::Tensor& x = motion[static_cast<size_t>(i)];
-      x = (projection.project(x * model_.std_dev + model_.mean) - model_.mean) / model_.std_dev;
+      const auto meet = [&](const torch::Tensor& x) {
+        return projection.empty() ? x : (projection.project(x * model_.std_dev + model_.mean) - model_.mean) / model_.std_dev;
+      };
+      std::vector<torch::Tensor>& own = layers[static_cast<size_t>(i)];
+      if (own.size() == 1) {
+        out.push_back({meet(own[0])});
+        continue;
+      }
+      own[mix.root_layer] = meet(own[mix.root_layer]);
+      std::vector<torch::Tensor> sources(own.size(), meet(mixed(own, mix)));
+      sources[mix.root_layer] = own[mix.root_layer];
+      out.push_back(std::move(sources));
     }
-    return motion;
+    return out;
   };
   // A row per sample, no layers, no constraints: the network's prediction stands as it is.
   const bool direct = R == N && request.layers.empty() && constraints.empty();
@@ -517,9 +570,9 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     const std::vector<double> grid = flow::time_grid(request.steps, request.time_exponent.value_or(kDefaultTimeExponent));
     motion = flow::integrate(field, start, grid, *flow_solver(request.solver), progress);
   }
-  std::vector<torch::Tensor> finals = joined(motion, rows, sample_frames, layer_masks);
+  const std::vector<std::vector<torch::Tensor>> finals = joined(motion, rows, sample_frames, mix.masks.size());
   for (int64_t i = 0; i < N; ++i) {
-    const torch::Tensor features = (finals[static_cast<size_t>(i)] * model_.std_dev + model_.mean).contiguous();  // [F, D]
+    const torch::Tensor features = (mixed(finals[static_cast<size_t>(i)], mix) * model_.std_dev + model_.mean).contiguous();  // [F, D]
     const int64_t F = features.size(0);
     FloatArray smoothed = gaussian_over_time(
         FloatArray({F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),

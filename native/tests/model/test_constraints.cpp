@@ -203,7 +203,7 @@ TEST(Constraints, ALoopsLastFrameIsItsFirstAndInPlaceItComesBack) {
   EXPECT_LT(std::hypot(joint_at(joints, F - 1, 0)[0], joint_at(joints, F - 1, 0)[2]), 1e-4);
 }
 
-TEST(Constraints, KeptPartsStayExactlyAndTheRestIsFree) {
+TEST(Constraints, KeptPartsStayExactlyAndTheRestMovesWithTheKeptRoot) {
   const int64_t F = 50;
   const FloatArray kept = walking_features(F);
   Constraints c;
@@ -213,9 +213,15 @@ TEST(Constraints, KeptPartsStayExactlyAndTheRestIsFree) {
   const torch::Tensor projected = projection(c, F).project(other);
   const std::vector<bool> mask = joint_feature_mask(body_part_joints("lower_body", kSkeleton), kSkeleton);
   const torch::Tensor original = tensor_of(kept);
+  const int v0 = kSkeleton.layout.velocities;
   for (int64_t d = 0; d < 263; ++d) {
-    const torch::Tensor expected = mask[static_cast<size_t>(d)] ? original.select(1, d) : other.select(1, d);
-    EXPECT_TRUE(torch::equal(projected.select(1, d), expected)) << d;
+    torch::Tensor expected = mask[static_cast<size_t>(d)] ? original.select(1, d) : other.select(1, d);
+    // A generated joint's velocity carries the kept root's instead of its own prompt's root's.
+    if (!mask[static_cast<size_t>(d)] && d >= v0 && d < v0 + 66) {
+      const int64_t c = (d - v0) % 3;
+      expected = expected + original.select(1, v0 + c) - other.select(1, v0 + c);
+    }
+    EXPECT_TRUE(torch::allclose(projected.select(1, d), expected, 1e-5, 1e-6)) << d;
   }
 }
 
