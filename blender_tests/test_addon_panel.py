@@ -88,6 +88,10 @@ class Recorder:
         self._leaf(kind="prop", rna=rna, value=getattr(data, name), text=rna.name if text is None else text,
                    icon=icon, expand=expand, icon_only=icon_only, split=self.use_property_split)
 
+    def prop_enum(self, data, name, value, text=None, icon="NONE", **_):
+        item = data.bl_rna.properties[name].enum_items[value]
+        self._leaf(kind="toggle", text=item.name if text is None else text, icon=icon)
+
     def prop_search(self, data, name, _search_data, _search_name, text=None, icon="NONE", **_):
         rna = data.bl_rna.properties[name]
         self._leaf(kind="search", rna=rna, text=rna.name if text is None else text, icon=icon,
@@ -137,7 +141,7 @@ def needs(leaf):
     w = leaf.width
     if leaf.kind == "label":
         return [(leaf.text, measure(leaf.text) + icon + PADDING, w)] if leaf.text else []
-    if leaf.kind == "operator":
+    if leaf.kind in ("operator", "toggle"):
         return [(leaf.text, measure(leaf.text) + icon + PADDING, w)] if leaf.text else []
     rna = leaf.rna
     label_share = 0.4 * w if leaf.split else w / 3
@@ -173,10 +177,13 @@ def draw_panels(addon, region_width=SIDEBAR_WIDTH):
         active_object=bpy.context.active_object, region=types.SimpleNamespace(width=region_width))
     leaves = []
     panel = addon.panel
-    for cls in (panel.VIEW3D_PT_flowmotion, panel.VIEW3D_PT_flowmotion_target, panel.VIEW3D_PT_flowmotion_variations):
+    for cls in (panel.VIEW3D_PT_flowmotion, panel.VIEW3D_PT_flowmotion_target, panel.VIEW3D_PT_flowmotion_directing,
+                panel.VIEW3D_PT_flowmotion_timeline, panel.VIEW3D_PT_flowmotion_variations):
         if hasattr(cls, "poll") and not cls.poll(context):
             continue
         layout = Recorder(context)
+        if hasattr(cls, "draw_header"):
+            cls.draw_header(types.SimpleNamespace(layout=layout), context)
         cls.draw(types.SimpleNamespace(layout=layout), context)
         found = []
         lay_out(layout, CONTENT_WIDTH, found)
@@ -217,7 +224,7 @@ def test_the_recording_layout_finds_what_the_user_saw_cut(addon):
 
 def test_nothing_is_cut_without_an_armature(addon):
     leaves = draw_panels(addon)
-    assert {leaf.panel for leaf in leaves} == {"FlowMotion", "Target"}
+    assert {leaf.panel for leaf in leaves} == {"FlowMotion", "Target", "Directing", "Timeline"}
     assert cut_items(leaves) == []
 
 
@@ -231,7 +238,7 @@ def test_nothing_is_cut_with_a_mapped_rig_variations_warnings_and_a_long_status(
     state.status = "Failed: " + "a rather long message about what went wrong " * 2
     addon.jobs._STEP_COST["seconds"] = None  # the expected time's longest text
     leaves = draw_panels(addon)
-    assert {leaf.panel for leaf in leaves} == {"FlowMotion", "Target", "Variations"}
+    assert {leaf.panel for leaf in leaves} == {"FlowMotion", "Target", "Directing", "Timeline", "Variations"}
     texts = [leaf.text for leaf in leaves if leaf.kind == "label"]
     assert "L shoulder" in texts and f"Seed {2 ** 31 - 2}" in texts
     assert cut_items(leaves) == []
@@ -255,3 +262,20 @@ def test_long_texts_are_wrapped_to_the_panel(addon):
     assert " ".join(lines) == "a status line far too long for the sidebar of the 3D viewport at its default width"
     assert panel.joint_label("left_shoulder") == "L shoulder" and panel.joint_label("spine3") == "Spine 3"
 
+
+
+def test_nothing_is_cut_in_the_directing_and_timeline_panels_with_every_option_shown(addon, settings, skeleton):
+    add_rig("human", skeleton)
+    data = bpy.data.curves.new("a rather long curve name for a path", "CURVE")
+    settings.path_object = bpy.data.objects.new("a rather long curve name for a path", data)
+    settings.fill_keys, settings.loop, settings.layer_prompt = True, "IN_PLACE", "a person waves with the right hand"
+    settings.fill_start, settings.fill_end = 1000, 2000
+    settings.start_from, settings.end_frame = "ACTION", 12345
+    for end_pose in ("FRAME", "ACTION"):
+        settings.end_pose = end_pose
+        for row in ("a person walks forward and then turns around to the left", "a person jumps"):
+            settings.timeline.add().prompt = row
+        leaves = draw_panels(addon)
+        texts = {leaf.text for leaf in leaves}
+        assert {"Fill between keys", "Lower body", "Right arm", "Extend", "Cycles modifier"} <= texts
+        assert cut_items(leaves) == []

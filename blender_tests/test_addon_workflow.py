@@ -166,6 +166,11 @@ def test_every_panel_setting_is_an_argument_of_generate(addon):
     # Panel settings that are not arguments would be a setting a script cannot give.
     panel = {p.identifier for p in properties.FlowMotionSettings.bl_rna.properties} - {"rna_type", "name"}
     kept = {"variation_list", "variation_index", "generated_seconds"}  # what a generation made, not a setting
+    kept.add("timeline_index")  # the timeline list's selected row, not a setting
+    # Extend's own: the seconds it appends, an argument of flowmotion.extend (with every Generate argument).
+    extend = bpy.ops.flowmotion.extend.get_rna_type().properties
+    assert "extend_seconds" in extend and all(name in extend for name in properties.GENERATE_SETTINGS)
+    kept.add("extend_seconds")
     assert panel - kept == set(properties.GENERATE_SETTINGS)
 
 

@@ -9,12 +9,27 @@ Each line of the prompts file is `prompt | seconds | seed` (seconds and seed opt
 the duration the prompt's words imply; empty lines and lines starting with # are skipped). The add-on
 must be installed (it is imported as flowmotion_blender; it need not be enabled). The model: --model,
 else the one set in the add-on preferences when the add-on is enabled, else the bundled default model.
+
+A prompts file ending in .json directs the motions: a list of objects, each with "prompt" and any of
+"seconds", "seed" and the Generate operator's arguments (the panel's settings), data-blocks by name,
+sets of body parts as lists, and two shorthands: "extend": seconds appended to the armature's active
+action (start_from ACTION into the active action), "timeline": [[prompt, seconds], ...] (one motion
+of those rows; use_timeline). For example:
+
+    [{"prompt": "a person walks forward", "seconds": 3, "loop": "CYCLE"},
+     {"prompt": "a person walks", "path_object": "Path", "path_speed": "CONSTANT", "path_facing": "ALONG"},
+     {"prompt": "a person jumps", "extend": 1.5},
+     {"prompt": "a person waves", "keep_parts": ["lower_body"], "result_target": "NEW"},
+     {"timeline": [["a person walks forward", 4], ["a person sits down", 3]]}]
+
+Entries run in order on the one armature, so that an entry can continue or fill what the one before made.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import re
 import sys
@@ -34,10 +49,68 @@ class PromptLine:
     prompt: str
     seconds: Optional[float]  # None: the duration the prompt's words imply
     seed: int
+    # The Generate operator's other arguments (a JSON prompts file's directing), by name.
+    settings: dict = dataclasses.field(default_factory=dict)
+
+
+# A JSON entry's keys besides the Generate operator's arguments.
+JSON_SHORTHANDS = ("extend",)
+_BATCH_OWN = ("quality", "guidance", "foot_lock", "compose", "mapping_preset")  # set by the command line
+
+
+def read_json_prompts(path: str, default_seed: int = 0) -> list:
+    """Parses a JSON prompts file (see the module's docstring); errors name the file and entry."""
+    from . import properties
+
+    try:
+        with open(path, encoding="utf-8") as handle:
+            entries = json.load(handle)
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path}: not JSON: {error}") from None
+    if not isinstance(entries, list):
+        raise ValueError(f"{path}: expected a list of objects, got {type(entries).__name__}")
+    known = set(properties.GENERATE_SETTINGS) | set(JSON_SHORTHANDS) | {"prompt", "seconds", "seed"}
+    lines = []
+    for number, entry in enumerate(entries, 1):
+        where = f"{path}: entry {number}"
+        if not isinstance(entry, dict):
+            raise ValueError(f"{where}: expected an object, got {entry!r}")
+        unknown = sorted(set(entry) - known)
+        if unknown:
+            raise ValueError(f"{where}: unknown key {', '.join(map(repr, unknown))}; the keys are "
+                             f"{', '.join(sorted(known))}")
+        settings = {k: v for k, v in entry.items() if k not in ("prompt", "seconds", "seed")}
+        seconds, seed = entry.get("seconds"), entry.get("seed", default_seed + len(lines))
+        if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, (int, float))):
+            raise ValueError(f"{where}: seconds must be a number, got {seconds!r}")
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            raise ValueError(f"{where}: seed must be a whole number, got {seed!r}")
+        if "extend" in settings:
+            extend = settings.pop("extend")
+            if isinstance(extend, bool) or not isinstance(extend, (int, float)):
+                raise ValueError(f"{where}: extend is the seconds to append, got {extend!r}")
+            settings.update(start_from="ACTION", result_target="ACTIVE")
+            seconds = float(extend)
+        if "timeline" in settings:
+            rows = settings["timeline"]
+            if not (isinstance(rows, list) and all(isinstance(r, list) and len(r) == 2 for r in rows)):
+                raise ValueError(f"{where}: timeline must be [[prompt, seconds], ...], got {rows!r}")
+            settings["timeline"] = tuple((str(p), float(t)) for p, t in rows)
+            settings.setdefault("use_timeline", True)
+        for name in ("keep_parts", "layer_parts"):
+            if name in settings:
+                settings[name] = {settings[name]} if isinstance(settings[name], str) else set(settings[name])
+        prompt = entry.get("prompt", "")
+        if not isinstance(prompt, str) or not (prompt.strip() or settings.get("use_timeline")):
+            raise ValueError(f"{where}: needs a prompt (or a timeline)")
+        lines.append(PromptLine(prompt.strip(), None if seconds is None else float(seconds), seed, settings))
+    return lines
 
 
 def read_prompts(path: str, default_seed: int = 0) -> list:
-    """Parses a prompts file; errors name the file and line."""
+    """Parses a prompts file (a .json one: read_json_prompts); errors name the file and line."""
+    if path.lower().endswith(".json"):
+        return read_json_prompts(path, default_seed)
     lines = []
     with open(path, encoding="utf-8") as handle:
         for number, raw in enumerate(handle, 1):
@@ -117,23 +190,22 @@ def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), re
     if generator is None:
         generator = package.load_generator(_configured_model())
     os.makedirs(out, exist_ok=True)
-    steps, solver = properties.QUALITY_PRESETS[quality]
-    skeleton = package.source_skeleton()
+    if quality not in properties.QUALITY_PRESETS:
+        raise ValueError(f"unknown quality {quality!r}; expected one of {', '.join(properties.QUALITY_PRESETS)}")
     written = []
     for index, line in enumerate(prompts, 1):
-        request = jobs.GenerationRequest(prompt=line.prompt, seconds=line.seconds, seed=line.seed, variations=1,
-                                         guidance=guidance, steps=steps, solver=solver, compose=compose)
-        motion = jobs.GenerationJob(generator, request).run().result()[0]
-        contacts = jobs.contacts_of(motion, skeleton) if foot_lock else None
-        name = _slug(index, line.prompt)
-        action = api.apply_motion(armature, motion.joints, contacts, preset=preset, foot_lock=contacts is not None,
-                                  name=name, source_fps=motion.fps, skeleton=skeleton)
-        action.use_fake_user = True  # kept in the saved .blend though only the last one is assigned
+        settings = dict(getattr(line, "settings", None) or {})
+        timeline = settings.get("timeline") if settings.get("use_timeline") else None
+        name = _slug(index, line.prompt or " ".join(p for p, _ in timeline or ()))
+        # The action kept in the saved .blend though only the last one is assigned (a fake user).
+        action = api.generate_take(armature, line.prompt, generator=generator, name=name, quality=quality,
+                                   guidance=guidance, foot_lock=foot_lock, compose=compose, preset=preset,
+                                   seconds=line.seconds, seed=line.seed, **settings).action
         base = os.path.join(out, name)
         written += _export(armature, action, base, formats)
         if render:
             written.append(_render(action, base + ".png", render, render_size))
-        print(f"flowmotion batch: {line.prompt!r} -> {action.name}")
+        print(f"flowmotion batch: {line.prompt or 'timeline'!r} -> {action.name}")
     if save and bpy.data.filepath:
         bpy.ops.wm.save_mainfile()
         written.append(bpy.data.filepath)
@@ -143,7 +215,8 @@ def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), re
 def main(argv=None) -> list:
     argv = sys.argv[sys.argv.index("--") + 1:] if argv is None and "--" in sys.argv else (argv or [])
     parser = argparse.ArgumentParser(prog="flowmotion_blender.batch", description=__doc__.splitlines()[0])
-    parser.add_argument("--prompts", required=True, help="file of 'prompt | seconds | seed' lines")
+    parser.add_argument("--prompts", required=True,
+                        help="file of 'prompt | seconds | seed' lines, or a .json list of directed entries")
     parser.add_argument("--armature", required=True, help="name of the armature object to animate")
     parser.add_argument("--out", required=True, help="folder for BVH, FBX, glTF and renders")
     parser.add_argument("--fbx", action="store_true")

@@ -12,11 +12,13 @@ import dataclasses
 import re
 import threading
 import time
-from typing import Optional
+from typing import Callable, Optional
 import warnings
 
-# The motions of the last run per scene (the variations list applies them).
+# The motions of the last run per scene (the variations list applies them), and the directing plan
+# they were generated with (directing.Plan; None for a plain generation).
 LAST_MOTIONS = {}
+LAST_PLANS = {}
 # Seconds one sampler step took per motion-second in the last timed run ("Test installation" or a
 # generation), for the panel's expected time; None until something was timed. A step's cost grows
 # about linearly with the batch (motions) and the frames.
@@ -48,6 +50,17 @@ class GenerationRequest:
     solver: str
     compose: bool = True  # prompts of several actions generated clause by clause
     smooth: bool = True   # the generator's default output smoothing; False: the network's output as is
+    # Directing: generate()'s start, keyframes, path, loop, layers and keep (directing.Plan.options).
+    options: dict = dataclasses.field(default_factory=dict)
+    timeline: tuple = ()  # ((prompt, seconds), ...): one motion of these rows instead of the prompt
+    # A second pass for each motion: motion -> the options to generate it again with (same seed).
+    second_pass: Optional[Callable] = None
+
+    @property
+    def passes(self) -> int:
+        """Generator calls the job makes (the progress bar spans them all)."""
+        first = self.variations if self.timeline else 1
+        return first + (self.variations if self.second_pass is not None else 0)
 
 
 class GenerationJob:
@@ -60,6 +73,7 @@ class GenerationJob:
         self.generator, self.request, self._token = generator, request, cancel_token
         self.motions, self.error, self.warnings = None, None, []
         self._steps = (0, max(request.steps, 1))  # (done, total), written by the worker thread
+        self._pass = 0  # generator calls finished
         self._cancelled = threading.Event()
         self._thread = threading.Thread(target=self._run, name="FlowMotion generation", daemon=True)
         self.started = self.finished = 0.0
@@ -71,10 +85,30 @@ class GenerationJob:
             # catch is process-wide: a warning from the interface thread meanwhile would land here too).
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                motions = self.generator.generate([r.prompt], seconds=r.seconds, seed=r.seed, guidance=r.guidance,
-                                                  steps=r.steps, solver=r.solver, n=r.variations,
-                                                  progress=self._progress, cancel=self._token,
-                                                  compose=r.compose, **({} if r.smooth else {"smoothing": 0.0}))
+                common = dict(guidance=r.guidance, steps=r.steps, solver=r.solver, progress=self._progress,
+                              cancel=self._token, compose=r.compose, **({} if r.smooth else {"smoothing": 0.0}))
+                if r.timeline:
+                    motions = []
+                    for i in range(r.variations):
+                        motions.append(self.generator.generate_timeline(list(r.timeline), seed=r.seed + i,
+                                                                        **common, **r.options))
+                        self._pass += 1
+                else:
+                    motions = self.generator.generate([r.prompt], seconds=r.seconds, seed=r.seed, n=r.variations,
+                                                      **common, **r.options)
+                    self._pass += 1
+                if r.second_pass is not None:
+                    again = []
+                    for motion in motions:
+                        options = r.second_pass(motion)
+                        if r.timeline:
+                            again.append(self.generator.generate_timeline(list(r.timeline), seed=motion.seed,
+                                                                          **common, **options))
+                        else:
+                            again += self.generator.generate([r.prompt], seconds=r.seconds, seed=motion.seed, n=1,
+                                                             **common, **options)
+                        self._pass += 1
+                    motions = again
             # The generator's own warnings (flowmotion.PromptWarning is a UserWarning); a library's
             # DeprecationWarning meanwhile is nothing the user can act on.
             self.warnings = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
@@ -106,14 +140,18 @@ class GenerationJob:
         return self._cancelled.is_set()
 
     def progress(self) -> float:
-        """0..1: the share of solver steps done."""
+        """0..1: the share of solver steps done (over every generator call the job makes)."""
         done, total = self._steps
-        return done / total
+        passes = self.request.passes
+        return min((min(self._pass, passes - 1) + done / total) / passes, 1.0)
 
     def status_line(self) -> str:
         """The status bar's text while the job runs."""
         done, total = self._steps
-        return f"FlowMotion: generating, step {done} of {total} ({100.0 * done / total:.0f}%), Esc to cancel"
+        passes = self.request.passes
+        of = f" (pass {min(self._pass + 1, passes)} of {passes})" if passes > 1 else ""
+        return (f"FlowMotion: generating, step {done} of {total}{of} ({100.0 * self.progress():.0f}%), "
+                "Esc to cancel")
 
     def cancel(self) -> None:
         self._cancelled.set()

@@ -15,6 +15,8 @@ RESULT_TARGETS = (
     ("NEW", "New action", "Make a new action and make it the armature's active action"),
     ("REPLACE", "Replace current", "Empty the armature's active action and write the motion into it"),
     ("NLA", "New NLA strip", "Make a new action and put it on a new NLA track at the start frame"),
+    ("ACTIVE", "Into active action", "Write the motion into the active action over the frames it covers, "
+     "keeping the action's keys before and after them (Extend and Fill between keys)"),
 )
 PREVIEW_NAME = "FlowMotion skeleton"
 # Preview skeleton's default rest: the skeleton's own rest directions, except that the arms are held out
@@ -60,24 +62,136 @@ def fill_action(action: bpy.types.Action, result: retarget.RetargetResult, start
     """Writes result's rotations (every driven bone) and root location into action's F-curves, one key a
     frame from start_frame on."""
     frames = start_frame + np.arange(result.frame_count, dtype=np.float32)
+    for path, axis, group, values in _curve_paths(result):
+        _new_curve(action, path, axis, group, frames, values)
+
+
+def _curve_paths(result: retarget.RetargetResult):
+    """(data path, index, group, values [F]) of every curve result writes."""
     for column, bone in enumerate(result.bone_names):
         path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].rotation_quaternion'
         for axis in range(4):
-            _new_curve(action, path, axis, bone, frames, result.rotations[:, column, axis])
+            yield path, axis, bone, result.rotations[:, column, axis]
     path = f'pose.bones["{bpy.utils.escape_identifier(result.root_bone)}"].location'
     for axis in range(3):
-        _new_curve(action, path, axis, result.root_bone, frames, result.root_locations[:, axis])
+        yield path, axis, result.root_bone, result.root_locations[:, axis]
+
+
+def _euler_keyed(action, bones) -> list:
+    """The bones among bones whose rotation the action keys other than as quaternions."""
+    keyed = set()
+    for curve in action.fcurves:
+        for bone in bones:
+            prefix = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].'
+            if curve.data_path in (prefix + "rotation_euler", prefix + "rotation_axis_angle"):
+                keyed.add(bone)
+    return sorted(keyed)
+
+
+def splice_action(armature: bpy.types.Object, action: bpy.types.Action, result: retarget.RetargetResult,
+                  start_frame: float) -> None:
+    """Writes result into action over the frames it covers (start_frame .. start_frame + F - 1), one key
+    a frame, keeping the action's keys before and after on every curve as they are (interpolation and
+    handles included); curves the action lacks are made, holding the bone's present value at the
+    action's ends outside those frames. Each bone's rotations are put on the hemisphere of the action's
+    own at start_frame, and its later keys on the result's last one, so that no F-curve turns the long
+    way at either seam. Raises ValueError for a bone the action keys as Euler or axis-angle rotations."""
+    euler = _euler_keyed(action, result.bone_names)
+    if euler:
+        raise ValueError(f"the action {action.name} keys {', '.join(euler)} as Euler rotations; the motion is "
+                         "written as quaternions: choose New action, or key those bones as quaternions")
+    count = result.frame_count
+    first, last = float(start_frame), float(start_frame) + count - 1
+    frames = first + np.arange(count, dtype=np.float64)
+    curves = {(c.data_path, c.array_index): c for c in action.fcurves}
+    rotations = result.rotations.copy()
+    flip_later = set()
+    for column, bone in enumerate(result.bone_names):  # decided before any curve changes
+        path = f'pose.bones["{bpy.utils.escape_identifier(bone)}"].rotation_quaternion'
+        existing = [curves.get((path, axis)) for axis in range(4)]
+        if not all(c is not None and len(c.keyframe_points) for c in existing):
+            continue
+        if np.dot([c.evaluate(first) for c in existing], rotations[0, column]) < 0.0:
+            rotations[:, column] *= -1.0
+        later = sorted({k.co[0] for c in existing for k in c.keyframe_points if k.co[0] > last + 0.5})
+        if later and np.dot([c.evaluate(later[0]) for c in existing], rotations[-1, column]) < 0.0:
+            flip_later.add(path)
+    lo, hi = action.frame_range
+    spliced = retarget.RetargetResult(**{**result.__dict__, "rotations": rotations})
+    for path, axis, group, values in _curve_paths(spliced):
+        curve = curves.get((path, axis))
+        if curve is None:
+            held = _present_value(armature, path, axis)
+            curve = action.fcurves.new(path, index=axis, action_group=group)
+            for frame in {lo, hi}:
+                if frame < first - 0.5 or frame > last + 0.5:
+                    curve.keyframe_points.insert(frame, held, options={"FAST"})
+        points = curve.keyframe_points
+        for point in reversed(list(points)):
+            if first - 0.5 <= point.co[0] <= last + 0.5:
+                points.remove(point, fast=True)
+        if path in flip_later:
+            for point in points:
+                if point.co[0] > last:
+                    for attribute in ("co", "handle_left", "handle_right"):
+                        xy = getattr(point, attribute)
+                        setattr(point, attribute, (xy[0], -xy[1]))
+        kept = len(points)
+        points.add(count)
+        co = np.empty(2 * len(points), dtype=np.float32)
+        points.foreach_get("co", co)
+        co = co.reshape(-1, 2)
+        co[kept:, 0], co[kept:, 1] = frames, values
+        points.foreach_set("co", co.ravel())
+        curve.update()
+
+
+def _present_value(armature, path, axis) -> float:
+    try:
+        return float(armature.path_resolve(path)[axis])
+    except (ValueError, IndexError, TypeError):
+        return 1.0 if path.endswith("rotation_quaternion") and axis == 0 else 0.0
+
+
+def make_cyclic(action: bpy.types.Action, with_offset: bool) -> None:
+    """Makes action a cycle: a Cycles modifier on every F-curve (the bones' location curves 'Repeat with
+    Offset' when with_offset, so that root motion carries on from cycle to cycle: only the root bone's
+    location is keyed) and the action's own frame range, marked cyclic (NLA strips and cycle-aware
+    keying read it)."""
+    for curve in action.fcurves:
+        for modifier in [m for m in curve.modifiers if m.type == "CYCLES"]:
+            curve.modifiers.remove(modifier)
+        modifier = curve.modifiers.new("CYCLES")
+        mode = "REPEAT_OFFSET" if with_offset and curve.data_path.endswith(".location") else "REPEAT"
+        modifier.mode_before = modifier.mode_after = mode
+    start, end = action.frame_range
+    action.use_frame_range = True
+    action.frame_start, action.frame_end = start, end
+    action.use_cyclic = True
 
 
 def write_action(armature: bpy.types.Object, result: retarget.RetargetResult, *, start_frame: int = 1,
                  target: str = "NEW", name: str = "FlowMotion") -> bpy.types.Action:
-    """Puts result on armature as a new action, into the current one, or as a new NLA strip."""
+    """Puts result on armature as a new action, into the current one (emptied, or over the frames
+    the motion covers), or as a new NLA strip. An action the new one takes the place of keeps a fake
+    user when nothing else uses it, so that saving the file does not drop it."""
     if target not in {t[0] for t in RESULT_TARGETS}:
         raise ValueError(f"unknown result target {target!r}; expected one of "
                          f"{', '.join(t[0] for t in RESULT_TARGETS)}")
+    animation = armature.animation_data or armature.animation_data_create()
+    if target == "ACTIVE":
+        if animation.action is None:
+            raise ValueError(f"{armature.name} has no active action to write into: choose New action")
+        action = animation.action
+        splice_action(armature, action, result, start_frame)
+        for bone in result.bone_names:
+            armature.pose.bones[bone].rotation_mode = "QUATERNION"
+        action["flowmotion_scale"] = result.scale
+        action["flowmotion_offset"] = [float(v) for v in result.offset]
+        return action
     for bone in result.bone_names:
         armature.pose.bones[bone].rotation_mode = "QUATERNION"
-    animation = armature.animation_data or armature.animation_data_create()
+    previous = animation.action
     if target == "REPLACE" and animation.action is not None:
         action = animation.action
         for curve in list(action.fcurves):
@@ -94,6 +208,8 @@ def write_action(armature: bpy.types.Object, result: retarget.RetargetResult, *,
         track.strips.new(name, int(start_frame), action)
     else:
         animation.action = action
+        if previous is not None and previous != action and previous.users == 0:
+            previous.use_fake_user = True
     return action
 
 

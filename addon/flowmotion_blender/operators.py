@@ -9,7 +9,7 @@ import types
 
 import bpy
 
-from . import api, jobs, keyframes, package, preferences, properties, retarget
+from . import api, directing, jobs, keyframes, package, preferences, properties, retarget
 
 # How often the modal operator looks at the running job (seconds).
 POLL_SECONDS = 0.1
@@ -107,6 +107,20 @@ def _armature_named(name: str):
     return armature
 
 
+def _data_named(setting: str, name: str):
+    """The data-block a pointer setting names (None for no name); ValueError naming what there is."""
+    if not name:
+        return None
+    collection = getattr(bpy.data, properties.POINTER_SETTINGS[setting])
+    found = collection.get(name)
+    if setting == "path_object" and (found is None or found.type != "CURVE"):
+        curves = ", ".join(o.name for o in bpy.data.objects if o.type == "CURVE") or "none"
+        raise ValueError(f"no curve object named {name!r} (curves: {curves})")
+    if found is None:
+        raise ValueError(f"no {properties.POINTER_SETTINGS[setting][:-1]} named {name!r}")
+    return found
+
+
 def generation_values(operator, context) -> types.SimpleNamespace:
     """The Generate operator's settings: each argument given to the operator, else the panel's value.
     The armature and the prompt's text block are given by name; seconds given without auto_duration
@@ -119,6 +133,9 @@ def generation_values(operator, context) -> types.SimpleNamespace:
 
     values = {name: getattr(operator if given(name) else settings, name) for name in properties.GENERATE_SETTINGS}
     values["target"] = _armature_named(operator.target) if given("target") and operator.target else settings.target
+    for name in ("path_object", "end_pose_action"):
+        if given(name):
+            values[name] = _data_named(name, getattr(operator, name))
     if given("prompt") and operator.prompt.strip():
         prompt = operator.prompt.strip()
     elif given("prompt_text") and operator.prompt_text:
@@ -186,65 +203,54 @@ def fit_frame_range(scene, action) -> None:
     scene.frame_start, scene.frame_end = int(round(start)), max(int(round(end)), int(round(start)))
 
 
-def apply_variation(context, motion, values) -> bpy.types.Action:
+def apply_variation(context, motion, values, plan=None) -> bpy.types.Action:
     """Puts one generated motion on values.armature with the retargeting settings in values (a take:
-    an action named after its prompt and seed, kept in the saved file though no longer shown)."""
+    an action named after its prompt and seed, kept in the saved file though no longer shown); a
+    directed motion lands as its plan (directing.Plan) says."""
     skeleton = package.source_skeleton(_engine_folder(context))
-    contacts = jobs.contacts_of(motion, skeleton) if values.foot_lock else None
-    action = api.apply_motion(
-        values.armature, motion.joints, contacts, preset=values.mapping_preset, overrides=values.overrides,
-        foot_lock=values.foot_lock and contacts is not None, in_place=values.root_motion == "IN_PLACE",
-        start_frame=values.start_frame, target=values.result_target, source_fps=motion.fps,
-        name=take_name(motion.prompt, motion.seed), scene=context.scene, skeleton=skeleton)
-    # A take replaced by the next one has no user left; without a fake user, saving drops it.
-    action.use_fake_user = True
-    if values.fit_frame_range:
-        fit_frame_range(context.scene, action)
-    return action
+    return directing.write_take(values, motion, plan, name=take_name(motion.prompt, motion.seed),
+                                scene=context.scene, skeleton=skeleton)
+
+
+def directed_request(context, values, generator):
+    """(jobs.GenerationRequest, directing.Plan or None, notes) for values, the scene read on the
+    interface thread for what the directing settings ask."""
+    return directing.request_for(values, generator, scene=context.scene,
+                                 skeleton=package.source_skeleton(_engine_folder(context)))
 
 
 def _plural(count: int, word: str) -> str:
     return f"{count} {word}" + ("" if count == 1 else "s")
 
 
-class FLOWMOTION_OT_generate(bpy.types.Operator):
-    """Generate a motion from the prompt and put it on the armature"""
-    bl_idname = "flowmotion.generate"
-    bl_label = "Generate"
-    # UNDO without REGISTER: one undo step removes the result, and there is no "Adjust Last Operation"
-    # panel, whose redo would generate again synchronously (no progress, no Esc) with fields of its own.
-    bl_options = {"UNDO"}
-
-    # Every panel setting is an argument (properties.operator_arguments); one left out takes the panel's.
-    __annotations__ = properties.operator_arguments()
+class _Generating:
+    """What Generate and Extend share: settings read, a job run (modal with a window), the result put on
+    the armature."""
 
     _job = None
     _timer = None
+    _plan = None
 
-    def _request(self, values):
-        if not values.prompt:
-            raise ValueError("the prompt is empty: describe the motion, e.g. 'a person jumps forward'")
-        steps, solver = properties.QUALITY_PRESETS[values.quality]
-        seconds = None if values.auto_duration else values.seconds
-        return jobs.GenerationRequest(prompt=values.prompt, seconds=seconds, seed=values.seed,
-                                      variations=values.variations, guidance=values.guidance,
-                                      steps=steps, solver=solver, compose=values.compose,
-                                      smooth=values.smooth)
+    def _values(self, context):
+        return generation_values(self, context)
 
     def _prepare(self, context):
         context.window_manager.flowmotion_job.warnings = ""
-        values = generation_values(self, context)
-        request = self._request(values)
+        values = self._values(context)
+        if not values.prompt and not (values.use_timeline and len(values.timeline)):
+            raise ValueError("the prompt is empty: describe the motion, e.g. 'a person jumps forward'")
         notes = check_target(context, values)
         generator = preferences.load_generator(preferences.get(context))
+        request, self._plan, directing_notes = directed_request(context, values, generator)
         token = package.cancel_token(_engine_folder(context))
-        return jobs.GenerationJob(generator, request, token), values, notes
+        return jobs.GenerationJob(generator, request, token), values, notes + directing_notes
 
     def _finish(self, context, job, values, notes):
         motions = job.result()
         settings = _settings(context)
         request = job.request
         jobs.LAST_MOTIONS[context.scene.name] = motions
+        jobs.LAST_PLANS[context.scene.name] = self._plan
         settings.variation_list.clear()
         for motion in motions:
             item = settings.variation_list.add()
@@ -252,9 +258,9 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
             item.seconds = item.source_frames / motion.fps
         settings.variation_index = 0
         seconds = settings.generated_seconds = settings.variation_list[0].seconds  # what was made, not asked
-        jobs.record_timing(job.finished - job.started, steps=request.steps, motions=request.variations,
-                           seconds=seconds)
-        action = apply_variation(context, motions[0], values)
+        jobs.record_timing(job.finished - job.started, steps=request.steps * request.passes,
+                           motions=1 if request.timeline else request.variations, seconds=seconds)
+        action = apply_variation(context, motions[0], values, self._plan)
         lines = jobs.warning_lines(job.warnings) + notes
         context.window_manager.flowmotion_job.warnings = "\n".join(lines)
         for warning in job.warnings:  # the generator's own words, for the Info editor
@@ -336,6 +342,18 @@ class FLOWMOTION_OT_generate(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class FLOWMOTION_OT_generate(_Generating, bpy.types.Operator):
+    """Generate a motion from the prompt and put it on the armature"""
+    bl_idname = "flowmotion.generate"
+    bl_label = "Generate"
+    # UNDO without REGISTER: one undo step removes the result, and there is no "Adjust Last Operation"
+    # panel, whose redo would generate again synchronously (no progress, no Esc) with fields of its own.
+    bl_options = {"UNDO"}
+
+    # Every panel setting is an argument (properties.operator_arguments); one left out takes the panel's.
+    __annotations__ = properties.operator_arguments()
+
+
 class FLOWMOTION_OT_cancel(bpy.types.Operator):
     """Stop the running generation and leave the scene as it was"""
     bl_idname = "flowmotion.cancel"
@@ -400,7 +418,8 @@ class FLOWMOTION_OT_apply_variation(bpy.types.Operator):
         try:
             for note in check_target(context, values):
                 report_line(self, "WARNING", f"FlowMotion: {note}")
-            action = apply_variation(context, motions[self.index], values)
+            action = apply_variation(context, motions[self.index], values,
+                                     jobs.LAST_PLANS.get(context.scene.name))
         except (ValueError, RuntimeError) as error:
             report_error(self, error)
             return {"CANCELLED"}
@@ -455,7 +474,60 @@ class FLOWMOTION_OT_create_preview_skeleton(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = (FLOWMOTION_OT_generate, FLOWMOTION_OT_cancel, FLOWMOTION_OT_random_seed,
+class FLOWMOTION_OT_extend(_Generating, bpy.types.Operator):
+    """Append the prompt's motion to the end of the active action, carrying on its pose and speed"""
+    bl_idname = "flowmotion.extend"
+    bl_label = "Extend"
+    bl_options = {"UNDO"}
+
+    __annotations__ = dict(properties.operator_arguments(), extend_seconds=properties.extend_argument())
+
+    def _values(self, context):
+        values = generation_values(self, context)
+        values.start_from, values.result_target, values.auto_duration = "ACTION", "ACTIVE", False
+        values.seconds = (self.extend_seconds if self.properties.is_property_set("extend_seconds")
+                          else _settings(context).extend_seconds)
+        values.fill_keys, values.keep_parts, values.loop, values.use_timeline = False, set(), "NONE", False
+        return values
+
+
+class FLOWMOTION_OT_timeline_add(bpy.types.Operator):
+    """Add a row to the timeline (after the selected one)"""
+    bl_idname = "flowmotion.timeline_add"
+    bl_label = "Add timeline row"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        settings = _settings(context)
+        rows = settings.timeline
+        row = rows.add()
+        if len(rows) > 1:
+            row.prompt = "a person stands still"
+        at = min(settings.timeline_index + 1, len(rows) - 1) if len(rows) > 1 else 0
+        rows.move(len(rows) - 1, at)
+        settings.timeline_index = at
+        return {"FINISHED"}
+
+
+class FLOWMOTION_OT_timeline_remove(bpy.types.Operator):
+    """Remove the selected timeline row"""
+    bl_idname = "flowmotion.timeline_remove"
+    bl_label = "Remove timeline row"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return len(_settings(context).timeline) > 0
+
+    def execute(self, context):
+        settings = _settings(context)
+        settings.timeline.remove(settings.timeline_index)
+        settings.timeline_index = max(0, min(settings.timeline_index, len(settings.timeline) - 1))
+        return {"FINISHED"}
+
+
+CLASSES = (FLOWMOTION_OT_generate, FLOWMOTION_OT_extend, FLOWMOTION_OT_timeline_add, FLOWMOTION_OT_timeline_remove,
+           FLOWMOTION_OT_cancel, FLOWMOTION_OT_random_seed,
            FLOWMOTION_OT_detect_mapping, FLOWMOTION_OT_apply_variation, FLOWMOTION_OT_fit_frame_range,
            FLOWMOTION_OT_create_preview_skeleton)
 

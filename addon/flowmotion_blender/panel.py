@@ -210,6 +210,89 @@ class VIEW3D_PT_flowmotion_target(_Sidebar, bpy.types.Panel):
         row.operator("flowmotion.fit_frame_range", text="", icon="PREVIEW_RANGE")
 
 
+def parts_grid(layout, data, name: str) -> None:
+    """A set of body parts as toggles, two a row."""
+    items = [item.identifier for item in data.bl_rna.properties[name].enum_items]
+    split = layout.split(factor=0.5, align=True)
+    columns = (split.column(align=True), split.column(align=True))
+    for number, item in enumerate(items):
+        columns[number % 2].prop_enum(data, name, item)
+
+
+class FLOWMOTION_UL_timeline(bpy.types.UIList):
+    """A timeline row: its prompt and seconds."""
+
+    def draw_item(self, _context, layout, _data, item, _icon, _active_data, _active_property, _index):
+        split = layout.split(factor=0.7, align=True)
+        split.prop(item, "prompt", text="", emboss=False)
+        split.prop(item, "seconds", text="", emboss=False)
+
+
+class VIEW3D_PT_flowmotion_directing(_Sidebar, bpy.types.Panel):
+    """What the motion must do besides what the prompt says: start, end, keys, a path, a loop, layers."""
+    bl_label = "Directing"
+    bl_parent_id = "VIEW3D_PT_flowmotion"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.flowmotion
+        labelled(layout, settings, "start_from", "Start")
+        labelled(layout, settings, "end_pose", "End")
+        if settings.end_pose == "FRAME":
+            layout.prop(settings, "end_frame", text="Frame")
+        elif settings.end_pose == "ACTION":
+            layout.prop(settings, "end_pose_action", text="")
+        layout.prop(settings, "fill_keys")
+        if settings.fill_keys:
+            row = layout.row(align=True)
+            row.prop(settings, "fill_start")
+            row.prop(settings, "fill_end")
+        labelled(layout, settings, "path_object", "Follow curve")
+        if settings.path_object is not None:
+            column = layout.column(align=True)
+            column.active = settings.path_facing == "PROMPT"  # facing the curve or keeping it: constant
+            labelled(column, settings, "path_speed", "Speed")
+            labelled(layout, settings, "path_facing", "Facing")
+        labelled(layout, settings, "loop", "Loop")
+        if settings.loop != "NONE":
+            layout.prop(settings, "cycles_modifier")
+        column = layout.column(align=True)
+        column.label(text="Keep from action")
+        parts_grid(column, settings, "keep_parts")
+        column = layout.column(align=True)
+        column.label(text="Layer")
+        column.prop(settings, "layer_prompt", text="")
+        if settings.layer_prompt.strip():
+            parts_grid(column, settings, "layer_parts")
+        column = layout.column(align=True)
+        column.prop(settings, "extend_seconds")
+        column.operator("flowmotion.extend", icon="TRACKING_FORWARDS")
+
+
+class VIEW3D_PT_flowmotion_timeline(_Sidebar, bpy.types.Panel):
+    """Rows of (prompt, seconds) generated as one motion."""
+    bl_label = "Timeline"
+    bl_parent_id = "VIEW3D_PT_flowmotion"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context):
+        self.layout.prop(context.scene.flowmotion, "use_timeline", text="")
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.flowmotion
+        layout.active = settings.use_timeline
+        layout.template_list("FLOWMOTION_UL_timeline", "", settings, "timeline", settings, "timeline_index", rows=3)
+        row = layout.row(align=True)
+        row.operator("flowmotion.timeline_add", text="", icon="ADD")
+        row.operator("flowmotion.timeline_remove", text="", icon="REMOVE")
+        total = sum(row.seconds for row in settings.timeline)
+        row = layout.row()
+        row.active = False
+        wrapped_label(row, f"{len(settings.timeline)} rows, {total:.1f} s (at most 60 s)", content_width(context))
+
+
 class VIEW3D_PT_flowmotion_variations(_Sidebar, bpy.types.Panel):
     bl_label = "Variations"
     bl_parent_id = "VIEW3D_PT_flowmotion"
@@ -228,7 +311,8 @@ class VIEW3D_PT_flowmotion_variations(_Sidebar, bpy.types.Panel):
                                   "variation_index", rows=3)
 
 
-CLASSES = (FLOWMOTION_UL_mapping, FLOWMOTION_UL_variations, VIEW3D_PT_flowmotion, VIEW3D_PT_flowmotion_target,
+CLASSES = (FLOWMOTION_UL_mapping, FLOWMOTION_UL_variations, FLOWMOTION_UL_timeline, VIEW3D_PT_flowmotion,
+           VIEW3D_PT_flowmotion_target, VIEW3D_PT_flowmotion_directing, VIEW3D_PT_flowmotion_timeline,
            VIEW3D_PT_flowmotion_variations)
 
 # Each module registers its own classes (in order) and unregisters them in reverse.

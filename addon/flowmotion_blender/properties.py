@@ -9,7 +9,7 @@ from the panel.
 # definitions from the classes' annotations, which must stay objects rather than strings.
 import bpy
 
-from . import keyframes, retarget
+from . import directing, keyframes, retarget
 
 QUALITY_PRESETS = {
     # name: (sampler steps, ODE solver). Draft is the sampler's evaluated setting: on its time grid 10
@@ -40,6 +40,10 @@ MAX_SECONDS = 9.8  # the generator's longest motion
 
 def _is_armature(_settings, obj):
     return obj.type == "ARMATURE"
+
+
+def _is_curve(_settings, obj):
+    return obj.type == "CURVE"
 
 
 def scene_fps(scene) -> float:
@@ -87,6 +91,14 @@ class FlowMotionVariation(bpy.types.PropertyGroup):
                                   description="Frames of the action at the scene's frame rate")
 
 
+class FlowMotionTimelineRow(bpy.types.PropertyGroup):
+    """One row of a timeline: what happens, for how long."""
+    prompt: bpy.props.StringProperty(name="Prompt", description="What the character does in this row",
+                                     default="a person walks forward")
+    seconds: bpy.props.FloatProperty(name="Seconds", description="How long this row lasts", default=3.0,
+                                     min=0.5, max=MAX_SECONDS, unit="TIME_ABSOLUTE")
+
+
 class FlowMotionSettings(bpy.types.PropertyGroup):
     prompt: bpy.props.StringProperty(
         name="Prompt", description="What the character does, in plain words",
@@ -127,6 +139,54 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
     fit_frame_range: bpy.props.BoolProperty(
         name="Fit frame range", default=False,
         description="Set the scene's start and end frames to the generated action's frames")
+    # Directing (directing.py): what the motion must do besides what the prompt says.
+    start_from: bpy.props.EnumProperty(name="Start", items=directing.START_ITEMS, default="NONE",
+                                       description="What the motion starts from")
+    end_pose: bpy.props.EnumProperty(name="End", items=directing.END_ITEMS, default="NONE",
+                                     description="The pose the motion ends on")
+    end_frame: bpy.props.IntProperty(name="End pose frame", default=1,
+                                     description="The frame whose pose the motion ends on (End: Pose at frame)")
+    end_pose_action: bpy.props.PointerProperty(
+        name="Pose asset", type=bpy.types.Action,
+        description="The action (a Pose Library asset) whose first frame's pose the motion ends on")
+    fill_keys: bpy.props.BoolProperty(
+        name="Fill between keys", default=False,
+        description="The active action's keyed poses in the frame range become keys the motion passes through "
+                    "(whole body), the prompt filling between them")
+    fill_start: bpy.props.IntProperty(name="From", default=0,
+                                      description="First frame of the range (From 0 and To 0: the action's keys)")
+    fill_end: bpy.props.IntProperty(name="To", default=0, description="Last frame of the range")
+    path_object: bpy.props.PointerProperty(name="Path", type=bpy.types.Object, poll=_is_curve,
+                                           description="A curve the pelvis follows over the motion (its first "
+                                           "spline, on the ground)")
+    path_speed: bpy.props.EnumProperty(name="Speed", items=directing.PATH_SPEED_ITEMS, default="PROMPT",
+                                       description="How fast the pelvis covers the curve")
+    path_facing: bpy.props.EnumProperty(name="Facing", items=directing.PATH_FACING_ITEMS, default="PROMPT",
+                                        description="Where the body faces along the curve")
+    loop: bpy.props.EnumProperty(name="Loop", items=directing.LOOP_ITEMS, default="NONE",
+                                 description="Make the motion a cycle")
+    cycles_modifier: bpy.props.BoolProperty(
+        name="Cycles modifier", default=True,
+        description="Repeat the loop in the timeline (a Cycles modifier on each F-curve; the root's location "
+                    "repeats with offset when the loop travels)")
+    keep_parts: bpy.props.EnumProperty(
+        name="Keep", items=directing.BODY_PART_ITEMS, options={"ENUM_FLAG"}, default=set(),
+        description="Body parts of the active action kept exactly as they are; the rest is generated from "
+                    "the prompt over the action's frames")
+    layer_prompt: bpy.props.StringProperty(
+        name="Layer prompt", description="What the layer's body parts do at the same time ('waves with the "
+        "right hand' while the prompt walks)")
+    layer_parts: bpy.props.EnumProperty(
+        name="Layer parts", items=directing.BODY_PART_ITEMS, options={"ENUM_FLAG"}, default=set(),
+        description="The body parts that follow the layer's prompt")
+    use_timeline: bpy.props.BoolProperty(
+        name="Timeline", default=False,
+        description="Generate the rows below as one motion (up to 60 s) instead of the prompt")
+    timeline: bpy.props.CollectionProperty(type=FlowMotionTimelineRow, name="Timeline rows")
+    timeline_index: bpy.props.IntProperty()
+    extend_seconds: bpy.props.FloatProperty(
+        name="Extend by", default=2.0, min=0.5, max=MAX_SECONDS - 0.2, unit="TIME_ABSOLUTE",
+        description="Seconds Extend appends to the active action")
     # What the last generation made (shown in the panel; saved and undone with the scene).
     variation_list: bpy.props.CollectionProperty(type=FlowMotionVariation)
     variation_index: bpy.props.IntProperty()
@@ -165,7 +225,37 @@ def fill_mapping_list(rig, armature, skeleton) -> None:
 GENERATE_SETTINGS = ("prompt", "prompt_text", "auto_duration", "seconds", "seed", "variations", "guidance",
                      "quality", "compose", "smooth", "target", "root_motion", "foot_lock", "start_frame",
                      "result_target", "fit_frame_range")
+DIRECTING_SETTINGS = ("start_from", "end_pose", "end_frame", "end_pose_action", "fill_keys", "fill_start",
+                      "fill_end", "path_object", "path_speed", "path_facing", "loop", "cycles_modifier",
+                      "keep_parts", "layer_prompt", "layer_parts", "use_timeline", "timeline")
+GENERATE_SETTINGS += DIRECTING_SETTINGS
+# Settings that name a data-block (an operator takes its name): the bpy.data collection it is in.
+POINTER_SETTINGS = {"target": "objects", "prompt_text": "texts", "path_object": "objects",
+                    "end_pose_action": "actions"}
 RIG_SETTINGS = ("mapping_preset",)
+
+
+def setting_defaults() -> dict:
+    """{setting: its default} for every Generate setting and extend_seconds (api.generate's defaults):
+    None for a data-block, () for the timeline, a set for a set of body parts."""
+    blanks = {bpy.props.BoolProperty: False, bpy.props.IntProperty: 0, bpy.props.FloatProperty: 0.0,
+              bpy.props.StringProperty: ""}
+    defaults = {}
+    for name in GENERATE_SETTINGS + ("extend_seconds",):
+        deferred = FlowMotionSettings.__annotations__[name]
+        keywords = deferred.keywords
+        if deferred.function is bpy.props.PointerProperty:
+            defaults[name] = None
+        elif deferred.function is bpy.props.CollectionProperty:
+            defaults[name] = ()
+        elif deferred.function is bpy.props.EnumProperty:
+            if "ENUM_FLAG" in keywords.get("options", ()):
+                defaults[name] = set(keywords.get("default", set()))
+            else:
+                defaults[name] = keywords.get("default", keywords["items"][0][0])
+        else:
+            defaults[name] = keywords.get("default", blanks[deferred.function])
+    return defaults
 
 
 def operator_arguments() -> dict:
@@ -175,7 +265,7 @@ def operator_arguments() -> dict:
     for owner, names in ((FlowMotionSettings, GENERATE_SETTINGS), (FlowMotionRig, RIG_SETTINGS)):
         for name in names:
             deferred = owner.__annotations__[name]
-            keywords = dict(deferred.keywords, options={"SKIP_SAVE"})
+            keywords = dict(deferred.keywords, options=set(deferred.keywords.get("options", ())) | {"SKIP_SAVE"})
             if deferred.function is bpy.props.PointerProperty:
                 kind = keywords["type"].__name__.lower()
                 arguments[name] = bpy.props.StringProperty(
@@ -184,6 +274,12 @@ def operator_arguments() -> dict:
             else:
                 arguments[name] = deferred.function(**keywords)
     return arguments
+
+
+def extend_argument():
+    """The Extend operator's own argument: the seconds it appends (the panel's Extend by when left out)."""
+    keywords = dict(FlowMotionSettings.__annotations__["extend_seconds"].keywords, options={"SKIP_SAVE"})
+    return bpy.props.FloatProperty(**keywords)
 
 
 class FlowMotionJobState(bpy.types.PropertyGroup):
@@ -196,7 +292,8 @@ class FlowMotionJobState(bpy.types.PropertyGroup):
     warnings: bpy.props.StringProperty()
 
 
-CLASSES = (FlowMotionMappingItem, FlowMotionRig, FlowMotionVariation, FlowMotionSettings, FlowMotionJobState)
+CLASSES = (FlowMotionMappingItem, FlowMotionRig, FlowMotionVariation, FlowMotionTimelineRow, FlowMotionSettings,
+           FlowMotionJobState)
 
 
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)

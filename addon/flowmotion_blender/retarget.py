@@ -383,6 +383,19 @@ def resample(joints: np.ndarray, contacts: Optional[np.ndarray], source_fps: flo
     return out, sampled_contacts
 
 
+def resample_at(joints: np.ndarray, contacts: Optional[np.ndarray], times) -> tuple:
+    """joints [F, J, 3] read at source frame times [N] (fractional, within 0..F-1; linear) -> [N, J, 3];
+    contacts [F, C] -> [N, C] from the nearest source frame (None stays None)."""
+    count = joints.shape[0]
+    u = np.clip(np.asarray(times, dtype=np.float64), 0.0, count - 1)
+    lower = np.minimum(np.floor(u + 1e-9).astype(int), count - 1)
+    upper = np.minimum(lower + 1, count - 1)
+    w = np.clip(u - lower, 0.0, 1.0)[:, None, None]
+    out = joints[lower] * (1.0 - w) + joints[upper] * w
+    sampled = None if contacts is None else np.asarray(contacts)[np.minimum(np.rint(u).astype(int), count - 1)]
+    return out, sampled
+
+
 # ----------------------------------------------------------------------------------------------------
 # Retargeting
 
@@ -503,13 +516,20 @@ class _Plan:
 def retarget(joints: np.ndarray, skeleton: SourceSkeleton, rig: TargetRig, mapping: Mapping[str, str], *,
              fps: float = SOURCE_FPS, source_fps: float = SOURCE_FPS, contacts: Optional[np.ndarray] = None,
              foot_lock: bool = False, in_place: bool = False,
-             orientation: np.ndarray = Y_UP_TO_Z_UP) -> RetargetResult:
+             orientation: np.ndarray = Y_UP_TO_Z_UP, scale: Optional[float] = None, offset=None,
+             pinned=None) -> RetargetResult:
     """Puts a motion on a rig.
 
     joints [F, J, 3]: source positions (metres, Y up for HumanML3D) at source_fps. orientation [3, 3]:
     source axes -> armature axes. contacts [F, C] (0/1, in skeleton.contact_joints order): needed for
     foot_lock.
     in_place drops the horizontal root path. Returns local rotations at fps and the root's location.
+    scale, offset [3] (armature space): where source point p lands, scale * orientation @ p + offset;
+    by default the rig-to-motion leg-length ratio and the offset that starts the motion over the
+    armature's rest hips. Given, the motion lands where joints read off the rig with the same values
+    (rig_pose.rig_joints) stood: what directed generation needs.
+    pinned: output frames (indices at fps, fractional allowed) that foot lock leaves exactly as the
+    motion has them, easing in and out around them (poses the motion is held to).
     """
     joints = np.asarray(joints, dtype=np.float64)
     if joints.ndim != 3 or joints.shape[1:] != (len(skeleton.joint_names), 3) or joints.shape[0] < 1:
@@ -527,14 +547,18 @@ def retarget(joints: np.ndarray, skeleton: SourceSkeleton, rig: TargetRig, mappi
     oriented = joints @ orientation.T
     source, sampled_contacts = resample(oriented, contacts, source_fps, fps)
 
-    scale = plan.leg_length(plan.rest_points) / max(plan.leg_length(oriented), _EPSILON)
+    if scale is None:
+        scale = plan.leg_length(plan.rest_points) / max(plan.leg_length(oriented), _EPSILON)
     up = _normalise(orientation @ np.array([0.0, 1.0, 0.0]))
     hip_names = ("left_hip", "right_hip")
     source_hips = np.mean([source[:, skeleton.index(n)] for n in hip_names], axis=0) * scale
     rest_hips = np.mean([plan.rest[n] for n in hip_names], axis=0)
-    # The motion starts where the armature stands; heights stay measured from the armature's floor.
-    offset = rest_hips - source_hips[0]
-    offset -= np.dot(offset, up) * up
+    if offset is None:
+        # The motion starts where the armature stands; heights stay measured from the armature's floor.
+        offset = rest_hips - source_hips[0]
+        offset -= np.dot(offset, up) * up
+    else:
+        offset = np.asarray(offset, dtype=np.float64).reshape(3)
     hips_path = source_hips + offset
     if in_place:
         hips_path = rest_hips + np.outer(np.dot(hips_path - rest_hips, up), up)
@@ -548,7 +572,8 @@ def retarget(joints: np.ndarray, skeleton: SourceSkeleton, rig: TargetRig, mappi
 
     if foot_lock:
         posed = plan.positions(deltas, root_head(deltas))
-        source, drop = _lock_feet(plan, source, posed, sampled_contacts, fps, up)
+        free = _free_weights(source.shape[0], pinned, int(round(FOOT_LOCK_BLEND_SECONDS * fps)))
+        source, drop = _lock_feet(plan, source, posed, sampled_contacts, fps, up, free)
         hips_path = hips_path - drop[:, None] * up
         deltas = plan.deltas(source)
     head = root_head(deltas)
@@ -561,6 +586,18 @@ def retarget(joints: np.ndarray, skeleton: SourceSkeleton, rig: TargetRig, mappi
 
 # ----------------------------------------------------------------------------------------------------
 # Foot locking
+
+def _free_weights(frames: int, pinned, blend: int) -> np.ndarray:
+    """[frames] 0..1: how far foot lock may move each frame; 0 within a frame of a pinned frame
+    (fractional indices), easing to 1 over blend frames beyond."""
+    free = np.ones(frames)
+    if pinned is None or len(pinned) == 0:
+        return free
+    index = np.arange(frames, dtype=np.float64)
+    distance = np.min(np.abs(index[:, None] - np.asarray(pinned, dtype=np.float64)[None, :]), axis=1)
+    u = np.clip((distance - 1.0 + 1e-9) / max(blend, 1), 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
 
 def _runs(flags: np.ndarray) -> list:
     """flags [F] (0/1) -> [(start, end)] of the contact runs (end exclusive)."""
@@ -634,10 +671,11 @@ def _hip_drop(hips: np.ndarray, goals: np.ndarray, reach: float, up: np.ndarray,
 
 
 def _lock_feet(plan: _Plan, source: np.ndarray, posed: np.ndarray, contacts: np.ndarray, fps: float,
-               up: np.ndarray):
+               up: np.ndarray, free: Optional[np.ndarray] = None):
     """Moves the leg joints of source [F, J, 3] so that the posed feet (posed [F, J, 3], armature space)
     stay where they were planted while contacts [F, C] says so; lowers the hips where a planted foot is
-    out of reach. -> (source [F, J, 3], hip drop [F] along up). Only directions of source matter."""
+    out of reach. -> (source [F, J, 3], hip drop [F] along up). Only directions of source matter.
+    free [F] (0..1): how much of the lock each frame takes (0: the motion's own feet and hips)."""
     index = plan.skeleton.index
     blend = int(round(FOOT_LOCK_BLEND_SECONDS * fps))
     channel = plan.skeleton.contact_joints.index
@@ -665,9 +703,15 @@ def _lock_feet(plan: _Plan, source: np.ndarray, posed: np.ndarray, contacts: np.
             foot_direction[toward_toe] = toe_goal[toward_toe] - ankle_goal[toward_toe]
         thigh = np.linalg.norm(plan.rest[knee] - plan.rest[hip])
         shin = np.linalg.norm(plan.rest[ankle] - plan.rest[knee])
+        if free is not None:  # pinned frames keep the motion's own foot
+            ankle_goal = ankle_at + free[:, None] * (ankle_goal - ankle_at)
+            own = source[:, index(toe)] - source[:, index(ankle)]
+            foot_direction = own + free[:, None] * (foot_direction - own)
         goals.append((ankle_goal, foot_direction, thigh, shin))
     drop = np.max([_hip_drop(posed[:, index(leg[0])], goal, _REACH * (thigh + shin), up, blend)
                    for leg, (goal, _, thigh, shin) in zip(_LEGS, goals)], axis=0)
+    if free is not None:
+        drop = drop * free
     locked = source.copy()
     for (hip, knee, ankle, toe), (ankle_goal, foot_direction, thigh, shin) in zip(_LEGS, goals):
         hip_at = posed[:, index(hip)] - drop[:, None] * up

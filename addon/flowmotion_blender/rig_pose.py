@@ -120,6 +120,16 @@ def _body_rig(skeleton: retarget.SourceSkeleton, body: np.ndarray) -> retarget.T
     return retarget.TargetRig.create(names, skeleton.parents, body, tails, np.tile(np.eye(3), (len(names), 1, 1)))
 
 
+def default_scale(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: retarget.SourceSkeleton,
+                  body=None) -> float:
+    """The scale rig_joints takes when given none: the rig's leg length (hip, knee, ankle, at rest)
+    over the body's."""
+    plan = retarget._Plan(skeleton, rig, mapping)
+    body = standard_body(skeleton.joint_names) if body is None else np.asarray(body, dtype=np.float64)
+    body_plan = retarget._Plan(skeleton, _body_rig(skeleton, body), {j: j for j in plan.mapping})
+    return plan.leg_length(plan.rest_points) / max(body_plan.leg_length(body), retarget._EPSILON)
+
+
 def rig_joints(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: retarget.SourceSkeleton,
                pose, tails=None, *, orientation: np.ndarray = retarget.Y_UP_TO_Z_UP,
                scale: Optional[float] = None, offset=None, body=None) -> np.ndarray:
