@@ -341,6 +341,23 @@ def test_a_loop_closes_through_the_cycles_modifier(addon, scene, skeleton, model
     assert change[seam] <= change[:seam].max()
 
 
+def test_a_loop_from_the_rigs_pose_starts_and_ends_in_it(addon, scene, skeleton, model):
+    armature, _ = placed_rig("human", skeleton)
+    mapping = mapped_bones(addon, armature, skeleton)
+    pose_by_hand(armature, mapping)
+    bones = list(mapping.values())
+    before = static_heads(armature, bones)
+    action = addon.api.generate_loop(armature, "a person waves with both hands", loop="IN_PLACE", seconds=2.0,
+                                     start_from="POSE", generator=model, **QUICK)
+    first, last = (int(f) for f in action.frame_range)
+    ends = heads(armature, bones, [first, last, last + 1, first + 1])
+    assert error_line("a loop from the rig's pose: its first frame against the pose",
+                      np.linalg.norm(ends[0] - before, axis=-1), bones) < START_TOLERANCE
+    assert error_line("a loop from the rig's pose: its last frame against the pose",
+                      np.linalg.norm(ends[1] - before, axis=-1), bones) < SEAM_TOLERANCE
+    assert np.linalg.norm(ends[2] - ends[3], axis=-1).max() < SEAM_TOLERANCE  # the next cycle, via the modifier
+
+
 # ----------------------------------------------------------------------------------------------------
 # Layers: keep parts of the action; a second prompt on some body parts
 
@@ -465,6 +482,10 @@ def test_a_timeline_of_rows_becomes_one_action(addon, scene, skeleton, model):
     assert take.action.name.startswith("a person walks forward | a person jumps")
     with pytest.raises(ValueError, match="at most 60 s"):
         addon.api.generate_timeline(armature, [("a person walks", 9.0)] * 7, generator=model, **QUICK)
+    # 60 s, the longest, with the tiny model (the default one takes about 8 s for it here).
+    rows = [("a person walks forward", 9.5), ("a person jumps", 9.5)] * 3 + [("a person waves", 3.0)]
+    action = addon.api.generate_timeline(armature, rows, **QUICK)
+    assert tuple(action.frame_range) == (1.0, 1.0 + round(1199 * SCENE_FPS / 20))
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -527,6 +548,26 @@ def test_every_directing_setting_is_an_operator_argument(addon, panel, skeleton)
         bpy.ops.flowmotion.generate(prompt="a person walks", loop="CYCLE", start_from="ACTION")
     with pytest.raises(RuntimeError, match="the layer's prompt needs the body parts"):
         bpy.ops.flowmotion.generate(prompt="a person walks", layer_prompt="a person waves")
+
+
+def test_a_new_action_filled_between_keys_keeps_the_blocking_and_variations_land_alike(addon, panel, skeleton):
+    armature, _ = placed_rig("mixamo", skeleton)
+    mapping = mapped_bones(addon, armature, skeleton)
+    bones = list(mapping.values())
+    keys = [5, 17, 29]
+    sparse = sparse_action(addon, armature, mapping, keys)
+    keyed = heads(armature, bones, keys)
+    assert bpy.ops.flowmotion.generate(prompt="a person walks forward", fill_keys=True, variations=2) == {"FINISHED"}
+    action = armature.animation_data.action
+    assert action != sparse and tuple(action.frame_range) == (5.0, 29.0)
+    assert sparse.use_fake_user  # the blocking, no longer on the rig, stays in the file
+    for index in (1, 0):  # each variation from the list lands on the keys as the first did
+        if index == 1:
+            assert bpy.ops.flowmotion.apply_variation(index=1) == {"FINISHED"}
+            assert armature.animation_data.action.name.endswith("[seed 4]")
+        error = np.linalg.norm(heads(armature, bones, keys) - keyed, axis=-1)
+        assert error_line(f"variation {index} at the keys", error, bones) < KEY_TOLERANCE
+        armature.animation_data.action = action
 
 
 def test_fill_between_keys_into_the_action_is_one_undo_step(addon, panel, skeleton):
