@@ -257,6 +257,26 @@ def polyline_distance(points, line):
     return distance[np.arange(len(points)), best], along
 
 
+def test_a_curve_is_its_first_spline_whatever_its_bevel(addon):
+    from flowmotion_blender import directing
+
+    data = bpy.data.curves.new("square", "CURVE")
+    data.bevel_depth, data.extrude = 0.2, 0.1  # a tube: its mesh is no path, the spline is
+    spline = data.splines.new("POLY")
+    spline.points.add(3)
+    for point, xy in zip(spline.points, [(0, 0), (1, 0), (1, 1), (0, 1)]):
+        point.co = (xy[0], xy[1], 0.0, 1.0)
+    spline.use_cyclic_u = True
+    curve = bpy.data.objects.new("square", data)
+    curve.location = (2.0, 3.0, 0.0)
+    bpy.context.collection.objects.link(curve)
+    bpy.context.view_layer.update()
+    points = directing.curve_points(curve)
+    np.testing.assert_allclose(points[:, :2], [(2, 3), (3, 3), (3, 4), (2, 4), (2, 3)], atol=1e-6)
+    with pytest.raises(ValueError, match="must be a curve object"):
+        directing.curve_points(bpy.data.objects["Cube"])
+
+
 @pytest.mark.parametrize("kind", RIGS)
 @pytest.mark.parametrize("speed, facing", [("PROMPT", "PROMPT"), ("CONSTANT", "ALONG"), ("CONSTANT", "KEEP")])
 def test_the_pelvis_follows_a_curve(addon, scene, skeleton, model, kind, speed, facing):

@@ -223,43 +223,36 @@ def _action_keyed_range(action) -> tuple:
 
 
 def curve_points(curve_object) -> np.ndarray:
-    """The first spline of a curve object, evaluated (modifiers and bevel-free shape), as world points
-    [N, 3] in order; a cyclic spline comes back closed (its first point again at the end)."""
-    import bpy
+    """The first spline of a curve object as world points [N, 3] in order: a Bezier spline sampled at its
+    resolution (the segments Blender draws), a poly or NURBS spline by its points (a NURBS spline's
+    control polygon); a cyclic spline comes back closed (its first point again at the end). Bevel,
+    extrusion and the object's modifiers play no part: the path is the spline itself."""
+    from mathutils import geometry
 
     if curve_object is None or curve_object.type != "CURVE":
         raise ValueError("the path must be a curve object; got "
                          + ("nothing" if curve_object is None else f"{curve_object.name} ({curve_object.type})"))
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    evaluated = curve_object.evaluated_get(depsgraph)
-    mesh = evaluated.to_mesh()
-    try:
-        count = len(mesh.vertices)
-        if count < 2:
-            raise ValueError(f"the curve {curve_object.name} has fewer than 2 points")
-        co = np.empty(count * 3, dtype=np.float64)
-        mesh.vertices.foreach_get("co", co)
-        co = co.reshape(count, 3)
-        neighbours = {i: [] for i in range(count)}
-        for edge in mesh.edges:
-            a, b = edge.vertices
-            neighbours[a].append(b)
-            neighbours[b].append(a)
-    finally:
-        evaluated.to_mesh_clear()
-    # Walk the first spline's chain from an end (vertex 0 starts it, as Blender orders them).
-    order, seen = [0], {0}
-    while True:
-        following = [n for n in neighbours[order[-1]] if n not in seen]
-        if not following:
-            break
-        order.append(min(following))
-        seen.add(order[-1])
     splines = curve_object.data.splines
-    if len(splines) and splines[0].use_cyclic_u and len(order) > 2:
-        order.append(order[0])
+    if not len(splines):
+        raise ValueError(f"the curve {curve_object.name} has no spline")
+    spline = splines[0]
+    if spline.type == "BEZIER":
+        knots = list(spline.bezier_points)
+        if spline.use_cyclic_u and len(knots) > 1:
+            knots.append(knots[0])
+        resolution = max(int(spline.resolution_u), 1) + 1
+        points = [tuple(knots[0].co)]
+        for a, b in zip(knots[:-1], knots[1:]):
+            segment = geometry.interpolate_bezier(a.co, a.handle_right, b.handle_left, b.co, resolution)
+            points += [tuple(p) for p in segment[1:]]
+    else:
+        points = [tuple(p.co)[:3] for p in spline.points]
+        if spline.use_cyclic_u and len(points) > 1:
+            points.append(points[0])
+    if len(points) < 2:
+        raise ValueError(f"the curve {curve_object.name} has fewer than 2 points")
     world = np.array(curve_object.matrix_world, dtype=np.float64)
-    return co[order] @ world[:3, :3].T + world[:3, 3]
+    return np.asarray(points, dtype=np.float64) @ world[:3, :3].T + world[:3, 3]
 
 
 def world_to_source(armature, points: np.ndarray, scale: float, offset: np.ndarray) -> np.ndarray:
