@@ -368,6 +368,11 @@ def estimated_seconds(generator, prompt: str) -> float:
     return float(flowmotion.generate.FALLBACK_SECONDS)
 
 
+def _frames_of(seconds: float) -> int:
+    """The generator's frames for a duration, rounded as the core rounds (half away from zero)."""
+    return int(math.floor(seconds * SOURCE_FPS + 0.5))
+
+
 def _check_frames(frames: int, what: str) -> None:
     flowmotion = _flowmotion()
     low, high = flowmotion.generate.MIN_SECONDS, flowmotion.generate.MAX_SECONDS
@@ -399,7 +404,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         for i, (row_prompt, row_seconds) in enumerate(out.timeline):
             if not row_prompt:
                 raise ValueError(f"timeline row {i + 1} has no prompt")
-        frames = sum(int(round(s * SOURCE_FPS)) for _, s in out.timeline)
+        frames = sum(_frames_of(s) for _, s in out.timeline)
         limit = _flowmotion().generate.MAX_TIMELINE_SECONDS
         if frames > limit * SOURCE_FPS + 1e-6:
             raise ValueError(f"the timeline lasts {frames / SOURCE_FPS:.1f} s; at most {limit:.0f} s")
@@ -453,7 +458,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         out.pinned = (CONTINUE_FRAMES - 1,)
         appended = seconds if seconds is not None else (None if timeline else estimated_seconds(generator, prompt))
         if not timeline:
-            frames = CONTINUE_FRAMES + int(round(appended * SOURCE_FPS))
+            frames = CONTINUE_FRAMES + _frames_of(appended)
             _check_frames(frames, f"the continuation ({appended:.2f} s after {CONTINUE_FRAMES} frames of the action)")
     elif d.start_from != "NONE":
         raise ValueError(f"unknown start {d.start_from!r}; expected NONE, POSE or ACTION")
@@ -521,10 +526,10 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
                                                                             or d.path_facing != "PROMPT"))
     if frames is None and needs_length and not d.keep_parts:
         if timeline:
-            frames = sum(int(round(s * SOURCE_FPS)) for _, s in out.timeline)
+            frames = sum(_frames_of(s) for _, s in out.timeline)
         else:
             length = seconds if seconds is not None else estimated_seconds(generator, prompt)
-            frames = int(round(length * SOURCE_FPS))
+            frames = _frames_of(length)
             _check_frames(frames, "the motion")
     if frames is not None and not timeline and not d.keep_parts:
         out.seconds = frames / SOURCE_FPS
