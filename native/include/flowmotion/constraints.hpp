@@ -81,8 +81,9 @@ class ConstraintProjection {
   ConstraintProjection(const Constraints& constraints, int64_t frames, const Skeleton& skeleton, double fps,
                        double fastest, ConstraintWarnings& warnings);
 
-  // Where the canonical coordinates lie in the world.
-  const Placement& placement() const { return placement_; }
+  // Where the canonical coordinates lie in the world (for a path without headings, as of the last
+  // projection: the body turns so that the way its prompt travels runs along the path).
+  Placement placement() const { return {placement_.x, placement_.z, placement_.yaw - path_turn_}; }
   bool empty() const { return empty_; }
 
   // x: [F, D] denormalised features -> [F, D] meeting every constraint (up to float rounding), the
@@ -105,10 +106,14 @@ class ConstraintProjection {
   torch::Tensor meet_root(torch::Tensor x) const;
   torch::Tensor meet_pose(torch::Tensor x) const;
   std::vector<Anchor> root_anchors(const torch::Tensor& x) const;
+  void follow_travel(const torch::Tensor& x) const;
 
   const Skeleton* skeleton_;
   int64_t frames_ = 0;
+  double fps_ = 0.0;
   Placement placement_;
+  bool path_turns_ = false;
+  mutable double path_turn_ = 0.0;  // radians: the path turned into the prediction's direction of travel
   bool empty_ = true;
   // Hard feature values: [F, D] values and mask (start features, kept parts), and the frames after a
   // start block over which its residual fades.
@@ -118,7 +123,8 @@ class ConstraintProjection {
   bool root_kept_ = false;
   torch::Tensor rebase_spread_;  // [3, D]: kept parts on another root, their velocities re-based
   std::vector<Anchor> headings_;  // value: {a} in the format's half-angle
-  std::vector<Anchor> roots_;     // value: {x, z} canonical
+  std::vector<Anchor> roots_;       // value: {x, z} canonical
+  std::vector<Anchor> path_roots_;  // a timed path's, frame by frame, before path_turn_
   std::vector<Anchor> heights_;   // value: {y}
   std::vector<PoseTarget> poses_;
   // An untimed path, canonical: the pelvis covers it at the predicted motion's own speed profile.

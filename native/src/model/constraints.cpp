@@ -14,6 +14,10 @@ namespace {
 constexpr double kPiValue = 3.14159265358979323846;
 // How far (metres) a keyframe's pelvis may lie from the path at its frame before they contradict.
 constexpr double kPathTolerance = 0.25;
+// A path without headings turns the body to the direction its prediction travels in over its first
+// kTravelSeconds, once it travels more than kTravelMetres.
+constexpr double kTravelSeconds = 1.0;
+constexpr double kTravelMetres = 0.05;
 
 std::string number(double v) {
   std::ostringstream out;
@@ -184,7 +188,7 @@ void place_joints(FloatArray& joints, const Placement& p) {
 
 ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames, const Skeleton& skeleton, double fps,
                                            double fastest, ConstraintWarnings& warnings)
-    : skeleton_(&skeleton), frames_(frames), empty_(c.empty()), loop_(c.loop), loop_in_place_(c.loop_in_place) {
+    : skeleton_(&skeleton), frames_(frames), fps_(fps), empty_(c.empty()), loop_(c.loop), loop_in_place_(c.loop_in_place) {
   if (empty_) return;
   const int J = skeleton.joint_count();
   const int64_t D = skeleton.feature_dim(), F = frames;
@@ -293,6 +297,9 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     const PathPoint& a = path.front();
     const PathPoint& b = path[1];
     placement_ = {a.x, a.z, a.heading ? *a.heading : std::atan2(b.x - a.x, b.z - a.z)};
+    // Without headings, which way the body faces along the path is the prompt's: walking backward
+    // or sideways along it turns the body (project() follows the prediction's direction of travel).
+    path_turns_ = !a.heading && keys.empty();
   } else {
     for (const JointKey& k : keys)
       if (k.frame == 0) throw std::invalid_argument("a keyframe at frame 0 must give every joint, so that it places the motion");
@@ -356,7 +363,7 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     for (int64_t f = std::max(first, start_frames_); f <= last; ++f) {
       if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& a) { return a.frame == f; })) continue;
       const auto at = path_position_at(static_cast<double>(f));
-      roots_.push_back({f, {at->first, at->second}});
+      path_roots_.push_back({f, {at->first, at->second}});
       if (headed) {
         for (size_t i = 1; i < path.size(); ++i)
           if (static_cast<double>(f) <= *path[i].frame) {
@@ -373,7 +380,7 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   }
   for (const auto& [frame, yaw] : facing) headings_.push_back({frame, {yaw}});
   if (loop_in_place_) {
-    if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& a) { return a.frame == F - 1; }) || !untimed_path_.empty())
+    if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& a) { return a.frame == F - 1; }) || !path.empty())
       throw std::invalid_argument("a loop in place brings the pelvis back to its start: it takes no path or pelvis key at the last frame");
     roots_.push_back({F - 1, {0.0, 0.0}});
   }
@@ -401,7 +408,7 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     if (c.start_features || c.start_joints) throw std::invalid_argument("keep fixes the motion's frames already: it takes no start");
     const std::vector<int> kept = body_parts_joints(c.keep_parts, skeleton);
     root_kept_ = std::find(kept.begin(), kept.end(), 0) != kept.end();
-    if (root_kept_ && (!roots_.empty() || !headings_.empty() || !untimed_path_.empty()))
+    if (root_kept_ && (!roots_.empty() || !headings_.empty() || !path.empty()))
       throw std::invalid_argument("the kept parts include the root, which keyframes of the pelvis or a path would move");
     const std::vector<bool> mask = joint_feature_mask(kept, skeleton);
     // The joints whose velocities follow another root: the generated ones when the root is kept,
@@ -432,7 +439,14 @@ torch::Tensor ConstraintProjection::meet_loop(torch::Tensor x) const {
 }
 
 std::vector<ConstraintProjection::Anchor> ConstraintProjection::root_anchors(const torch::Tensor& x) const {
-  if (untimed_path_.empty()) return roots_;
+  std::vector<Anchor> anchors = roots_;
+  const auto turned = [&](double px, double pz) { return turn(px, pz, path_turn_); };
+  for (const Anchor& a : path_roots_) {
+    if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& r) { return r.frame == a.frame; })) continue;
+    const auto [px, pz] = turned(a.value[0], a.value[1]);
+    anchors.push_back({a.frame, {px, pz}});
+  }
+  if (untimed_path_.empty()) return anchors;
   // The pelvis covers the path at the predicted motion's speed profile (uniform where it stands).
   const FeatureLayout& l = skeleton_->layout;
   const int64_t F = frames_, D = x.size(1), base = std::max<int64_t>(0, start_frames_ - 1);
@@ -444,14 +458,24 @@ std::vector<ConstraintProjection::Anchor> ConstraintProjection::root_anchors(con
     covered[i] = covered[i - 1] + std::hypot(r.px[i] - r.px[i - 1], r.pz[i] - r.pz[i - 1]);
   }
   const double total = covered.back(), length = polyline_length(untimed_path_);
-  std::vector<Anchor> anchors = roots_;
   for (int64_t t = base; t < F; ++t) {
     const double u = total > 1e-6 ? covered[static_cast<size_t>(t)] / total
                                    : static_cast<double>(t - base) / static_cast<double>(std::max<int64_t>(1, F - 1 - base));
     const auto [px, pz] = point_at(untimed_path_, u * length);
-    if (t >= start_frames_) anchors.push_back({t, {px, pz}});
+    const auto [qx, qz] = turned(px, pz);
+    if (t >= start_frames_) anchors.push_back({t, {qx, qz}});
   }
   return anchors;
+}
+
+void ConstraintProjection::follow_travel(const torch::Tensor& x) const {
+  // The direction the prediction travels in over its first second (kept while it stands).
+  const FeatureLayout& l = skeleton_->layout;
+  const int64_t F = frames_, D = x.size(1), k = std::min<int64_t>(F - 1, std::llround(kTravelSeconds * fps_));
+  const std::vector<double> v(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
+  const Root r = root_of(v, k + 1, D, l);
+  if (std::hypot(r.px[static_cast<size_t>(k)], r.pz[static_cast<size_t>(k)]) > kTravelMetres)
+    path_turn_ = std::atan2(r.px[static_cast<size_t>(k)], r.pz[static_cast<size_t>(k)]);
 }
 
 torch::Tensor ConstraintProjection::meet_headings(torch::Tensor x) const {
@@ -564,6 +588,7 @@ torch::Tensor ConstraintProjection::meet_fixed(const torch::Tensor& x) const {
 torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const {
   if (empty_) return features;
   torch::Tensor x = features.to(torch::kFloat32).contiguous();  // [F, D]
+  if (path_turns_) follow_travel(x);
   if (loop_) x = meet_loop(x);
   {
     const torch::Tensor before = x;

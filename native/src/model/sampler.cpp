@@ -412,8 +412,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   const int64_t P = static_cast<int64_t>(motions.size()), N = P * request.per_prompt;
   std::vector<int64_t> sample_frames;
   std::vector<Row> rows;
-  std::vector<ConstraintProjection> projections;
-  std::vector<size_t> projection_of_sample;
+  std::vector<ConstraintProjection> projections;  // one a sample: a path may turn each its own way
   ConstraintWarnings constraint_warnings;
   for (int64_t p = 0; p < P; ++p) {
     const Motion& m = motions[static_cast<size_t>(p)];
@@ -433,18 +432,16 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
       }
     }
     const std::vector<ClauseWindow> windows = windows_at_cuts(m.frames, cuts);
-    projections.emplace_back(constraints, m.frames, skeleton, fps, fastest_speed(), constraint_warnings);
     for (int64_t draw = 0; draw < request.per_prompt; ++draw) {
       const int64_t sample = p * request.per_prompt + draw;
       sample_frames.push_back(m.frames);
-      projection_of_sample.push_back(projections.size() - 1);
+      projections.emplace_back(constraints, m.frames, skeleton, fps, fastest_speed(), constraint_warnings);
       for (size_t layer = 0; layer <= request.layers.size(); ++layer)
         for (size_t w = 0; w < windows.size(); ++w)
           rows.push_back({sample, layer, layer == 0 ? part_texts[w] : first_layer_text + static_cast<int64_t>(layer) - 1, windows[w]});
       out.prompts.push_back(m.prompt);
       out.clauses.push_back(own_clauses);
       out.parts.push_back(own_parts);
-      out.placements.push_back(projections.back().placement());
     }
   }
   for (std::string& warning : constraint_warnings.messages)
@@ -530,7 +527,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     std::vector<std::vector<torch::Tensor>> layers = joined(per_row, rows, sample_frames, mix.masks.size());
     std::vector<std::vector<torch::Tensor>> out;
     for (int64_t i = 0; i < N; ++i) {
-      const ConstraintProjection& projection = projections[projection_of_sample[static_cast<size_t>(i)]];
+      const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
       const auto meet = [&](const torch::Tensor& x) {
         return projection.empty() ? x : (projection.project(x * model_.std_dev + model_.mean) - model_.mean) / model_.std_dev;
       };
@@ -578,12 +575,13 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
         FloatArray({F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),
         request.smoothing, std::max<int64_t>(0, D - kContactFeatures));
     // The smoothing moves constrained frames by millimetres: meet the constraints once more.
-    const ConstraintProjection& projection = projections[projection_of_sample[static_cast<size_t>(i)]];
+    const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
     if (!projection.empty()) {
       const torch::Tensor met = projection.project(torch::from_blob(smoothed.data.data(), {F, D}).clone()).contiguous();
       smoothed.data.assign(met.data_ptr<float>(), met.data_ptr<float>() + met.numel());
     }
     out.features.push_back(std::move(smoothed));
+    out.placements.push_back(projection.placement());
   }
   return out;
 }

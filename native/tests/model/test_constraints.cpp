@@ -174,12 +174,16 @@ TEST(Constraints, ATimedPathIsFollowedFrameByFrameAndSetsTheFacingWhereItHasHead
   EXPECT_NEAR(facing_yaw(pose.data.data(), kSkeleton), 0.5 * body::kPi, 0.05);
 }
 
-TEST(Constraints, AnUntimedPathIsCoveredFromEndToEnd) {
+TEST(Constraints, AnUntimedPathIsCoveredFromEndToEndTheWayThePromptTravels) {
   const int64_t F = 80;
   Constraints c;
   c.path = {{0.0, 0.0}, {0.0, 2.0}, {1.5, 2.0}};
   const ConstraintProjection p = projection(c, F);
-  const FloatArray joints = world_joints(p.project(tensor_of(walking_features(F))), p.placement());
+  const torch::Tensor projected = p.project(tensor_of(walking_features(F)));  // before placement(): it may turn
+  const FloatArray joints = world_joints(projected, p.placement());
+  // The walk drifts 0.3 sin(0.8) m to its left in its first second (20 frames) as it goes 1 m:
+  // the body turns by that much so that its way of travelling runs along the path.
+  EXPECT_NEAR(p.placement().yaw, -std::atan2(0.3 * std::sin(0.8), 1.0), 0.01);
   EXPECT_LT(std::hypot(joint_at(joints, 0, 0)[0], joint_at(joints, 0, 0)[2]), 1e-4);
   EXPECT_NEAR(joint_at(joints, F - 1, 0)[0], 1.5, 1e-3);
   EXPECT_NEAR(joint_at(joints, F - 1, 0)[2], 2.0, 1e-3);
