@@ -149,8 +149,8 @@ def test_a_timed_path_puts_the_pelvis_on_it_at_its_times(generator):
     times = [t * generator.fps for t, _, _ in path]
     assert_within_mm(pelvis[span, 0], np.interp(span, times, [p[1] for p in path]))
     assert_within_mm(pelvis[span, 2], np.interp(span, times, [p[2] for p in path]))
-    # The first point is where the motion starts, facing the second.
-    assert motion.placement.yaw == pytest.approx(math.atan2(0.5, 0.5))
+    # The first point is where the motion starts (facing the way its prompt travels along the path).
+    assert (motion.placement.x, motion.placement.z) == pytest.approx((1.0, 2.0))
 
 
 def test_a_timed_path_may_end_at_the_motions_duration(generator):
