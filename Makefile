@@ -22,7 +22,7 @@ build: setup configure
 	cmake --build $(BUILD_DIR) -j$(JOBS)
 
 test: build
-	bash scripts/run_tests.sh $(BUILD_DIR)
+	PYTHON=$(PYTHON) BLENDER=$(BLENDER) bash scripts/run_tests.sh $(BUILD_DIR)
 
 test-cpp: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure --no-tests=error

@@ -2,6 +2,9 @@
 # Runs every suite (C++, Python, Blender); fails if any fails or collects no test.
 set -uo pipefail
 BUILD_DIR=${1:-build}
+# The interpreter and Blender the Makefile names (make test passes them).
+PYTHON=${PYTHON:-/usr/bin/python3}
+BLENDER=${BLENDER:-blender}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 cd "$ROOT"
 
@@ -20,8 +23,8 @@ run_suite() {
 
 run_suite cpp ctest --test-dir "$BUILD_DIR" --output-on-failure --no-tests=error -j2
 # pytest exits 5 when it collects nothing, so an empty suite fails here too.
-run_suite python env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m pytest -q python/tests
-run_suite blender env OMP_WAIT_POLICY=PASSIVE blender -b --factory-startup --python-exit-code 1 \
+run_suite python env PYTHONPATH="$ROOT/python" "$PYTHON" -m pytest -q python/tests
+run_suite blender env OMP_WAIT_POLICY=PASSIVE "$BLENDER" -b --factory-startup --python-exit-code 1 \
   --python blender_tests/run.py -- -q
 
 if ((${#failed[@]})); then
