@@ -54,8 +54,8 @@ struct Constraints {
   std::optional<FloatArray> start_joints;
   std::vector<JointKey> keyframes;
   std::vector<PathPoint> path;
-  // The last frame equals the first in pose and velocity (an action of F frames repeats every F - 1);
-  // loop_in_place also brings the root back to where it started.
+  // The last frame equals the first in pose and velocity and faces the same way (an action of F
+  // frames repeats every F - 1); loop_in_place also brings the root back to where it started.
   bool loop = false;
   bool loop_in_place = false;
   // Keep these body parts (body_parts.hpp) of an existing motion, features [F, D] denormalised, exactly,
@@ -86,9 +86,11 @@ class ConstraintProjection {
   Placement placement() const { return {placement_.x, placement_.z, placement_.yaw - path_turn_}; }
   bool empty() const { return empty_; }
 
-  // x: [F, D] denormalised features -> [F, D] meeting every constraint (up to float rounding), the
-  // corrections spread smoothly over neighbouring frames so that none pops.
-  torch::Tensor project(const torch::Tensor& x) const;
+  // x: [F, D] denormalised features, predicted at flow time `time` (1: the motion made) -> [F, D]
+  // meeting every constraint (up to float rounding), the corrections spread smoothly over
+  // neighbouring frames so that none pops. A path without headings is left out of predictions before
+  // kPathTurnTime: the first one after it, still the prompt's own, says which way the body travels.
+  torch::Tensor project(const torch::Tensor& x, double time = 1.0) const;
 
  private:
   struct Anchor {
@@ -110,10 +112,10 @@ class ConstraintProjection {
 
   const Skeleton* skeleton_;
   int64_t frames_ = 0;
-  double fps_ = 0.0;
   Placement placement_;
   bool path_turns_ = false;
   mutable double path_turn_ = 0.0;  // radians: the path turned into the prediction's direction of travel
+  mutable bool turn_decided_ = false;
   bool empty_ = true;
   // Hard feature values: [F, D] values and mask (start features, kept parts), and the frames after a
   // start block over which its residual fades.
@@ -142,6 +144,9 @@ Placement placement_at(const FloatArray& features, int64_t frame, const Placemen
 
 // joints [.., 3] canonical -> world under `placement`, in place.
 void place_joints(FloatArray& joints, const Placement& placement);
+
+// The flow time from which a path without headings steers the motion (see project()).
+constexpr double kPathTurnTime = 0.2;
 
 // Frames a correction reaches either side of a keyframe before it fades out (0.5 s at 20 fps).
 constexpr int64_t kConstraintFadeFrames = 10;

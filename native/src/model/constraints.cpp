@@ -14,9 +14,8 @@ namespace {
 constexpr double kPiValue = 3.14159265358979323846;
 // How far (metres) a keyframe's pelvis may lie from the path at its frame before they contradict.
 constexpr double kPathTolerance = 0.25;
-// A path without headings turns the body to the direction its prediction travels in over its first
-// kTravelSeconds, once it travels more than kTravelMetres.
-constexpr double kTravelSeconds = 1.0;
+// A path without headings turns the body to the direction its prediction at kPathTurnTime travels
+// in, if it travels more than this.
 constexpr double kTravelMetres = 0.05;
 
 std::string number(double v) {
@@ -188,7 +187,7 @@ void place_joints(FloatArray& joints, const Placement& p) {
 
 ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames, const Skeleton& skeleton, double fps,
                                            double fastest, ConstraintWarnings& warnings)
-    : skeleton_(&skeleton), frames_(frames), fps_(fps), empty_(c.empty()), loop_(c.loop), loop_in_place_(c.loop_in_place) {
+    : skeleton_(&skeleton), frames_(frames), empty_(c.empty()), loop_(c.loop), loop_in_place_(c.loop_in_place) {
   if (empty_) return;
   const int J = skeleton.joint_count();
   const int64_t D = skeleton.feature_dim(), F = frames;
@@ -296,7 +295,11 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   } else if (!path.empty()) {
     const PathPoint& a = path.front();
     const PathPoint& b = path[1];
-    placement_ = {a.x, a.z, a.heading ? *a.heading : std::atan2(b.x - a.x, b.z - a.z)};
+    // Facing its heading, or where the path leads: towards its point farthest from the start.
+    const PathPoint* far = &b;
+    for (const PathPoint& p : path)
+      if (std::hypot(p.x - a.x, p.z - a.z) > std::hypot(far->x - a.x, far->z - a.z)) far = &p;
+    placement_ = {a.x, a.z, a.heading ? *a.heading : std::atan2(far->x - a.x, far->z - a.z)};
     // Without headings, which way the body faces along the path is the prompt's: walking backward
     // or sideways along it turns the body (project() follows the prediction's direction of travel).
     path_turns_ = !a.heading && keys.empty();
@@ -378,6 +381,8 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     if (headed)
       warnings.messages.push_back("an untimed path's headings are left to the prompt: give the points times to set the facing");
   }
+  // A loop ends facing the way it started, so that its cycles repeat without turning.
+  if (loop_) facing.emplace(F - 1, 0.0);
   for (const auto& [frame, yaw] : facing) headings_.push_back({frame, {yaw}});
   if (loop_in_place_) {
     if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& a) { return a.frame == F - 1; }) || !path.empty())
@@ -469,13 +474,16 @@ std::vector<ConstraintProjection::Anchor> ConstraintProjection::root_anchors(con
 }
 
 void ConstraintProjection::follow_travel(const torch::Tensor& x) const {
-  // The direction the prediction travels in over its first second (kept while it stands).
+  // The direction in which the prediction's pelvis gets farthest from where it starts (0 while it
+  // stands), as the placement faces the path's farthest point.
   const FeatureLayout& l = skeleton_->layout;
-  const int64_t F = frames_, D = x.size(1), k = std::min<int64_t>(F - 1, std::llround(kTravelSeconds * fps_));
   const std::vector<double> v(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
-  const Root r = root_of(v, k + 1, D, l);
-  if (std::hypot(r.px[static_cast<size_t>(k)], r.pz[static_cast<size_t>(k)]) > kTravelMetres)
-    path_turn_ = std::atan2(r.px[static_cast<size_t>(k)], r.pz[static_cast<size_t>(k)]);
+  const Root r = root_of(v, frames_, x.size(1), l);
+  size_t far = 0;
+  for (size_t t = 1; t < r.px.size(); ++t)
+    if (std::hypot(r.px[t], r.pz[t]) > std::hypot(r.px[far], r.pz[far])) far = t;
+  if (std::hypot(r.px[far], r.pz[far]) > kTravelMetres) path_turn_ = std::atan2(r.px[far], r.pz[far]);
+  turn_decided_ = true;
 }
 
 torch::Tensor ConstraintProjection::meet_headings(torch::Tensor x) const {
@@ -585,10 +593,11 @@ torch::Tensor ConstraintProjection::meet_fixed(const torch::Tensor& x) const {
   return out + torch::matmul(change, rebase_spread_);
 }
 
-torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const {
+torch::Tensor ConstraintProjection::project(const torch::Tensor& features, double time) const {
   if (empty_) return features;
   torch::Tensor x = features.to(torch::kFloat32).contiguous();  // [F, D]
-  if (path_turns_) follow_travel(x);
+  const bool path_waits = path_turns_ && !turn_decided_ && time < kPathTurnTime;
+  if (path_turns_ && !turn_decided_ && !path_waits) follow_travel(x);
   if (loop_) x = meet_loop(x);
   {
     const torch::Tensor before = x;
@@ -603,7 +612,7 @@ torch::Tensor ConstraintProjection::project(const torch::Tensor& features) const
     }
   }
   x = meet_headings(x);
-  x = meet_root(x);
+  if (!path_waits) x = meet_root(x);
   x = meet_pose(x);
   x = meet_fixed(x);
   if (loop_) {

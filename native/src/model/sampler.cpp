@@ -523,13 +523,13 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   // also keeps a motion of its own, projected too, so that what it is told to do is not drowned by
   // parts from prompts that stand still. -> per sample: the motion, then the root layer's own.
   // x1: [R, W, D] normalised.
-  const auto projected = [&](const torch::Tensor& per_row) {
+  const auto projected = [&](const torch::Tensor& per_row, double time) {
     std::vector<std::vector<torch::Tensor>> layers = joined(per_row, rows, sample_frames, mix.masks.size());
     std::vector<std::vector<torch::Tensor>> out;
     for (int64_t i = 0; i < N; ++i) {
       const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
       const auto meet = [&](const torch::Tensor& x) {
-        return projection.empty() ? x : (projection.project(x * model_.std_dev + model_.mean) - model_.mean) / model_.std_dev;
+        return projection.empty() ? x : (projection.project(x * model_.std_dev + model_.mean, time) - model_.mean) / model_.std_dev;
       };
       std::vector<torch::Tensor>& own = layers[static_cast<size_t>(i)];
       if (own.size() == 1) {
@@ -545,13 +545,14 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   };
   // A row per sample, no layers, no constraints: the network's prediction stands as it is.
   const bool direct = R == N && request.layers.empty() && constraints.empty();
-  const auto refined = [&](const torch::Tensor& x1) { return direct ? x1 : windowed(projected(x1), rows, W); };
+  const auto refined = [&](const torch::Tensor& x1, double time) { return direct ? x1 : windowed(projected(x1, time), rows, W); };
 
   const torch::Tensor start = draw_noise();
   torch::Tensor motion;
   if (diffusion_model) {
     const diffusion::CleanPredictor predict = [&](const torch::Tensor& x, int t) {
-      return refined(guided(x, schedule.network_time(t)));
+      const double time = schedule.network_time(t);
+      return refined(guided(x, time), time);
     };
     motion = *diffusion_solver(request.solver) == diffusion::Solver::ddpm
                  ? diffusion::sample_ddpm(schedule, predict, start, draw_noise, progress)
@@ -562,7 +563,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
       const torch::Tensor g = guided(x, t), times = torch::full({R}, t);
       if (direct) return target ? flow::velocity_from_target(g, x, times, s) : g;
-      return flow::velocity_from_target(refined(target ? g : flow::target_from_velocity(g, x, times, s)), x, times, s);
+      return flow::velocity_from_target(refined(target ? g : flow::target_from_velocity(g, x, times, s), t), x, times, s);
     };
     const std::vector<double> grid = flow::time_grid(request.steps, request.time_exponent.value_or(kDefaultTimeExponent));
     motion = flow::integrate(field, start, grid, *flow_solver(request.solver), progress);

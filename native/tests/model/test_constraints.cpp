@@ -24,12 +24,13 @@ const Skeleton& kSkeleton = humanml3d_skeleton();
 constexpr double kFps = 20.0;
 constexpr double kFastest = 3.0;
 
-// A body walking forward at 1 m/s while turning slowly left: features [F, 263].
-FloatArray walking_features(int64_t frames) {
-  const FloatArray joints = body::motion(frames + 1, [](int64_t f) {
+// A body walking forward at 1 m/s while turning slowly left, drifting `sideways` metres a frame
+// along +X: features [F, 263].
+FloatArray walking_features(int64_t frames, double sideways = 0.0) {
+  const FloatArray joints = body::motion(frames + 1, [sideways](int64_t f) {
     body::Placement p;
     p.heading = 0.004 * static_cast<double>(f);
-    p.root = {0.3 * std::sin(p.heading * 10), 0.0, 0.05 * static_cast<double>(f)};
+    p.root = {0.3 * std::sin(p.heading * 10) + sideways * static_cast<double>(f), 0.0, 0.05 * static_cast<double>(f)};
     p.pose[body::kRightWrist].y += 0.2 * std::sin(0.3 * static_cast<double>(f));
     return p;
   });
@@ -179,11 +180,12 @@ TEST(Constraints, AnUntimedPathIsCoveredFromEndToEndTheWayThePromptTravels) {
   Constraints c;
   c.path = {{0.0, 0.0}, {0.0, 2.0}, {1.5, 2.0}};
   const ConstraintProjection p = projection(c, F);
-  const torch::Tensor projected = p.project(tensor_of(walking_features(F)));  // before placement(): it may turn
+  const torch::Tensor projected = p.project(tensor_of(walking_features(F, 0.02)));  // before placement(): it may turn
   const FloatArray joints = world_joints(projected, p.placement());
-  // The walk drifts 0.3 sin(0.8) m to its left in its first second (20 frames) as it goes 1 m:
-  // the body turns by that much so that its way of travelling runs along the path.
-  EXPECT_NEAR(p.placement().yaw, -std::atan2(0.3 * std::sin(0.8), 1.0), 0.01);
+  // The walk gets farthest from its start at its last frame (79), 0.3 sin(3.16) + 1.58 m along +X
+  // and 3.95 m along +Z; the path's farthest point is (1.5, 2): the body turns so that the one
+  // direction runs along the other.
+  EXPECT_NEAR(p.placement().yaw, std::atan2(1.5, 2.0) - std::atan2(0.3 * std::sin(3.16) + 1.58, 3.95), 0.01);
   EXPECT_LT(std::hypot(joint_at(joints, 0, 0)[0], joint_at(joints, 0, 0)[2]), 1e-4);
   EXPECT_NEAR(joint_at(joints, F - 1, 0)[0], 1.5, 1e-3);
   EXPECT_NEAR(joint_at(joints, F - 1, 0)[2], 2.0, 1e-3);
@@ -193,14 +195,19 @@ TEST(Constraints, AnUntimedPathIsCoveredFromEndToEndTheWayThePromptTravels) {
   }
 }
 
-TEST(Constraints, ALoopsLastFrameIsItsFirstAndInPlaceItComesBack) {
+TEST(Constraints, ALoopsLastFrameIsItsFirstFacingTheSameWayAndInPlaceItComesBack) {
   const int64_t F = 60;
   const torch::Tensor x = tensor_of(walking_features(F));
   Constraints c;
   c.loop = true;
   const torch::Tensor looped = projection(c, F).project(x);
   EXPECT_LT((looped[F - 1] - looped[0]).abs().max().item<float>(), 1e-5);
-  EXPECT_TRUE(torch::allclose(looped.slice(0, 15, 45), x.slice(0, 15, 45)));  // the middle is its own
+  // The middle is its own but for the turn that brings the heading back (angular velocity, entry 0).
+  EXPECT_TRUE(torch::allclose(looped.slice(0, 15, 45).slice(1, 1), x.slice(0, 15, 45).slice(1, 1)));
+  const FloatArray turned = recover_joints(array_of(looped), kSkeleton), own = recover_joints(array_of(x), kSkeleton);
+  const FloatArray last = pose_of(turned, F - 1), first = pose_of(turned, 0);
+  EXPECT_NEAR(facing_yaw(last.data.data(), kSkeleton), facing_yaw(first.data.data(), kSkeleton), 0.02);
+  EXPECT_GT(std::abs(facing_yaw(pose_of(own, F - 1).data.data(), kSkeleton) - facing_yaw(pose_of(own, 0).data.data(), kSkeleton)), 0.1);
   c.loop_in_place = true;
   const ConstraintProjection in_place = projection(c, F);
   const FloatArray joints = world_joints(in_place.project(x), in_place.placement());
