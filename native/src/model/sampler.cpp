@@ -378,7 +378,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
         for (size_t c = 0; c < piece.clauses.size(); ++c) estimate += text_frames[static_cast<size_t>(piece.first_text) + c];
         m.frames = lengths.fitted() ? std::clamp<int64_t>(std::llround(estimate), shortest, longest_window)
                                     : frames_for_seconds(kFallbackSeconds, fps);
-        m.frames = std::max(m.frames + std::max<int64_t>(0, start_frames - 1), reach);
+        m.frames = std::max(std::min(m.frames + std::max<int64_t>(0, start_frames - 1), longest_window), reach);
       }
       if (m.frames > net.max_frames)
         throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +

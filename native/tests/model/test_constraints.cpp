@@ -315,6 +315,13 @@ TEST(DirectedGeneration, TheSamplerMeetsConstraintsLayersAndLongTimelines) {
   const torch::Tensor motion = tiny::sample_tensor(looped, 0);
   EXPECT_LT((motion[39] - motion[0]).abs().max().item<float>(), 1e-4);
 
+  // Without a duration, a continuation of a motion as long as the network takes stays within it.
+  GenerationRequest carry_on;
+  carry_on.steps = 2;
+  carry_on.constraints.start_features = FloatArray({4, 263}, std::vector<float>(4 * 263, 0.0f));
+  carry_on.prompts = {tiny::kCaptions[0]};
+  EXPECT_LE(sampler.generate(carry_on).features[0].dim(0), 64);
+
   // Layers: the right arm from one prompt, the rest from another; claiming it twice is an error.
   GenerationRequest layered;
   layered.frames = {40};
