@@ -164,6 +164,136 @@ struct Part {
   int64_t text;
 };
 
+// The most frames one window of the network takes: kMaxSeconds, or the network's max_frames.
+int64_t window_frames(const FlowModel& model) {
+  return std::min<int64_t>(model.config.network.max_frames, std::llround(std::floor(kMaxSeconds * model.config.fps)));
+}
+
+// What a request makes, decided before any noise is drawn: each motion's prompt, frames and parts (a
+// clause each, a timeline's segments' clauses in a row), the texts encoded in one pass (every clause,
+// the whole prompt that stands for them where the motion is too short to compose, then the layers'
+// prompts) and what the planning warns of.
+struct Plan {
+  struct Motion {
+    std::string prompt;
+    int64_t frames = 0;
+    std::vector<Part> parts;
+  };
+  std::vector<Motion> motions;
+  std::vector<std::string> texts;
+  int64_t first_layer_text = 0;
+  TextEncoding encoded;
+  std::vector<std::string> warnings;
+};
+
+Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
+  Plan plan;
+  const NetworkConfig& net = model.config.network;
+  const double fps = model.config.fps;
+  const int64_t fewest_frames = std::llround(kMinClauseSeconds * fps);
+  const int64_t longest_window = window_frames(model);
+  const Constraints& constraints = request.constraints;
+  // The motions to make: a prompt each, or the timeline as one, with the pieces of text each is
+  // made of (a prompt's clauses; each segment's clauses) and the frames each piece starts at.
+  struct Piece {
+    std::string prompt;
+    std::vector<std::string> clauses;
+    int64_t begin = 0, frames = 0;  // frames 0: the prompt's duration, decided below
+    int64_t first_text = 0;          // texts[first_text ..]: the clauses, then (several) the whole prompt
+  };
+  struct Motion {
+    std::string prompt;
+    std::vector<Piece> pieces;
+    int64_t frames = 0;
+  };
+  std::vector<Motion> motions;
+  const auto piece_of = [&](const std::string& prompt, int64_t begin, int64_t frames) {
+    return Piece{prompt, request.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt}, begin, frames, 0};
+  };
+  if (request.timeline.empty()) {
+    for (const std::string& prompt : request.prompts) motions.push_back({prompt, {piece_of(prompt, 0, 0)}, 0});
+  } else {
+    Motion timeline;
+    for (const TimelineSegment& segment : request.timeline) {
+      const int64_t frames = std::llround(segment.seconds * fps);
+      timeline.pieces.push_back(piece_of(segment.prompt, timeline.frames, frames));
+      timeline.prompt += (timeline.prompt.empty() ? "" : " | ") + segment.prompt;
+      timeline.frames += frames;
+    }
+    motions.push_back(std::move(timeline));
+  }
+  // One text-encoding pass: every clause (and the whole prompt, in case its motion is too short to
+  // compose), then every layer's prompt.
+  std::vector<std::string>& texts = plan.texts;
+  for (Motion& m : motions)
+    for (Piece& piece : m.pieces) {
+      piece.first_text = static_cast<int64_t>(texts.size());
+      texts.insert(texts.end(), piece.clauses.begin(), piece.clauses.end());
+      if (piece.clauses.size() > 1) texts.push_back(piece.prompt);
+    }
+  plan.first_layer_text = static_cast<int64_t>(texts.size());
+  for (const Layer& layer : request.layers) texts.push_back(layer.prompt);
+  plan.encoded = model.text_encoder->encode(texts);  // [T, E]
+  const TextEncoding& encoded = plan.encoded;
+  const LengthEstimator& lengths = model.length_estimator;
+  std::vector<double> text_frames(texts.size(), 0.0);  // each text's estimated duration in frames
+  if (lengths.fitted()) {
+    const torch::Tensor estimated = lengths.frames(encoded.embeddings).to(torch::kDouble).contiguous();  // [T]
+    text_frames.assign(estimated.data_ptr<double>(), estimated.data_ptr<double>() + estimated.numel());
+  }
+
+  // Durations.
+  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps));
+  int64_t reach = 0;  // the last frame a constraint names, + 1
+  for (const JointKey& key : constraints.keyframes) reach = std::max(reach, key.frame + 1);
+  for (const PathPoint& point : constraints.path)
+    if (point.frame) reach = std::max<int64_t>(reach, static_cast<int64_t>(std::ceil(*point.frame)) + 1);
+  const int64_t start_frames = constraints.start_features ? constraints.start_features->dim(0)
+                               : constraints.start_joints ? constraints.start_joints->dim(0) : 0;
+  if (request.timeline.empty())
+    for (size_t p = 0; p < motions.size(); ++p) {
+      Motion& m = motions[p];
+      Piece& piece = m.pieces[0];
+      if (!request.frames.empty()) m.frames = request.frames[request.frames.size() == 1 ? 0 : p];
+      else if (request.seconds) m.frames = frames_for_seconds(*request.seconds, fps);
+      else if (constraints.keep_features) m.frames = constraints.keep_features->dim(0);
+      else {
+        double estimate = 0.0;
+        for (size_t c = 0; c < piece.clauses.size(); ++c) estimate += text_frames[static_cast<size_t>(piece.first_text) + c];
+        m.frames = lengths.fitted() ? std::clamp<int64_t>(std::llround(estimate), shortest, longest_window)
+                                    : frames_for_seconds(kFallbackSeconds, fps);
+        m.frames = std::max(std::min(m.frames + std::max<int64_t>(0, start_frames - 1), longest_window), reach);
+      }
+      if (m.frames > net.max_frames)
+        throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +
+                                    std::to_string(m.frames) + " (a timeline makes longer motions)");
+      piece.frames = m.frames;
+    }
+
+  // Each motion's parts: a clause each, in proportion to the clauses' estimated durations.
+  for (Motion& m : motions) {
+    std::vector<Part> parts;
+    for (const Piece& piece : m.pieces) {
+      const size_t count = piece.clauses.size();
+      if (count > 1 && piece.frames < fewest_frames * static_cast<int64_t>(count)) {
+        plan.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
+                               seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
+                               seconds_text(kMinClauseSeconds) + " s): generated as one");
+        parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
+        continue;
+      }
+      std::vector<double> shares(count, 1.0);
+      if (lengths.fitted() && count > 1)
+        for (size_t j = 0; j < count; ++j) shares[j] = text_frames[static_cast<size_t>(piece.first_text) + j];
+      const std::vector<ClauseWindow> windows = clause_windows(piece.frames, shares, fewest_frames);
+      for (size_t j = 0; j < count; ++j) parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
+    }
+    plan.motions.push_back({m.prompt, m.frames, std::move(parts)});
+  }
+  return plan;
+}
+
+
 }  // namespace
 
 std::vector<ClauseWindow> clause_windows(int64_t frames, const std::vector<double>& shares, int64_t min_part) {
@@ -277,7 +407,7 @@ std::vector<int64_t> Sampler::estimated_frames(const std::vector<std::string>& p
   for (size_t t = 0; t < texts.size(); ++t) total[prompt_of_text[t]] += clause_frames[static_cast<int64_t>(t)].item<double>();
   const double fps = model_.config.fps;
   const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps)),
-                longest = std::min<int64_t>(model_.config.network.max_frames, std::llround(std::floor(kMaxSeconds * fps)));
+                longest = window_frames(model_);
   std::vector<int64_t> frames;
   for (double f : total) frames.push_back(std::clamp<int64_t>(std::llround(f), shortest, longest));
   return frames;
@@ -304,123 +434,30 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   const NetworkConfig& net = model_.config.network;
   const double fps = model_.config.fps;
   const int64_t D = net.motion_features, J = kJoinFrames;
-  const int64_t fewest_frames = std::llround(kMinClauseSeconds * fps);
-  const int64_t longest_window = std::min<int64_t>(net.max_frames, std::llround(std::floor(kMaxSeconds * fps)));
+  const int64_t longest_window = window_frames(model_);
   const Constraints& constraints = request.constraints;
   torch::NoGradGuard no_grad;
   Samples out;
 
-  // The motions to make: a prompt each, or the timeline as one, with the pieces of text each is
-  // made of (a prompt's clauses; each segment's clauses) and the frames each piece starts at.
-  struct Piece {
-    std::string prompt;
-    std::vector<std::string> clauses;
-    int64_t begin = 0, frames = 0;  // frames 0: the prompt's duration, decided below
-    int64_t first_text = 0;          // texts[first_text ..]: the clauses, then (several) the whole prompt
-  };
-  struct Motion {
-    std::string prompt;
-    std::vector<Piece> pieces;
-    int64_t frames = 0;
-  };
-  std::vector<Motion> motions;
-  const auto piece_of = [&](const std::string& prompt, int64_t begin, int64_t frames) {
-    return Piece{prompt, request.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt}, begin, frames, 0};
-  };
-  if (request.timeline.empty()) {
-    for (const std::string& prompt : request.prompts) motions.push_back({prompt, {piece_of(prompt, 0, 0)}, 0});
-  } else {
-    Motion timeline;
-    for (const TimelineSegment& segment : request.timeline) {
-      const int64_t frames = std::llround(segment.seconds * fps);
-      timeline.pieces.push_back(piece_of(segment.prompt, timeline.frames, frames));
-      timeline.prompt += (timeline.prompt.empty() ? "" : " | ") + segment.prompt;
-      timeline.frames += frames;
-    }
-    motions.push_back(std::move(timeline));
-  }
-  // One text-encoding pass: every clause (and the whole prompt, in case its motion is too short to
-  // compose), then every layer's prompt.
-  std::vector<std::string> texts;
-  for (Motion& m : motions)
-    for (Piece& piece : m.pieces) {
-      piece.first_text = static_cast<int64_t>(texts.size());
-      texts.insert(texts.end(), piece.clauses.begin(), piece.clauses.end());
-      if (piece.clauses.size() > 1) texts.push_back(piece.prompt);
-    }
-  const int64_t first_layer_text = static_cast<int64_t>(texts.size());
-  for (const Layer& layer : request.layers) texts.push_back(layer.prompt);
-  TextEncoding encoded = model_.text_encoder->encode(texts);  // [T, E]
-  const LengthEstimator& lengths = model_.length_estimator;
-  std::vector<double> text_frames(texts.size(), 0.0);  // each text's estimated duration in frames
-  if (lengths.fitted()) {
-    const torch::Tensor estimated = lengths.frames(encoded.embeddings).to(torch::kDouble).contiguous();  // [T]
-    text_frames.assign(estimated.data_ptr<double>(), estimated.data_ptr<double>() + estimated.numel());
-  }
-
-  // Durations.
-  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps));
-  int64_t reach = 0;  // the last frame a constraint names, + 1
-  for (const JointKey& key : constraints.keyframes) reach = std::max(reach, key.frame + 1);
-  for (const PathPoint& point : constraints.path)
-    if (point.frame) reach = std::max<int64_t>(reach, static_cast<int64_t>(std::ceil(*point.frame)) + 1);
-  const int64_t start_frames = constraints.start_features ? constraints.start_features->dim(0)
-                               : constraints.start_joints ? constraints.start_joints->dim(0) : 0;
-  if (request.timeline.empty())
-    for (size_t p = 0; p < motions.size(); ++p) {
-      Motion& m = motions[p];
-      Piece& piece = m.pieces[0];
-      if (!request.frames.empty()) m.frames = request.frames[request.frames.size() == 1 ? 0 : p];
-      else if (request.seconds) m.frames = frames_for_seconds(*request.seconds, fps);
-      else if (constraints.keep_features) m.frames = constraints.keep_features->dim(0);
-      else {
-        double estimate = 0.0;
-        for (size_t c = 0; c < piece.clauses.size(); ++c) estimate += text_frames[static_cast<size_t>(piece.first_text) + c];
-        m.frames = lengths.fitted() ? std::clamp<int64_t>(std::llround(estimate), shortest, longest_window)
-                                    : frames_for_seconds(kFallbackSeconds, fps);
-        m.frames = std::max(std::min(m.frames + std::max<int64_t>(0, start_frames - 1), longest_window), reach);
-      }
-      if (m.frames > net.max_frames)
-        throw std::invalid_argument("frames must be at most " + std::to_string(net.max_frames) + ", got " +
-                                    std::to_string(m.frames) + " (a timeline makes longer motions)");
-      piece.frames = m.frames;
-    }
-
-  // Each motion's parts: a clause each, in proportion to the clauses' estimated durations.
-  std::vector<std::vector<Part>> parts_of_motion;
-  for (Motion& m : motions) {
-    std::vector<Part> parts;
-    for (const Piece& piece : m.pieces) {
-      const size_t count = piece.clauses.size();
-      if (count > 1 && piece.frames < fewest_frames * static_cast<int64_t>(count)) {
-        out.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
-                               seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
-                               seconds_text(kMinClauseSeconds) + " s): generated as one");
-        parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
-        continue;
-      }
-      std::vector<double> shares(count, 1.0);
-      if (lengths.fitted() && count > 1)
-        for (size_t j = 0; j < count; ++j) shares[j] = text_frames[static_cast<size_t>(piece.first_text) + j];
-      const std::vector<ClauseWindow> windows = clause_windows(piece.frames, shares, fewest_frames);
-      for (size_t j = 0; j < count; ++j) parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
-    }
-    parts_of_motion.push_back(std::move(parts));
-  }
+  Plan plan = plan_request(request, model_);
+  out.warnings = std::move(plan.warnings);
+  const std::vector<std::string>& texts = plan.texts;
+  const int64_t first_layer_text = plan.first_layer_text;
+  TextEncoding& encoded = plan.encoded;
 
   // Samples, rows and the constraints of each motion.
-  const int64_t P = static_cast<int64_t>(motions.size()), N = P * request.per_prompt;
+  const int64_t P = static_cast<int64_t>(plan.motions.size()), N = P * request.per_prompt;
   std::vector<int64_t> sample_frames;
   std::vector<Row> rows;
   std::vector<ConstraintProjection> projections;  // one a sample: a path may turn each its own way
   ConstraintWarnings constraint_warnings;
   for (int64_t p = 0; p < P; ++p) {
-    const Motion& m = motions[static_cast<size_t>(p)];
+    const Plan::Motion& m = plan.motions[static_cast<size_t>(p)];
     std::vector<int64_t> cuts;
     std::vector<int64_t> part_texts;
     std::vector<std::pair<int64_t, int64_t>> own_parts;
     std::vector<std::string> own_clauses;
-    const std::vector<Part>& parts = parts_of_motion[static_cast<size_t>(p)];
+    const std::vector<Part>& parts = m.parts;
     for (size_t j = 0; j < parts.size(); ++j) {
       const int64_t end = j + 1 < parts.size() ? parts[j + 1].begin : m.frames;
       own_parts.emplace_back(parts[j].begin, end);
