@@ -129,6 +129,7 @@ struct LayerMix {
   std::vector<torch::Tensor> spreads;
   int64_t root_velocity = 0;  // the first of the root's three local-velocity features
   size_t root_layer = 0;
+  torch::Tensor all_joints;     // [3, D]: the spread over every joint
 };
 
 // [R, W, D] per row -> per sample and layer [F_i, D]: each layer's windows cross-faded by their weights.
@@ -500,6 +501,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     if (mask[static_cast<size_t>(v0)]) mix.root_layer = mix.masks.size() - 1;
   }
   for (const torch::Tensor& mask : mix.masks) mix.spreads.push_back(spread_of(mask));
+  mix.all_joints = spread_of(torch::ones({D}));
 
   const int64_t R = static_cast<int64_t>(rows.size());
   int64_t W = 0;  // the longest window
@@ -574,8 +576,19 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
         continue;
       }
       own[mix.root_layer] = meet(own[mix.root_layer]);
-      std::vector<torch::Tensor> sources(own.size(), meet(mixed(own, mix)));
+      const torch::Tensor together = meet(mixed(own, mix));
+      std::vector<torch::Tensor> sources(own.size(), together);
       sources[mix.root_layer] = own[mix.root_layer];
+      // The other layers see the motion on their own root: their prompts stand, and a body that
+      // travels under arms they move would be one they never saw.
+      for (size_t l = 0; l < own.size(); ++l) {
+        if (l == mix.root_layer) continue;
+        const int64_t v0 = mix.root_velocity;
+        torch::Tensor seen = together.clone();
+        seen.slice(1, 0, 3) = own[l].slice(1, 0, 3);
+        seen += torch::matmul(own[l].slice(1, v0, v0 + 3) - together.slice(1, v0, v0 + 3), mix.all_joints);
+        sources[l] = seen;
+      }
       out.push_back(std::move(sources));
     }
     return out;
