@@ -86,6 +86,12 @@ class ConstraintProjection {
   Placement placement() const { return {placement_.x, placement_.z, placement_.yaw - path_turn_}; }
   bool empty() const { return empty_; }
 
+  // What the network is shown of a projected motion: the projection itself, except that a kept root
+  // under generated parts is shown as the prediction's own (its root velocities, every joint's
+  // velocity re-based on it), so that the prompt of the generated parts is not told to travel as the
+  // kept motion does. The output keeps the kept root: project() puts it back. [F, D] denormalised.
+  torch::Tensor shown(const torch::Tensor& projected, const torch::Tensor& predicted) const;
+
   // x: [F, D] denormalised features, predicted at flow time `time` (1: the motion made) -> [F, D]
   // meeting every constraint (up to float rounding), the corrections spread smoothly over
   // neighbouring frames so that none pops. A path without headings is left out of predictions before
@@ -133,6 +139,11 @@ class ConstraintProjection {
   std::vector<std::pair<double, double>> untimed_path_;
   bool loop_ = false, loop_in_place_ = false;
 };
+
+// `motion` [F, D] as it moves on `other`'s root: other's root velocities (angular, linear) and every
+// joint's local velocity re-based on other's root velocity, the joints' positions (rotation-invariant)
+// as they are. Normalised or not alike: the local velocities share one standard deviation.
+torch::Tensor on_root_of(const torch::Tensor& motion, const torch::Tensor& other, const Skeleton& skeleton);
 
 // The facing (yaw) of a pose, from its hips and shoulders as the feature format's extraction takes
 // it: joints [J, 3] world -> radians, 0 facing +Z.

@@ -177,6 +177,17 @@ Placement placement_at(const FloatArray& features, int64_t frame, const Placemen
   return {origin.x + wx, origin.z + wz, origin.yaw - 2.0 * r.a.back()};
 }
 
+torch::Tensor on_root_of(const torch::Tensor& motion, const torch::Tensor& other, const Skeleton& skeleton) {
+  const FeatureLayout& l = skeleton.layout;
+  const int64_t v0 = l.velocities;
+  torch::Tensor every = torch::zeros({3, motion.size(1)});  // the spread of a velocity over every joint
+  for (int j = 0; j < skeleton.joint_count(); ++j)
+    for (int c = 0; c < 3; ++c) every[c][v0 + 3 * j + c] = 1.0f;
+  torch::Tensor out = motion + torch::matmul(other.slice(1, v0, v0 + 3) - motion.slice(1, v0, v0 + 3), every);
+  out.slice(1, l.angular_velocity, l.root_height) = other.slice(1, l.angular_velocity, l.root_height);
+  return out;
+}
+
 void place_joints(FloatArray& joints, const Placement& p) {
   for (size_t i = 0; i + 2 < joints.data.size(); i += 3) {
     const auto [x, z] = turn(joints.data[i], joints.data[i + 2], p.yaw);
@@ -591,6 +602,10 @@ torch::Tensor ConstraintProjection::meet_fixed(const torch::Tensor& x) const {
   const int64_t v0 = skeleton_->layout.velocities;
   const torch::Tensor change = out.slice(1, v0, v0 + 3) - (root_kept_ ? x : fixed_values_).slice(1, v0, v0 + 3);  // [F, 3]
   return out + torch::matmul(change, rebase_spread_);
+}
+
+torch::Tensor ConstraintProjection::shown(const torch::Tensor& projected, const torch::Tensor& predicted) const {
+  return root_kept_ && rebase_spread_.defined() ? on_root_of(projected, predicted, *skeleton_) : projected;
 }
 
 torch::Tensor ConstraintProjection::project(const torch::Tensor& features, double time) const {

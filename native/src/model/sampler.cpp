@@ -129,7 +129,6 @@ struct LayerMix {
   std::vector<torch::Tensor> spreads;
   int64_t root_velocity = 0;  // the first of the root's three local-velocity features
   size_t root_layer = 0;
-  torch::Tensor all_joints;     // [3, D]: the spread over every joint
 };
 
 // [R, W, D] per row -> per sample and layer [F_i, D]: each layer's windows cross-faded by their weights.
@@ -501,7 +500,6 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     if (mask[static_cast<size_t>(v0)]) mix.root_layer = mix.masks.size() - 1;
   }
   for (const torch::Tensor& mask : mix.masks) mix.spreads.push_back(spread_of(mask));
-  mix.all_joints = spread_of(torch::ones({D}));
 
   const int64_t R = static_cast<int64_t>(rows.size());
   int64_t W = 0;  // the longest window
@@ -567,12 +565,12 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     std::vector<std::vector<torch::Tensor>> out;
     for (int64_t i = 0; i < N; ++i) {
       const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
-      const auto meet = [&](const torch::Tensor& x) {
-        return projection.empty() ? x : (projection.project(x * model_.std_dev + model_.mean, time) - model_.mean) / model_.std_dev;
-      };
+      const auto data = [&](const torch::Tensor& x) { return x * model_.std_dev + model_.mean; };
+      const auto normalised = [&](const torch::Tensor& x) { return (x - model_.mean) / model_.std_dev; };
+      const auto meet = [&](const torch::Tensor& x) { return projection.empty() ? x : normalised(projection.project(data(x), time)); };
       std::vector<torch::Tensor>& own = layers[static_cast<size_t>(i)];
       if (own.size() == 1) {
-        out.push_back({meet(own[0])});
+        out.push_back({projection.empty() ? own[0] : normalised(projection.shown(projection.project(data(own[0]), time), data(own[0])))});
         continue;
       }
       own[mix.root_layer] = meet(own[mix.root_layer]);
@@ -581,14 +579,8 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
       sources[mix.root_layer] = own[mix.root_layer];
       // The other layers see the motion on their own root: their prompts stand, and a body that
       // travels under arms they move would be one they never saw.
-      for (size_t l = 0; l < own.size(); ++l) {
-        if (l == mix.root_layer) continue;
-        const int64_t v0 = mix.root_velocity;
-        torch::Tensor seen = together.clone();
-        seen.slice(1, 0, 3) = own[l].slice(1, 0, 3);
-        seen += torch::matmul(own[l].slice(1, v0, v0 + 3) - together.slice(1, v0, v0 + 3), mix.all_joints);
-        sources[l] = seen;
-      }
+      for (size_t l = 0; l < own.size(); ++l)
+        if (l != mix.root_layer) sources[l] = on_root_of(together, own[l], skeleton);
       out.push_back(std::move(sources));
     }
     return out;

@@ -236,6 +236,18 @@ TEST(Constraints, KeptPartsStayExactlyAndTheRestMovesWithTheKeptRoot) {
   }
 }
 
+TEST(Constraints, AMotionOnAnothersRootTakesItsRootAndMovesEveryJointWithIt) {
+  const torch::Tensor walk = tensor_of(walking_features(30)), other = tensor_of(walking_features(30, 0.03)) * 0.5;
+  const torch::Tensor moved = on_root_of(walk, other, kSkeleton);
+  const FeatureLayout& l = kSkeleton.layout;
+  EXPECT_TRUE(torch::equal(moved.slice(1, 0, 3), other.slice(1, 0, 3)));                  // root velocities
+  EXPECT_TRUE(torch::equal(moved.slice(1, 3, l.velocities), walk.slice(1, 3, l.velocities)));  // height, ric, rotations
+  const torch::Tensor change = other.slice(1, l.velocities, l.velocities + 3) - walk.slice(1, l.velocities, l.velocities + 3);
+  for (int j = 0; j < 22; ++j)
+    EXPECT_TRUE(torch::allclose(moved.slice(1, l.velocities + 3 * j, l.velocities + 3 * j + 3),
+                                walk.slice(1, l.velocities + 3 * j, l.velocities + 3 * j + 3) + change, 1e-5, 1e-6)) << j;
+}
+
 TEST(Constraints, ATooFastPathWarnsWithBothSpeeds) {
   Constraints c;
   c.path = {{0.0, 0.0, 0.0}, {20.0, 0.0, 39.0}};
