@@ -12,6 +12,8 @@ import types
 import numpy as np
 import pytest
 
+from test_retarget import pose_rig  # Blender's pose formula, every frame at once
+
 # The add-on's pure modules as a package of their own, without its __init__ (which imports bpy), so
 # that rig_pose's relative import of retarget works.
 _PACKAGE = "flowmotion_blender_pure"
@@ -95,26 +97,6 @@ def make_rig(body_y_up, names=NAMES, seed=0, units=1.0, space=TO_Z_UP):
     return retarget.TargetRig.create(bone_names, parents, heads, tails, rests)
 
 
-def pose_matrices(rig, result):
-    """Blender's pose(b) = pose(parent) rest(parent)^-1 rest(b) basis(b) -> [F, B, 4, 4] (armature space)."""
-    frames = result.frame_count
-    driven = {name: i for i, name in enumerate(result.bone_names)}
-    rests = np.tile(np.eye(4), (len(rig.bone_names), 1, 1))
-    rests[:, :3, :3], rests[:, :3, 3] = rig.rest_rotations, rig.heads
-    poses = np.zeros((frames, len(rig.bone_names), 4, 4))
-    for b in sorted(range(len(rig.bone_names)), key=rig.depth):
-        basis = np.tile(np.eye(4), (frames, 1, 1))
-        name = rig.bone_names[b]
-        if name in driven:
-            basis[:, :3, :3] = retarget.quaternions_to_matrices(result.rotations[:, driven[name]])
-        if name == result.root_bone:
-            basis[:, :3, 3] = result.root_locations
-        parent = rig.parents[b]
-        local = rests[b] @ basis
-        poses[:, b] = local if parent < 0 else poses[:, parent] @ np.linalg.inv(rests[parent]) @ local
-    return poses
-
-
 def synthetic_motion(body, frames=30, seed=1):
     """Joints [F, 22, 3] (Y up) by forward kinematics of body [22, 3] from random local rotations: every
     joint's offset turns with its parent (rigid pelvis and chest, fixed bone lengths)."""
@@ -143,7 +125,7 @@ def clip(reference_data):
 
 def round_trip(joints, rig, mapping=IDENTITY_MAPPING, orientation=TO_Z_UP, heads_only=False, **kwargs):
     result = retarget.retarget(joints, SKELETON, rig, mapping, orientation=orientation)
-    poses = pose_matrices(rig, result)
+    poses = pose_rig(rig, result)
     if heads_only:
         pose, tails = poses[..., :3, 3], None
     else:
@@ -177,7 +159,7 @@ def test_reference_clip_comes_back_off_a_rig_of_other_proportions(clip, heads_on
     error = np.linalg.norm(back - clip, axis=-1)
     assert error.max() < 1e-4, error.max()
     # The rig's own heads are far from the clip (its proportions are its own): the check can fail.
-    posed = pose_matrices(rig, result)[:, [rig.index(n) for n in NAMES]][..., :3, 3]
+    posed = pose_rig(rig, result)[:, [rig.index(n) for n in NAMES]][..., :3, 3]
     naive = (posed - result.offset) @ result.orientation / result.scale
     assert np.linalg.norm(naive - clip, axis=-1).max() > 0.05
 
@@ -213,7 +195,7 @@ def test_a_motion_of_another_body_needs_that_body():
 def test_default_scale_is_retargets_and_a_missing_offset_only_shifts_the_motion(clip):
     rig = make_rig(other_body())
     result = retarget.retarget(clip, SKELETON, rig, IDENTITY_MAPPING)
-    poses = pose_matrices(rig, result)
+    poses = pose_rig(rig, result)
     back = rig_pose.rig_joints(rig, IDENTITY_MAPPING, SKELETON, poses)
     shift = result.offset @ result.orientation / result.scale
     np.testing.assert_allclose(back, clip + shift, atol=2e-4)
