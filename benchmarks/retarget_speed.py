@@ -29,7 +29,7 @@ sys.path[:0] = [os.path.join(REPOSITORY, "addon"), os.path.join(REPOSITORY, "pyt
 
 import flowmotion  # noqa: E402
 from flowmotion import skeletons  # noqa: E402
-from flowmotion_blender import api, keyframes, package, properties, retarget  # noqa: E402
+from flowmotion_blender import api, bone_mapping, keyframes, package, properties, retarget  # noqa: E402
 
 SECONDS = 6.0
 TARGET_SECONDS = 0.5
@@ -58,14 +58,14 @@ def untrained_checkpoint(folder: str) -> str:
 
 def time_retargeting(armature, joints, contacts, fps, repeats):
     """-> ({(foot_lock, stage): [seconds]}, the last result)."""
-    skeleton = retarget.SourceSkeleton.of(skeletons.get("humanml3d"))
+    skeleton = bone_mapping.SourceSkeleton.of(skeletons.get("humanml3d"))
     rows = {}
     for foot_lock in (False, True):
         for _ in range(repeats):
             times = {}
             start = time.perf_counter()
             rig = keyframes.rig_of(armature)
-            _, mapping = retarget.detect_mapping(rig.bone_names, skeleton)
+            _, mapping = bone_mapping.detect_mapping(rig.bone_names, skeleton)
             times["read rig + detect mapping"] = time.perf_counter() - start
             mark = time.perf_counter()
             result = retarget.retarget(joints, skeleton, rig, mapping, fps=fps, contacts=contacts,

@@ -37,6 +37,18 @@ def tiny_checkpoint(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def model():
+    """The bundled default model, where a measurement needs motion like a person's (the tiny model's
+    jumps about from frame to frame)."""
+    import flowmotion
+
+    path = os.path.join(REPOSITORY, "models", "flowmotion-default.pt")
+    if not os.path.isfile(path):
+        pytest.skip(f"the default model is not at {path}")
+    return flowmotion.Generator.load(path)
+
+
+@pytest.fixture(scope="session")
 def addon_zip(tmp_path_factory, tiny_checkpoint):
     """The add-on zip, built by the repository's packaging script with the tiny model as its default."""
     return build_zip(tmp_path_factory.mktemp("dist"), model=tiny_checkpoint)

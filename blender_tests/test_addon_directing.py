@@ -16,7 +16,7 @@ import pytest
 from mathutils import Euler, Matrix, Quaternion, Vector
 
 import addon_support
-from addon_support import addon, addon_zip, installed, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
+from addon_support import addon, addon_zip, installed, model, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
 from test_addon_retarget import add_rig
 
 SCENE_FPS = 24
@@ -27,18 +27,6 @@ KEY_TOLERANCE = 0.02     # keyed bones at their keys
 PATH_TOLERANCE = 0.05    # the pelvis against the curve
 SEAM_TOLERANCE = 0.01    # a loop's seam
 QUICK = dict(quality="DRAFT", seed=3)
-
-
-@pytest.fixture(scope="session")
-def model():
-    """The bundled default model, where a measurement needs motion like a person's (the tiny model's
-    jumps about from frame to frame)."""
-    import flowmotion
-
-    path = os.path.join(addon_support.REPOSITORY, "models", "flowmotion-default.pt")
-    if not os.path.isfile(path):
-        pytest.skip(f"the default model is not at {path}")
-    return flowmotion.Generator.load(path)
 
 
 @pytest.fixture

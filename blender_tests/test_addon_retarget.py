@@ -8,7 +8,7 @@ import bpy
 from mathutils import Matrix, Vector
 
 import addon_support
-from addon_support import addon, addon_zip, installed, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
+from addon_support import addon, addon_zip, installed, model, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
 
 # HumanML3D joint -> Mixamo bone (the names Mixamo's auto-rigger writes).
 MIXAMO = {"pelvis": "Hips", "spine1": "Spine", "spine2": "Spine1", "spine3": "Spine2", "neck": "Neck",
@@ -23,6 +23,10 @@ POSITION_TOLERANCE = 0.01
 # Bones point where the source bones point within this (degrees), on every rig.
 DIRECTION_TOLERANCE = 0.5
 FOOT_LOCK_TOLERANCE = 0.01
+# Foot lock keeps the body's posture: knee and elbow flexion within this of the source's (degrees), the
+# pelvis height's range within this many times the source's (both in the rig's proportions).
+FLEXION_TOLERANCE = 5.0
+PELVIS_RANGE_RATIO = 1.2
 
 
 @pytest.fixture
@@ -115,9 +119,9 @@ def proportioned_source(source, rest, joints, skeleton):
 
 
 def primary_pairs(skeleton, mapping):
-    from flowmotion_blender import retarget
+    from flowmotion_blender import bone_mapping
 
-    source = retarget.SourceSkeleton.of(skeleton)
+    source = bone_mapping.SourceSkeleton.of(skeleton)
     pairs = []
     for joint in mapping:
         child = source.primary_child(joint)
@@ -185,10 +189,10 @@ def build_mixamo_rig(skeleton, body):
     """A Mixamo-named armature with the shape of body [22, 3] (a standing frame, metres, Y up) but its
     arms lowered into an A-pose, built Y up in centimetres and turned 90 degrees about X at 1/100
     scale, as Mixamo's FBX files import."""
-    from flowmotion_blender import retarget
+    from flowmotion_blender import bone_mapping
 
     names = list(skeleton.joint_names)
-    source = retarget.SourceSkeleton.of(skeleton)
+    source = bone_mapping.SourceSkeleton.of(skeleton)
     body = np.asarray(body, dtype=np.float64) * 100.0
     arm_down = np.radians(40.0)
     positions = body.copy()
@@ -264,12 +268,13 @@ def contact_runs(flags):
 
 
 def largest_slide(heads, sampled):
-    """The farthest a planted foot joint gets from where it was planted, over every contact run:
-    heads [F, C, 3], sampled contacts [F, C] -> metres."""
-    worst = 0.0
+    """The farthest a planted foot joint gets along the ground from where it was planted, over every
+    contact run: heads [F, C, 3] (world, Z up), sampled contacts [F, C] -> metres [C]."""
+    worst = np.zeros(heads.shape[1])
     for column in range(heads.shape[1]):
         for start, end in contact_runs(sampled[:, column]):
-            worst = max(worst, np.linalg.norm(heads[start:end, column] - heads[start, column], axis=-1).max())
+            ground = heads[start:end, column, :2] - heads[start, column, :2]
+            worst[column] = max(worst[column], np.linalg.norm(ground, axis=-1).max())
     return worst
 
 
@@ -288,10 +293,55 @@ def test_foot_lock_keeps_planted_feet_still(addon, skeleton, motion, kind):
         action = api.apply_motion(armature, motion.joints, contacts if foot_lock else None, foot_lock=foot_lock,
                                   start_frame=1, skeleton=skeleton)
         slides.append(largest_slide(world_heads(armature, feet, range(1, int(action.frame_range[1]) + 1)), sampled))
-    print(f"\n{armature.name}: planted feet slide at most {slides[0] * 100:.2f} cm with foot lock, "
-          f"{slides[1] * 100:.1f} cm without")
-    assert slides[0] < FOOT_LOCK_TOLERANCE
-    assert slides[1] > 2 * FOOT_LOCK_TOLERANCE  # the clip's feet do slide without it: the check can fail
+    print(f"\n{armature.name}: planted ankles and toes slide at most {np.round(slides[0] * 100, 2)} cm with foot "
+          f"lock, {np.round(slides[1] * 100, 1)} cm without")
+    ankles = [skeleton.contact_joints.index(skeleton.joint_names.index(n)) for n in ("left_ankle", "right_ankle")]
+    toes = [c for c in range(len(feet)) if c not in ankles]
+    assert slides[0][ankles].max() < FOOT_LOCK_TOLERANCE
+    assert np.all(slides[0][toes] < 0.3 * slides[1][toes])
+    assert slides[1].min() > 2 * FOOT_LOCK_TOLERANCE  # the clip's feet do slide without it: the check can fail
+
+
+def flexion(points, first, middle, last):
+    """The bend at middle (degrees, 0 straight) of points [F, J, 3] between the given joint columns."""
+    u, v = points[:, first] - points[:, middle], points[:, last] - points[:, middle]
+    cos = np.sum(u * v, -1) / np.linalg.norm(u, axis=-1) / np.linalg.norm(v, axis=-1)
+    return 180.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+@pytest.fixture(scope="module")
+def generated_walk(model):
+    """A walk of the default model, where the issue saw foot lock turn it into a lunge."""
+    return model.generate(["a person walks forward"], seed=0, steps=50)[0]
+
+
+@pytest.mark.parametrize("clip", ["reference", "generated walk"])
+@pytest.mark.parametrize("foot_lock", [True, False])
+@pytest.mark.parametrize("kind", ["basic_human", "human", "mixamo"])
+def test_foot_lock_keeps_the_bodys_posture(addon, skeleton, request, kind, foot_lock, clip):
+    from flowmotion_blender import api, jobs
+
+    motion = request.getfixturevalue("motion" if clip == "reference" else "generated_walk")
+    contacts = jobs.contacts_of(motion, skeleton)
+    armature, _ = add_rig(kind, skeleton)
+    action = api.apply_motion(armature, motion.joints, contacts, foot_lock=foot_lock, start_frame=1,
+                              skeleton=skeleton)
+    mapping = api.retarget_onto(armature, motion.joints[:2], skeleton=skeleton).mapping
+    names = list(skeleton.joint_names)
+    heads = world_heads(armature, [mapping[n] for n in names], range(1, int(action.frame_range[1]) + 1))
+    source = source_in_world(armature, motion.joints, action, bpy.context.scene.render.fps)
+    errors = {}
+    for limb in ("left_hip left_knee left_ankle", "right_hip right_knee right_ankle",
+                 "left_shoulder left_elbow left_wrist", "right_shoulder right_elbow right_wrist"):
+        columns = [names.index(n) for n in limb.split()]
+        errors[limb.split()[1]] = np.abs(flexion(heads, *columns) - flexion(source, *columns)).max()
+    hips = [names.index("left_hip"), names.index("right_hip")]
+    pelvis_range, source_range = (np.ptp(points[:, hips].mean(1)[:, 2]) for points in (heads, source))
+    print(f"\n{armature.name}, {clip}, foot lock {foot_lock}: flexion error (degrees) "
+          f"{ {k: round(v, 1) for k, v in errors.items()} }, pelvis height range {pelvis_range * 100:.1f} cm "
+          f"against the source's {source_range * 100:.1f} cm")
+    assert max(errors.values()) < FLEXION_TOLERANCE, errors
+    assert pelvis_range < PELVIS_RANGE_RATIO * source_range
 
 
 def test_nla_strip_and_replace_modes(addon, skeleton, motion):

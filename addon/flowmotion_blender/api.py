@@ -10,7 +10,7 @@ import types
 
 import numpy as np
 
-from . import keyframes, package, retarget, rig_pose
+from . import bone_mapping, keyframes, package, retarget, rig_pose
 
 
 def scene_fps(scene) -> float:
@@ -32,9 +32,9 @@ def retarget_onto(armature, joints, contacts=None, *, preset="AUTO", overrides=N
     retarget.retarget; default: starting over the armature's rest hips). times [N]: the source frame
     (fractional) of each output frame, in place of resampling at fps. pinned: output frames foot lock
     leaves as they are."""
-    source = retarget.SourceSkeleton.of(skeleton or package.source_skeleton())
+    source = bone_mapping.SourceSkeleton.of(skeleton or package.source_skeleton())
     rig = keyframes.rig_of(armature)
-    _, mapping = retarget.detect_mapping(rig.bone_names, source, preset, overrides)
+    _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, preset, overrides)
     fps = fps if fps is not None else source_fps
     if times is not None:
         joints, contacts = retarget.resample_at(np.asarray(joints, dtype=np.float64), contacts, times)
@@ -56,7 +56,7 @@ def apply_motion(armature, joints, contacts=None, *, preset="AUTO", overrides=No
     REPLACE, NLA or ACTIVE (into the active action over the frames the motion covers). scale, offset
     (armature space): how the motion sits on the armature, as armature_joints reads it back (default:
     the motion starts over the armature's rest hips); times, pinned: as in retarget_onto. Raises
-    retarget.MappingError naming unmapped required joints."""
+    bone_mapping.MappingError naming unmapped required joints."""
     import bpy
 
     scene = scene or bpy.context.scene
@@ -89,9 +89,9 @@ def reading_placement(armature, *, preset="AUTO", overrides=None, skeleton=None)
     put on with the same values (apply_motion's scale and offset) lands where joints read so stood."""
     scale, offset = _stored_placement(armature)
     if scale is None:
-        source = retarget.SourceSkeleton.of(skeleton or package.source_skeleton())
+        source = bone_mapping.SourceSkeleton.of(skeleton or package.source_skeleton())
         rig = keyframes.rig_of(armature)
-        _, mapping = retarget.detect_mapping(rig.bone_names, source, preset, overrides)
+        _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, preset, overrides)
         scale = rig_pose.default_scale(rig, mapping, source)
     return float(scale), (np.zeros(3) if offset is None else offset)
 
@@ -127,9 +127,9 @@ def armature_joints(armature, frames=None, *, rest=False, preset="AUTO", overrid
         raise ValueError("armature_joints needs an armature object; got "
                          + ("nothing" if armature is None else f"{armature.name} ({armature.type})"))
     scene = scene or bpy.context.scene
-    source = retarget.SourceSkeleton.of(skeleton or package.source_skeleton())
+    source = bone_mapping.SourceSkeleton.of(skeleton or package.source_skeleton())
     rig = keyframes.rig_of(armature)
-    _, mapping = retarget.detect_mapping(rig.bone_names, source, preset, overrides)
+    _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, preset, overrides)
     stored_scale, stored_offset = _stored_placement(armature)
     scale = stored_scale if scale is None else scale
     offset = stored_offset if offset is None else offset

@@ -23,7 +23,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import api, keyframes, package, retarget
+from . import api, bone_mapping, keyframes, package
 
 SOURCE_FPS = 20.0
 # The generator's body parts (flowmotion.directing.BODY_PARTS; a test checks they agree).
@@ -317,9 +317,9 @@ def part_joints(parts, joint_names) -> list:
 
 def kept_curves(armature, action, joints, preset, overrides, skeleton) -> tuple:
     """The quaternion and location F-curves of the bones that joints drive, as they are in action."""
-    source = retarget.SourceSkeleton.of(skeleton)
+    source = bone_mapping.SourceSkeleton.of(skeleton)
     rig = keyframes.rig_of(armature)
-    _, mapping = retarget.detect_mapping(rig.bone_names, source, preset, overrides)
+    _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, preset, overrides)
     paths = {}
     for joint in joints:
         bone = mapping.get(joint)

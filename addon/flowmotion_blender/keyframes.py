@@ -9,7 +9,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
-from . import retarget
+from . import bone_mapping, retarget, rotations
 
 RESULT_TARGETS = (
     ("NEW", "New action", "Make a new action and make it the armature's active action"),
@@ -29,7 +29,7 @@ _PREVIEW_DIRECTIONS = {"head": (0.0, 1.0, 0.0), "left_shoulder": (1.0, 0.0, 0.0)
 _END_BONE_FRACTION = 0.5
 
 
-def rig_of(armature: bpy.types.Object) -> retarget.TargetRig:
+def rig_of(armature: bpy.types.Object) -> bone_mapping.TargetRig:
     """The armature's rest pose in armature space, read in bulk."""
     bones = armature.data.bones
     count = len(bones)
@@ -44,7 +44,7 @@ def rig_of(armature: bpy.types.Object) -> retarget.TargetRig:
     bones.foreach_get("matrix_local", matrices)
     # foreach_get flattens matrices column by column.
     matrices = matrices.reshape(count, 4, 4).transpose(0, 2, 1)
-    return retarget.TargetRig.create(names, parents, heads.reshape(count, 3), tails.reshape(count, 3),
+    return bone_mapping.TargetRig.create(names, parents, heads.reshape(count, 3), tails.reshape(count, 3),
                                      matrices)
 
 
@@ -237,7 +237,7 @@ def create_preview_skeleton(context, skeleton, name: str = PREVIEW_NAME, rest_po
     positions = rest @ retarget.Y_UP_TO_Z_UP.T
     positions[:, :2] -= positions[0, :2]
     positions[:, 2] -= positions[:, 2].min()
-    source = retarget.SourceSkeleton.of(skeleton)
+    source = bone_mapping.SourceSkeleton.of(skeleton)
 
     data = bpy.data.armatures.new(name)
     armature = bpy.data.objects.new(name, data)

@@ -9,7 +9,7 @@ import types
 
 import bpy
 
-from . import api, directing, jobs, keyframes, package, preferences, properties, retarget
+from . import api, bone_mapping, directing, jobs, keyframes, package, preferences, properties
 
 # How often the modal operator looks at the running job (seconds).
 POLL_SECONDS = 0.1
@@ -179,7 +179,7 @@ def check_target(context, values) -> list:
     armature = values.armature
     if armature is None:
         raise ValueError("no armature selected: select one, or pick it as the target in the FlowMotion panel")
-    source = retarget.SourceSkeleton.of(package.source_skeleton(_engine_folder(context)))
+    source = bone_mapping.SourceSkeleton.of(package.source_skeleton(_engine_folder(context)))
     rig = keyframes.rig_of(armature)
     notes = []
     listed = {bone for bone in (values.overrides or {}).values() if bone}
@@ -190,10 +190,10 @@ def check_target(context, values) -> list:
         if values.mapping_preset == "CUSTOM":
             values.mapping_preset = "AUTO"
     try:
-        _, mapping = retarget.detect_mapping(rig.bone_names, source, values.mapping_preset, values.overrides)
-        retarget.validate_mapping(mapping, source, rig)
-    except retarget.MappingError as error:
-        raise retarget.MappingError(f"{armature.name}: {error}") from error
+        _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, values.mapping_preset, values.overrides)
+        bone_mapping.validate_mapping(mapping, source, rig)
+    except bone_mapping.MappingError as error:
+        raise bone_mapping.MappingError(f"{armature.name}: {error}") from error
     return notes
 
 
@@ -394,7 +394,7 @@ class FLOWMOTION_OT_detect_mapping(bpy.types.Operator):
         except (ValueError, RuntimeError) as error:
             report_error(self, error)
             return {"CANCELLED"}
-        unmapped = [i.joint for i in rig.mapping if not i.bone and i.joint in retarget.REQUIRED_JOINTS]
+        unmapped = [i.joint for i in rig.mapping if not i.bone and i.joint in bone_mapping.REQUIRED_JOINTS]
         if unmapped:
             report_line(self, "WARNING", f"{armature.name}: required joints left unmapped: " + ", ".join(unmapped))
         return {"FINISHED"}

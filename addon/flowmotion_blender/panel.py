@@ -11,7 +11,7 @@ from __future__ import annotations
 import blf
 import bpy
 
-from . import jobs, properties, retarget
+from . import bone_mapping, jobs, properties
 
 # Pixels at UI scale 1 between the sidebar region's width and a panel's content: the category tabs
 # (a unit), the panel's borders and the layout's own margins.
@@ -95,7 +95,7 @@ class FLOWMOTION_UL_mapping(bpy.types.UIList):
 
     def draw_item(self, _context, layout, data, item, _icon, _active_data, _active_property, _index):
         armature = data.id_data  # the mapping list lives on the armature object
-        required = item.joint in retarget.REQUIRED_JOINTS
+        required = item.joint in bone_mapping.REQUIRED_JOINTS
         icon = "BONE_DATA" if item.bone else ("ERROR" if required else "RADIOBUT_OFF")
         split = layout.split(factor=0.5, align=True)
         split.label(text=joint_label(item.joint))

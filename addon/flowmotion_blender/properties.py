@@ -9,7 +9,7 @@ from the panel.
 # definitions from the classes' annotations, which must stay objects rather than strings.
 import bpy
 
-from . import directing, keyframes, retarget
+from . import bone_mapping, directing, keyframes, retarget
 
 QUALITY_PRESETS = {
     # name: (sampler steps, ODE solver). Draft is the sampler's evaluated setting: on its time grid 10
@@ -210,10 +210,10 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
 def fill_mapping_list(rig, armature, skeleton) -> None:
     """Shows the preset's mapping for armature in its editable list (rig: armature.flowmotion; every
     source joint, unmapped ones with an empty bone)."""
-    source = retarget.SourceSkeleton.of(skeleton)
+    source = bone_mapping.SourceSkeleton.of(skeleton)
     bone_names = [b.name for b in armature.data.bones]
     preset = rig.mapping_preset if rig.mapping_preset != "CUSTOM" else "AUTO"
-    _, mapping = retarget.detect_mapping(bone_names, source, preset)
+    _, mapping = bone_mapping.detect_mapping(bone_names, source, preset)
     rig.mapping.clear()
     for joint in source.joint_names:
         item = rig.mapping.add()

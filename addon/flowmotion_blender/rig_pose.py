@@ -28,7 +28,7 @@ from typing import Mapping, Optional
 
 import numpy as np
 
-from . import retarget
+from . import bone_mapping, retarget, rotations
 
 _HUMANML3D_NAMES = (
     "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
@@ -95,7 +95,7 @@ def standard_body(joint_names=None) -> np.ndarray:
 STANDARD_BODY = standard_body()
 
 
-def pose_heads_tails(rig: retarget.TargetRig, matrices: np.ndarray):
+def pose_heads_tails(rig: bone_mapping.TargetRig, matrices: np.ndarray):
     """Armature-space pose matrices [..., B, 4, 4] (Blender's PoseBone.matrix, in rig.bone_names'
     order) -> (heads [..., B, 3], tails [..., B, 3]): a posed tail is the head plus the bone's posed Y
     axis times its rest length, as Blender has it."""
@@ -105,7 +105,7 @@ def pose_heads_tails(rig: retarget.TargetRig, matrices: np.ndarray):
     return heads, heads + matrices[..., :3, 1] * lengths[:, None]
 
 
-def _body_rig(skeleton: retarget.SourceSkeleton, body: np.ndarray) -> retarget.TargetRig:
+def _body_rig(skeleton: bone_mapping.SourceSkeleton, body: np.ndarray) -> bone_mapping.TargetRig:
     """The body as an armature with one bone a joint, named after it, pointing at its chain child."""
     names = skeleton.joint_names
     tails = body.copy()
@@ -117,20 +117,20 @@ def _body_rig(skeleton: retarget.SourceSkeleton, body: np.ndarray) -> retarget.T
             parent = skeleton.parents[j]
             along = body[j] - body[parent] if parent >= 0 else np.array([0.0, 1.0, 0.0])
             tails[j] = body[j] + 0.5 * along
-    return retarget.TargetRig.create(names, skeleton.parents, body, tails, np.tile(np.eye(3), (len(names), 1, 1)))
+    return bone_mapping.TargetRig.create(names, skeleton.parents, body, tails, np.tile(np.eye(3), (len(names), 1, 1)))
 
 
-def default_scale(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: retarget.SourceSkeleton,
+def default_scale(rig: bone_mapping.TargetRig, mapping: Mapping[str, str], skeleton: bone_mapping.SourceSkeleton,
                   body=None) -> float:
     """The scale rig_joints takes when given none: the rig's leg length (hip, knee, ankle, at rest)
     over the body's."""
-    plan = retarget._Plan(skeleton, rig, mapping)
+    plan = retarget.Plan(skeleton, rig, mapping)
     body = standard_body(skeleton.joint_names) if body is None else np.asarray(body, dtype=np.float64)
-    body_plan = retarget._Plan(skeleton, _body_rig(skeleton, body), {j: j for j in plan.mapping})
-    return plan.leg_length(plan.rest_points) / max(body_plan.leg_length(body), retarget._EPSILON)
+    body_plan = retarget.Plan(skeleton, _body_rig(skeleton, body), {j: j for j in plan.mapping})
+    return plan.leg_length(plan.rest_points) / max(body_plan.leg_length(body), rotations.EPSILON)
 
 
-def rig_joints(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: retarget.SourceSkeleton,
+def rig_joints(rig: bone_mapping.TargetRig, mapping: Mapping[str, str], skeleton: bone_mapping.SourceSkeleton,
                pose, tails=None, *, orientation: np.ndarray = retarget.Y_UP_TO_Z_UP,
                scale: Optional[float] = None, offset=None, body=None) -> np.ndarray:
     """An armature's pose -> the source's joints [F, J, 3] (metres, Y up: what retarget() takes).
@@ -147,7 +147,7 @@ def rig_joints(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: re
     shapes of its pelvis and chest, and, for unmapped joints, their offsets from a mapped ancestor are
     used); default STANDARD_BODY, HumanML3D's.
     """
-    plan = retarget._Plan(skeleton, rig, mapping)
+    plan = retarget.Plan(skeleton, rig, mapping)
     names = skeleton.joint_names
     body = standard_body(names) if body is None else np.asarray(body, dtype=np.float64)
     if body.shape != (len(names), 3):
@@ -168,9 +168,9 @@ def rig_joints(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: re
         tails = np.asarray(tails, dtype=np.float64).reshape(heads.shape)
     frames = heads.shape[0]
 
-    body_plan = retarget._Plan(skeleton, _body_rig(skeleton, body), {j: j for j in plan.mapping})
+    body_plan = retarget.Plan(skeleton, _body_rig(skeleton, body), {j: j for j in plan.mapping})
     if scale is None:
-        scale = plan.leg_length(plan.rest_points) / max(body_plan.leg_length(body), retarget._EPSILON)
+        scale = plan.leg_length(plan.rest_points) / max(body_plan.leg_length(body), rotations.EPSILON)
     orientation = np.asarray(orientation, dtype=np.float64)
     offset = np.zeros(3) if offset is None else np.asarray(offset, dtype=np.float64).reshape(3)
 
@@ -199,6 +199,6 @@ def rig_joints(rig: retarget.TargetRig, mapping: Mapping[str, str], skeleton: re
     # Unmapped joints turn with their nearest mapped ancestor (as unmapped bones do in retarget).
     for j, joint in enumerate(names):
         if joint not in plan.mapping:
-            ancestor = skeleton.index(retarget._mapped_ancestor(joint, plan.mapping, skeleton))
+            ancestor = skeleton.index(bone_mapping.mapped_ancestor(joint, plan.mapping, skeleton))
             joints[:, j] = joints[:, ancestor] + deltas[ancestor] @ (body[j] - body[ancestor])
     return joints

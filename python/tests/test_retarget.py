@@ -1,21 +1,33 @@
-"""The add-on's retargeting maths (addon/flowmotion_blender/retarget.py: numpy only, no bpy).
+"""The add-on's retargeting maths (addon/flowmotion_blender/retarget.py,
+bone_mapping.py and foot_lock.py: numpy only, no bpy).
 
 The expected values come from an independent forward kinematics written here after Blender's pose
 formula, from motions built with known rotations, and from closed forms (scale ratios, resampled times).
 """
 
-import importlib.util
+import importlib
 import os
 import sys
+import types
 
 import numpy as np
 import pytest
 
-_PATH = os.path.join(os.path.dirname(__file__), "..", "..", "addon", "flowmotion_blender", "retarget.py")
-_spec = importlib.util.spec_from_file_location("flowmotion_retarget", _PATH)
-retarget = importlib.util.module_from_spec(_spec)
-sys.modules[_spec.name] = retarget  # dataclasses look their module up there
-_spec.loader.exec_module(retarget)
+# The add-on's pure modules as a package of their own, without its __init__ (which imports bpy), so
+# that their relative imports work.
+_PACKAGE = "flowmotion_blender_pure"
+if _PACKAGE not in sys.modules:
+    _package = types.ModuleType(_PACKAGE)
+    _package.__path__ = [os.path.join(os.path.dirname(__file__), "..", "..", "addon", "flowmotion_blender")]
+    sys.modules[_PACKAGE] = _package
+
+
+def addon_module(name: str):
+    """One of the add-on's pure modules (retarget, bone_mapping, foot_lock, rig_pose, ...)."""
+    return importlib.import_module(f"{_PACKAGE}.{name}")
+
+
+retarget, bone_mapping, foot_lock = (addon_module(n) for n in ("retarget", "bone_mapping", "foot_lock"))
 
 # The HumanML3D skeleton as the spec page states it (joint names, kinematic chains, bone lengths).
 NAMES = ("pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
@@ -29,7 +41,7 @@ for _chain in CHAINS:
     for _a, _b in zip(_chain, _chain[1:]):
         PARENTS[_b] = _a
 CONTACT_JOINTS = ("left_ankle", "left_foot", "right_ankle", "right_foot")  # feature order
-SKELETON = retarget.SourceSkeleton(NAMES, tuple(PARENTS), CONTACT_JOINTS)
+SKELETON = bone_mapping.SourceSkeleton(NAMES, tuple(PARENTS), CONTACT_JOINTS)
 IDENTITY_MAPPING = {name: name for name in NAMES}
 PRIMARY_CHILD = {0: 3, 9: 12, **{a: b for chain in CHAINS for a, b in zip(chain[1:], chain[2:])}}
 PRIMARY_CHILD.update({1: 4, 2: 5, 13: 16, 14: 17})
@@ -97,7 +109,7 @@ def make_rig(positions, names=NAMES, seed=0, extra_root=True):
         x /= np.linalg.norm(x)
         x = rotation(y, rng.uniform(-np.pi, np.pi)) @ x
         rests.append(np.stack([x, y, np.cross(x, y)], axis=1))
-    return retarget.TargetRig.create(bone_names, parents, heads, tails, rests)
+    return bone_mapping.TargetRig.create(bone_names, parents, heads, tails, rests)
 
 
 def quaternion_matrices(q):
@@ -218,45 +230,45 @@ CONVENTIONS = {
 def test_auto_mapping_detects_each_naming_convention(convention):
     preset, pairs, distractors = CONVENTIONS[convention]
     names = [bone for _, bone in pairs] + distractors
-    used, mapping = retarget.detect_mapping(list(reversed(names)), SKELETON)
+    used, mapping = bone_mapping.detect_mapping(list(reversed(names)), SKELETON)
     assert used == preset
     assert mapping == expected(pairs)
 
 
 def test_rigify_prefers_metarig_names_over_org_and_def_copies():
-    _, mapping = retarget.detect_mapping(["DEF-thigh.L", "ORG-thigh.L", "thigh.L"], SKELETON, "RIGIFY")
+    _, mapping = bone_mapping.detect_mapping(["DEF-thigh.L", "ORG-thigh.L", "thigh.L"], SKELETON, "RIGIFY")
     assert mapping["left_hip"] == "thigh.L"
-    _, mapping = retarget.detect_mapping(["DEF-thigh.L", "ORG-thigh.L"], SKELETON, "RIGIFY")
+    _, mapping = bone_mapping.detect_mapping(["DEF-thigh.L", "ORG-thigh.L"], SKELETON, "RIGIFY")
     assert mapping["left_hip"] == "ORG-thigh.L"
 
 
 def test_user_override_replaces_and_removes_bones():
     names = [b for _, b in RIGIFY_CENTRE + sided(RIGIFY_SIDED, "{}.L".format, "{}.R".format)] + ["neck_fix"]
-    _, mapping = retarget.detect_mapping(names, SKELETON, overrides={"neck": "neck_fix", "left_foot": None})
+    _, mapping = bone_mapping.detect_mapping(names, SKELETON, overrides={"neck": "neck_fix", "left_foot": None})
     assert mapping["neck"] == "neck_fix" and "left_foot" not in mapping
-    _, custom = retarget.detect_mapping(names, SKELETON, "CUSTOM", overrides={"pelvis": "spine"})
+    _, custom = bone_mapping.detect_mapping(names, SKELETON, "CUSTOM", overrides={"pelvis": "spine"})
     assert custom == {"pelvis": "spine"}
-    with pytest.raises(retarget.MappingError, match="unknown source joint 'tail'"):
-        retarget.detect_mapping(names, SKELETON, overrides={"tail": "spine"})
+    with pytest.raises(bone_mapping.MappingError, match="unknown source joint 'tail'"):
+        bone_mapping.detect_mapping(names, SKELETON, overrides={"tail": "spine"})
 
 
 def test_mapping_that_leaves_required_joints_unmapped_names_them():
     rig = make_rig(rest_positions("T"))
     mapping = dict(IDENTITY_MAPPING)
     del mapping["left_knee"], mapping["right_wrist"], mapping["spine2"]
-    with pytest.raises(retarget.MappingError, match=r"required joints unmapped: left_knee, right_wrist \("):
+    with pytest.raises(bone_mapping.MappingError, match=r"required joints unmapped: left_knee, right_wrist \("):
         retarget.retarget(synthetic_motion(4), SKELETON, rig, mapping)
 
 
 def test_mapping_errors_name_missing_bones_shared_bones_and_broken_hierarchy():
     rig = make_rig(rest_positions("T"))
-    with pytest.raises(retarget.MappingError, match="does not have: shin_typo \\(for left_knee\\)"):
-        retarget.validate_mapping({**IDENTITY_MAPPING, "left_knee": "shin_typo"}, SKELETON, rig)
-    with pytest.raises(retarget.MappingError,
+    with pytest.raises(bone_mapping.MappingError, match="does not have: shin_typo \\(for left_knee\\)"):
+        bone_mapping.validate_mapping({**IDENTITY_MAPPING, "left_knee": "shin_typo"}, SKELETON, rig)
+    with pytest.raises(bone_mapping.MappingError,
                        match=r"one bone cannot follow two joints: left_elbow \(left_elbow and right_elbow\)"):
-        retarget.validate_mapping({**IDENTITY_MAPPING, "right_elbow": "left_elbow"}, SKELETON, rig)
-    with pytest.raises(retarget.MappingError, match="bone right_knee \\(for left_knee\\) is not below bone left_hip"):
-        retarget.validate_mapping({**IDENTITY_MAPPING, "left_knee": "right_knee", "right_knee": "left_knee"},
+        bone_mapping.validate_mapping({**IDENTITY_MAPPING, "right_elbow": "left_elbow"}, SKELETON, rig)
+    with pytest.raises(bone_mapping.MappingError, match="bone right_knee \\(for left_knee\\) is not below bone left_hip"):
+        bone_mapping.validate_mapping({**IDENTITY_MAPPING, "left_knee": "right_knee", "right_knee": "left_knee"},
                                   SKELETON, rig)
 
 
@@ -402,7 +414,23 @@ def sliding_feet_motion(frames=30):
     return joints @ retarget.Y_UP_TO_Z_UP, contacts
 
 
-def test_foot_lock_keeps_planted_feet_still():
+def knee_flexion(points, side):
+    """Knee flexion (degrees, 0 straight) of points [F, J, 3] on side 0 (left) or 1 (right)."""
+    hip, knee, ankle = points[:, 1 + side], points[:, 4 + side], points[:, 7 + side]
+    u, v = hip - knee, ankle - knee
+    cos = np.sum(u * v, -1) / np.linalg.norm(u, axis=-1) / np.linalg.norm(v, axis=-1)
+    return 180.0 - np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def check_posture_kept(locked, free):
+    """The body above the legs exactly as without foot lock; knees within the lock's budget."""
+    body = [0, 1, 2, 3, 6, 9, 12, 15, 16, 17, 18, 19, 20, 21]
+    np.testing.assert_allclose(locked[:, body], free[:, body], atol=1e-9)
+    for side in (0, 1):
+        assert np.abs(knee_flexion(locked, side) - knee_flexion(free, side)).max() < foot_lock.KNEE_BUDGET_DEGREES + 1e-6
+
+
+def test_foot_lock_keeps_planted_feet_still_and_the_body_its_posture():
     joints, contacts = sliding_feet_motion()
     rig = make_rig(rest_positions("T"))
     free = posed_joints(rig, retarget.retarget(joints, SKELETON, rig, IDENTITY_MAPPING))
@@ -411,13 +439,10 @@ def test_foot_lock_keeps_planted_feet_still():
     for column, joint in enumerate((7, 10, 8, 11)):
         frames = np.flatnonzero(contacts[:, column])
         assert np.ptp(free[frames, joint], axis=0).max() > 0.1
-        assert np.abs(locked[frames, joint] - locked[frames[0], joint]).max() < 1e-4, NAMES[joint]
-    # The rest of the body keeps its pose; it only comes down where a planted foot is out of reach.
-    body = [0, 3, 9, 15, 20, 21]
-    np.testing.assert_allclose(locked[:, body, :2], free[:, body, :2], atol=1e-9)
-    drop = free[:, body, 2] - locked[:, body, 2]
-    np.testing.assert_allclose(drop, np.broadcast_to(drop[:, :1], drop.shape), atol=1e-9)
-    assert drop.min() >= -1e-12 and drop.max() < 0.02
+        # Planted, a foot keeps its place on the ground; only its height gives where the leg cannot reach.
+        assert np.abs(locked[frames, joint, :2] - locked[frames[0], joint, :2]).max() < 1e-4, NAMES[joint]
+        assert np.abs(locked[frames, joint, 2] - locked[frames[0], joint, 2]).max() < 0.01, NAMES[joint]
+    check_posture_kept(locked, free)
     # Away from contacts (and the blend around them) the feet follow the motion.
     np.testing.assert_allclose(locked[:2, [7, 8]], free[:2, [7, 8]], atol=1e-9)
 
@@ -426,14 +451,21 @@ def test_foot_lock_on_the_reference_clip(reference_data):
     joints = np.load(os.path.join(reference_data, "new_joints", "012314.npy"))
     contacts = np.load(os.path.join(reference_data, "new_joint_vecs", "012314.npy"))[:, 259:263]
     rig = make_rig(rest_positions("A", pelvis_height=1.0))
-    result = retarget.retarget(joints, SKELETON, rig, IDENTITY_MAPPING, contacts=contacts, foot_lock=True,
-                               fps=24.0)
-    posed = posed_joints(rig, result)
     _, sampled = retarget.resample(joints, contacts, 20.0, 24.0)
+    posed = [posed_joints(rig, retarget.retarget(joints, SKELETON, rig, IDENTITY_MAPPING, contacts=contacts,
+                                                 foot_lock=lock, fps=24.0)) for lock in (True, False)]
+    check_posture_kept(*posed)
     for column, joint in enumerate((7, 10, 8, 11)):
-        both = (sampled[1:, column] > 0) & (sampled[:-1, column] > 0)
-        step = np.linalg.norm(np.diff(posed[:, joint], axis=0), axis=-1)[both]
-        assert step.max() < 0.01, (NAMES[joint], step.max())
+        slides = []
+        for locked in posed:
+            slide = 0.0
+            for start, end in foot_lock.contact_runs(sampled[:, column]):
+                ground = locked[start:end, joint, :2] - locked[start, joint, :2]
+                slide = max(slide, np.linalg.norm(ground, axis=-1).max())
+            slides.append(slide)
+        # The clip's planted ankles skate 10-16 cm on this rig, its toes 5-21 cm.
+        assert slides[1] > 0.05, NAMES[joint]
+        assert slides[0] < (1e-4 if joint in (7, 8) else 0.3 * slides[1]), (NAMES[joint], slides)
 
 
 def test_foot_lock_needs_contacts():

@@ -4,31 +4,20 @@ Motions go onto rigs of other proportions with retarget.retarget(), are posed wi
 forward kinematics written here after Blender's pose formula, and come back with rig_pose.rig_joints().
 """
 
-import importlib
 import os
-import sys
-import types
 
 import numpy as np
 import pytest
 
-from test_retarget import pose_rig  # Blender's pose formula, every frame at once
+from test_retarget import addon_module, pose_rig  # pose_rig: Blender's pose formula, every frame at once
 
-# The add-on's pure modules as a package of their own, without its __init__ (which imports bpy), so
-# that rig_pose's relative import of retarget works.
-_PACKAGE = "flowmotion_blender_pure"
-if _PACKAGE not in sys.modules:
-    _package = types.ModuleType(_PACKAGE)
-    _package.__path__ = [os.path.join(os.path.dirname(__file__), "..", "..", "addon", "flowmotion_blender")]
-    sys.modules[_PACKAGE] = _package
-retarget = importlib.import_module(f"{_PACKAGE}.retarget")
-rig_pose = importlib.import_module(f"{_PACKAGE}.rig_pose")
+bone_mapping, retarget, rig_pose = (addon_module(n) for n in ("bone_mapping", "retarget", "rig_pose"))
 
 NAMES = ("pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
          "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head",
          "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist")
 PARENTS = (-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19)
-SKELETON = retarget.SourceSkeleton(NAMES, PARENTS, ("left_ankle", "left_foot", "right_ankle", "right_foot"))
+SKELETON = bone_mapping.SourceSkeleton(NAMES, PARENTS, ("left_ankle", "left_foot", "right_ankle", "right_foot"))
 IDENTITY_MAPPING = {name: name for name in NAMES}
 # Rigs are built Z up (Blender's way); the source is Y up.
 TO_Z_UP = retarget.Y_UP_TO_Z_UP
@@ -94,7 +83,7 @@ def make_rig(body_y_up, names=NAMES, seed=0, units=1.0, space=TO_Z_UP):
         x = np.cross(y, [1.0, 0.0, 0.0] if abs(y[0]) < 0.9 else [0.0, 0.0, 1.0])
         x = rotation(y, rng.uniform(-np.pi, np.pi)) @ (x / np.linalg.norm(x))
         rests.append(np.stack([x, y, np.cross(x, y)], axis=1))
-    return retarget.TargetRig.create(bone_names, parents, heads, tails, rests)
+    return bone_mapping.TargetRig.create(bone_names, parents, heads, tails, rests)
 
 
 def synthetic_motion(body, frames=30, seed=1):
@@ -260,6 +249,6 @@ def test_bad_inputs_say_what_is_wrong(clip):
         rig_pose.rig_joints(rig, IDENTITY_MAPPING, SKELETON, np.zeros((3, 5, 3)))
     with pytest.raises(ValueError, match=r"body must be \[22, 3\]"):
         rig_pose.rig_joints(rig, IDENTITY_MAPPING, SKELETON, rig.heads, body=np.zeros((21, 3)))
-    with pytest.raises(retarget.MappingError, match="left_knee"):
+    with pytest.raises(bone_mapping.MappingError, match="left_knee"):
         rig_pose.rig_joints(rig, {j: b for j, b in IDENTITY_MAPPING.items() if j != "left_knee"}, SKELETON,
                             rig.heads)
