@@ -60,9 +60,12 @@ def installed(addon_zip, tmp_path_factory):
 
 
 @pytest.fixture
-def addon(installed):
-    """The enabled add-on module (enabled again should a scene reset have turned it off)."""
-    return enable()
+def addon(installed, tmp_path, monkeypatch):
+    """The enabled add-on module (enabled again should a scene reset have turned it off), keeping the
+    run times it measures in the test's own folder (a fresh record each test), not the user's."""
+    module = enable()
+    monkeypatch.setattr(module.preferences, "timings_path", lambda: str(tmp_path / "timings.json"))
+    return module
 
 
 @pytest.fixture

@@ -686,3 +686,11 @@ def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint
     bad.write_text(json.dumps([{"prompt": "a person walks", "loops": "CYCLE"}]))
     with pytest.raises(ValueError, match=r"bad.json: entry 1: unknown key 'loops'"):
         batch.read_prompts(str(bad))
+
+
+def test_the_longest_motion_is_the_generators(addon):
+    import flowmotion
+
+    from flowmotion_blender import properties
+
+    assert properties.MAX_SECONDS == flowmotion.generate.MAX_SECONDS

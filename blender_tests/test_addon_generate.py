@@ -128,8 +128,7 @@ def tiny_network_parameters():
 def test_test_installation_reports_engine_blas_model_and_expected_times(addon, settings, tiny_checkpoint):
     from flowmotion_blender import panel
 
-    addon.jobs._STEP_COST["seconds"] = None  # forget earlier timings
-    assert panel.expected_time_label(settings).endswith("(time: run Test installation)")
+    assert panel.expected_time_label(settings).endswith("(time: run Test installation)")  # none measured yet
     lines = addon.preferences.installation_report(addon.preferences.get())
     text = "\n".join(lines)
     assert lines[0].startswith("flowmotion ")
@@ -141,6 +140,25 @@ def test_test_installation_reports_engine_blas_model_and_expected_times(addon, s
     label = panel.expected_time_label(settings)
     assert label.startswith("~") and label.endswith(" s (10 steps)")
     assert bpy.ops.flowmotion.test_installation() == {"FINISHED"}
+    assert len(addon.preferences.measured_runs().runs) == 2
+    saved = addon.timings.Timings.load(addon.preferences.timings_path())
+    assert [run.seconds for run in saved.runs] == [run.seconds for run in addon.preferences.measured_runs().runs]
+
+
+def test_the_expected_time_comes_from_the_runs_measured_here(addon, settings, skeleton):
+    from flowmotion_blender import panel, timings
+
+    settings.quality, settings.auto_duration, settings.seconds, settings.variations = "DRAFT", False, 4.0, 1
+    # A run of this very shape (10 steps, 80 frames) that took 6 s: the estimate is its time.
+    addon.preferences.record_run(timings.Run(seconds=6.0, steps=10, motions=1, frames=80, clauses=1))
+    assert panel.expected_time_label(settings) == "~6.0 s (10 steps)"
+    settings.seconds, settings.variations = 8.0, 2  # twice the frames, twice the motions
+    assert panel.expected_time_label(settings) == "~24.0 s (10 steps)"
+    # A generation through the operator is recorded too, with its own frames and clauses.
+    add_rig("preview", skeleton)
+    assert bpy.ops.flowmotion.generate(prompt="a person walks forward, then jumps", seconds=2.0) == {"FINISHED"}
+    runs = addon.preferences.measured_runs().runs
+    assert len(runs) == 2 and runs[-1].clauses == 2 and runs[-1].frames == 40 and runs[-1].motions == 2
 
 
 def test_no_model_anywhere_is_a_plain_report(addon, settings, skeleton, monkeypatch, tmp_path):

@@ -236,7 +236,7 @@ def test_nothing_is_cut_with_a_mapped_rig_variations_warnings_and_a_long_status(
     state = bpy.context.window_manager.flowmotion_job
     assert state.warnings
     state.status = "Failed: " + "a rather long message about what went wrong " * 2
-    addon.jobs._STEP_COST["seconds"] = None  # the expected time's longest text
+    addon.preferences.measured_runs().runs.clear()  # the expected time's longest text
     leaves = draw_panels(addon)
     assert {leaf.panel for leaf in leaves} == {"FlowMotion", "Target", "Directing", "Timeline", "Variations"}
     texts = [leaf.text for leaf in leaves if leaf.kind == "label"]

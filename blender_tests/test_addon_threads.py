@@ -1,4 +1,5 @@
-"""The add-on's automatic thread count follows OpenMP's wait policy as Blender started with it."""
+"""The add-on's automatic thread count follows OpenMP's wait policy as Blender started with it, and
+leaves a window's interface a core."""
 
 import os
 import subprocess
@@ -6,7 +7,7 @@ import subprocess
 import addon_support
 
 PROBE = ("import sys; sys.path.insert(0, {addon!r}); from flowmotion_blender import package; "
-         "print('AUTOMATIC', package.automatic_threads())")
+         "print('AUTOMATIC', package.automatic_threads(False), package.automatic_threads(True))")
 
 
 def automatic_threads_in_a_blender_started_with(policy):
@@ -17,10 +18,12 @@ def automatic_threads_in_a_blender_started_with(policy):
     result = subprocess.run(["blender", "-b", "--factory-startup", "--python-exit-code", "1", "--python-expr", code],
                             env=environment, capture_output=True, text=True, timeout=120, check=True)
     line = next(line for line in result.stdout.splitlines() if line.startswith("AUTOMATIC"))
-    return int(line.split()[1])
+    return tuple(int(count) for count in line.split()[1:])
 
 
-def test_every_core_only_when_openmp_waits_passively():
-    assert automatic_threads_in_a_blender_started_with("PASSIVE") == 0
-    assert automatic_threads_in_a_blender_started_with(None) == 1
-    assert automatic_threads_in_a_blender_started_with("ACTIVE") == 1
+def test_every_core_only_when_openmp_waits_passively_and_one_left_to_a_window():
+    # (headless, with a window): 0 is every core; a window's interface keeps one core to itself.
+    cores = len(os.sched_getaffinity(0))
+    assert automatic_threads_in_a_blender_started_with("PASSIVE") == (0, max(cores - 1, 1))
+    assert automatic_threads_in_a_blender_started_with(None) == (1, 1)
+    assert automatic_threads_in_a_blender_started_with("ACTIVE") == (1, 1)

@@ -26,7 +26,9 @@ import numpy as np
 from . import api, bone_mapping, keyframes, package
 
 SOURCE_FPS = 20.0
-# The generator's body parts (flowmotion.directing.BODY_PARTS; a test checks they agree).
+# The generator's body parts (flowmotion.directing.BODY_PARTS), restated: the panel's menus are defined
+# when the add-on registers, before its engine (which the preferences may locate) can be imported; a test
+# checks they agree.
 BODY_PARTS = ("root", "spine", "head", "left_arm", "right_arm", "arms", "left_leg", "right_leg", "legs",
               "upper_body", "lower_body")
 _LEG_PARTS = {"root", "left_leg", "right_leg", "legs", "lower_body"}
@@ -64,8 +66,6 @@ LOOP_ITEMS = (
     ("IN_PLACE", "In place", "The last frame flows into the first and the pelvis comes back to where it "
      "started (Cycles modifier: Repeat)"),
 )
-# Source frames of the active action a continuation carries on (flowmotion.directing.DEFAULT_START_FRAMES).
-CONTINUE_FRAMES = 4
 # Points a curve is followed by at most (its evaluated points are thinned evenly beyond that).
 MAX_PATH_POINTS = 200
 # A curve starting farther than this (metres, source) from where the motion starts is joined to it.
@@ -449,17 +449,18 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
     elif d.start_from == "ACTION":
         need_action("Continue action")
         end = float(action.frame_range[1])
-        times = [end - (CONTINUE_FRAMES - 1 - i) * fps / SOURCE_FPS for i in range(CONTINUE_FRAMES)]
+        carried = _flowmotion().directing.DEFAULT_START_FRAMES  # source frames the continuation carries on
+        times = [end - (carried - 1 - i) * fps / SOURCE_FPS for i in range(carried)]
         joints = read(times)
         start_pose = joints[-1]
         out.options["start"] = joints
-        out.first_written = CONTINUE_FRAMES - 1
+        out.first_written = carried - 1
         out.start_frame = end
-        out.pinned = (CONTINUE_FRAMES - 1,)
+        out.pinned = (carried - 1,)
         appended = seconds if seconds is not None else (None if timeline else estimated_seconds(generator, prompt))
         if not timeline:
-            frames = CONTINUE_FRAMES + _frames_of(appended)
-            _check_frames(frames, f"the continuation ({appended:.2f} s after {CONTINUE_FRAMES} frames of the action)")
+            frames = carried + _frames_of(appended)
+            _check_frames(frames, f"the continuation ({appended:.2f} s after {carried} frames of the action)")
     elif d.start_from != "NONE":
         raise ValueError(f"unknown start {d.start_from!r}; expected NONE, POSE or ACTION")
 

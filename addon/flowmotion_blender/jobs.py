@@ -19,26 +19,6 @@ import warnings
 # they were generated with (directing.Plan; None for a plain generation).
 LAST_MOTIONS = {}
 LAST_PLANS = {}
-# Seconds one sampler step took per motion-second in the last timed run ("Test installation" or a
-# generation), for the panel's expected time; None until something was timed. A step's cost grows
-# about linearly with the batch (motions) and the frames.
-_STEP_COST = {"seconds": None}
-
-
-def record_timing(elapsed: float, *, steps: int, motions: int, seconds: float) -> None:
-    _STEP_COST["seconds"] = elapsed / max(steps * motions * seconds, 1e-9)
-
-
-def expected_seconds(steps: int, motions: int, seconds: float):
-    """The expected time of a generation from the last timed run; None before any."""
-    cost = _STEP_COST["seconds"]
-    return None if cost is None else cost * steps * motions * seconds
-
-
-# The motion length the panel's expected time is given for when the duration comes from the prompt.
-ESTIMATE_SECONDS = 4.0
-
-
 @dataclasses.dataclass(frozen=True)
 class GenerationRequest:
     prompt: str
@@ -67,10 +47,12 @@ class GenerationJob:
     """One generation on a worker thread. After done: motions (a list, seeds seed, seed + 1, ...) and
     the generator's warnings, or error; cancelled when cancel() was called (its motions are then
     discarded). cancel_token: an object with cancel() that the generator watches
-    (flowmotion.CancelToken); None for a job run in place."""
+    (flowmotion.CancelToken); None for a job run in place. set_threads: called on the generating
+    thread first (flowmotion.runtime.set_threads with the configured count)."""
 
-    def __init__(self, generator, request: GenerationRequest, cancel_token=None):
+    def __init__(self, generator, request: GenerationRequest, cancel_token=None, set_threads: Callable = None):
         self.generator, self.request, self._token = generator, request, cancel_token
+        self._set_threads = set_threads  # OpenMP's thread count belongs to the thread that generates
         self.motions, self.error, self.warnings = None, None, []
         self._steps = (0, max(request.steps, 1))  # (done, total), written by the worker thread
         self._pass = 0  # generator calls finished
@@ -81,6 +63,8 @@ class GenerationJob:
     def _run(self):
         r = self.request
         try:
+            if self._set_threads is not None:
+                self._set_threads()
             # The generator's warnings (a truncated prompt, unknown words) are kept for the report (the
             # catch is process-wide: a warning from the interface thread meanwhile would land here too).
             with warnings.catch_warnings(record=True) as caught:
@@ -168,6 +152,42 @@ class GenerationJob:
         if self.error is not None:
             raise self.error
         return self.motions
+
+
+class ModelLoad:
+    """The model's first load on a worker thread (seconds, during which the interface stays live).
+    After done: generator, or error. Cancelling only stops waiting: the load runs on and is kept."""
+
+    def __init__(self, load: Callable):
+        self._load = load
+        self.generator, self.error = None, None
+        self.started = self.finished = 0.0
+        self._thread = threading.Thread(target=self._run, name="FlowMotion model load", daemon=True)
+
+    def _run(self):
+        try:
+            self.generator = self._load()
+        except Exception as error:  # handed to the interface thread, which reports it
+            self.error = error
+        self.finished = time.perf_counter()
+
+    def start(self) -> "ModelLoad":
+        self.started = time.perf_counter()
+        self._thread.start()
+        return self
+
+    @property
+    def done(self) -> bool:
+        return self.finished > 0.0
+
+    def status_line(self) -> str:
+        return (f"FlowMotion: loading the model ({time.perf_counter() - self.started:.0f} s; first generation "
+                "only), Esc to cancel")
+
+    def result(self):
+        if self.error is not None:
+            raise self.error
+        return self.generator
 
 
 # The generator's warnings (native/src/model/tokenizer.cpp, sampler.cpp), read for the panel's summary.

@@ -9,7 +9,7 @@ import types
 
 import bpy
 
-from . import api, bone_mapping, directing, jobs, keyframes, package, preferences, properties
+from . import api, bone_mapping, directing, jobs, keyframes, package, preferences, properties, timings
 
 # How often the modal operator looks at the running job (seconds).
 POLL_SECONDS = 0.1
@@ -228,22 +228,29 @@ class _Generating:
     the armature."""
 
     _job = None
+    _load = None
     _timer = None
     _plan = None
 
     def _values(self, context):
         return generation_values(self, context)
 
-    def _prepare(self, context):
+    def _check(self, context):
+        """The settings, checked before anything is loaded or generated -> (values, notes)."""
         context.window_manager.flowmotion_job.warnings = ""
         values = self._values(context)
         if not values.prompt and not (values.use_timeline and len(values.timeline)):
             raise ValueError("the prompt is empty: describe the motion, e.g. 'a person jumps forward'")
-        notes = check_target(context, values)
-        generator = preferences.load_generator(preferences.get(context))
-        request, self._plan, directing_notes = directed_request(context, values, generator)
-        token = package.cancel_token(_engine_folder(context))
-        return jobs.GenerationJob(generator, request, token), values, notes + directing_notes
+        return values, check_target(context, values)
+
+    def _generation(self, context, values, generator):
+        """The generation job for values (not started) -> (job, notes of the directing plan)."""
+        request, self._plan, notes = directed_request(context, values, generator)
+        folder = _engine_folder(context)
+        runtime, threads = package.import_flowmotion(folder).runtime, preferences.thread_count(preferences.get(context))
+        job = jobs.GenerationJob(generator, request, package.cancel_token(folder),
+                                 set_threads=lambda: runtime.set_threads(threads))
+        return job, notes
 
     def _finish(self, context, job, values, notes):
         motions = job.result()
@@ -258,8 +265,10 @@ class _Generating:
             item.seconds = item.source_frames / motion.fps
         settings.variation_index = 0
         seconds = settings.generated_seconds = settings.variation_list[0].seconds  # what was made, not asked
-        jobs.record_timing(job.finished - job.started, steps=request.steps * request.passes,
-                           motions=1 if request.timeline else request.variations, seconds=seconds)
+        preferences.record_run(timings.Run(
+            seconds=job.finished - job.started, steps=request.steps * request.passes,
+            motions=1 if request.timeline else request.variations, frames=motions[0].joints.shape[0],
+            clauses=len(motions[0].clauses)))
         action = apply_variation(context, motions[0], values, self._plan)
         lines = jobs.warning_lines(job.warnings) + notes
         context.window_manager.flowmotion_job.warnings = "\n".join(lines)
@@ -279,8 +288,9 @@ class _Generating:
 
     def execute(self, context):
         try:
-            job, values, notes = self._prepare(context)
-            self._finish(context, job.run(), values, notes)
+            values, notes = self._check(context)
+            job, directing_notes = self._generation(context, values, preferences.load_generator(preferences.get(context)))
+            self._finish(context, job.run(), values, notes + directing_notes)
         except (ValueError, RuntimeError) as error:
             return self._failed(context, error)
         context.window_manager.flowmotion_job.status = f"Done in {job.finished - job.started:.1f} s"
@@ -289,17 +299,31 @@ class _Generating:
     def invoke(self, context, _event):
         if context.window is None:  # headless (blender -b): no event loop to run a modal operator in
             return self.execute(context)
+        state = context.window_manager.flowmotion_job
         try:
-            self._job, self._values, self._notes = self._prepare(context)
+            self._checked = self._check(context)
+            prefs = preferences.get(context)
+            generator = preferences.loaded_generator(prefs)
+            if generator is None:  # the first generation: the model loads while the interface stays live
+                self._load = jobs.ModelLoad(preferences.generator_loader(prefs)).start()
+                state.status = "Loading the model... (first generation only; Esc to cancel)"
+            else:
+                self._start(context, generator)
         except (ValueError, RuntimeError) as error:
             return self._failed(context, error)
-        self._job.start()
-        state = context.window_manager.flowmotion_job
-        state.running, state.progress, state.status = True, 0.0, "Generating... (Esc to cancel)"
+        state.running, state.progress = True, 0.0
         self._timer = context.window_manager.event_timer_add(POLL_SECONDS, window=context.window)
         context.window_manager.progress_begin(0, 100)
         context.window_manager.modal_handler_add(self)
         return {"RUNNING_MODAL"}
+
+    def _start(self, context, generator):
+        """Starts generating; the settings are read again (the scene may have changed during a load)."""
+        values, notes = self._check(context)
+        self._job, directing_notes = self._generation(context, values, generator)
+        self._checked = (values, notes + directing_notes)
+        self._job.start()
+        context.window_manager.flowmotion_job.status = "Generating... (Esc to cancel)"
 
     def _end(self, context, status):
         wm = context.window_manager
@@ -316,13 +340,16 @@ class _Generating:
         job = self._job
         state = context.window_manager.flowmotion_job
         if event.type == "ESC" or state.status == CANCELLING:
-            job.cancel()
-            job.wait()
+            if job is not None:
+                job.cancel()
+                job.wait()
             self._end(context, CANCELLED)
             self.report({"INFO"}, "FlowMotion: generation cancelled")
             return {"CANCELLED"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}
+        if job is None:
+            return self._loading(context)
         percent = 100.0 * job.progress()
         state.progress = percent
         context.window_manager.progress_update(int(percent))
@@ -334,12 +361,25 @@ class _Generating:
         if not job.done:
             return {"RUNNING_MODAL"}
         try:
-            self._finish(context, job, self._values, self._notes)
+            self._finish(context, job, *self._checked)
         except (ValueError, RuntimeError) as error:
             self._end(context, "")
             return self._failed(context, error)
         self._end(context, f"Done in {time.perf_counter() - job.started:.1f} s")
         return {"FINISHED"}
+
+    def _loading(self, context):
+        """A timer tick while the model loads: its own status text, then generation once it is there."""
+        if context.workspace is not None:
+            context.workspace.status_text_set(self._load.status_line())
+        if not self._load.done:
+            return {"RUNNING_MODAL"}
+        try:
+            self._start(context, self._load.result())
+        except (ValueError, RuntimeError) as error:
+            self._end(context, "")
+            return self._failed(context, error)
+        return {"RUNNING_MODAL"}
 
 
 class FLOWMOTION_OT_generate(_Generating, bpy.types.Operator):

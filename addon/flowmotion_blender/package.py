@@ -33,10 +33,12 @@ DEFAULT_MODEL_PLACES = (os.path.join(HERE, "models", DEFAULT_MODEL_NAME),) + (
 OPENMP_WAITS_PASSIVELY = os.environ.get("OMP_WAIT_POLICY", "").strip().upper() == "PASSIVE"
 
 
-def automatic_threads() -> int:
-    """The thread count 'automatic' (0) means inside Blender: every core (0) when OpenMP waits
-    passively, else 1."""
-    return 0 if OPENMP_WAITS_PASSIVELY else 1
+def automatic_threads(interactive: bool) -> int:
+    """The thread count 'automatic' (0) means inside Blender: when OpenMP waits passively, every core
+    headless (0) and every core but one with a window, whose interface keeps that one; else 1."""
+    if not OPENMP_WAITS_PASSIVELY:
+        return 1
+    return max(len(os.sched_getaffinity(0)) - 1, 1) if interactive else 0
 
 
 class FlowMotionUnavailable(RuntimeError):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import blf
 import bpy
 
-from . import bone_mapping, jobs, properties
+from . import bone_mapping, package, preferences, properties, retarget
 
 # Pixels at UI scale 1 between the sidebar region's width and a panel's content: the category tabs
 # (a unit), the panel's borders and the layout's own margins.
@@ -112,12 +112,25 @@ class FLOWMOTION_UL_variations(bpy.types.UIList):
         row.operator("flowmotion.apply_variation", text="", icon="PLAY").index = index
 
 
+def prompt_clauses(settings) -> int:
+    """The clauses the prompt is generated as (one without 'One action at a time')."""
+    if not settings.compose:
+        return 1
+    try:
+        return max(len(package.import_flowmotion().split_into_clauses(settings.prompt_string())), 1)
+    except (RuntimeError, ValueError):  # no engine to read it with, or an empty prompt
+        return 1
+
+
 def expected_time_label(settings) -> str:
-    """What the chosen quality preset will cost: '~2.4 s (50 steps)' once a run was timed (with the
-    duration from the prompt, for each 4 s of motion: the duration is known once generated)."""
+    """What the chosen quality preset will cost: '~2.4 s (50 steps)', from the runs measured on this
+    machine, the motion's frames and the prompt's clauses (with the duration from the prompt, for each
+    4 s of motion: the duration is known once generated)."""
     steps = properties.QUALITY_PRESETS[settings.quality][0]
-    seconds = jobs.ESTIMATE_SECONDS if settings.auto_duration else settings.seconds
-    expected = jobs.expected_seconds(steps, settings.variations, seconds)
+    seconds = properties.ESTIMATE_SECONDS if settings.auto_duration else settings.seconds
+    expected = preferences.measured_runs().estimate(
+        steps=steps, motions=settings.variations, frames=round(seconds * retarget.SOURCE_FPS),
+        clauses=prompt_clauses(settings))
     if expected is None:
         return f"{steps} steps (time: run Test installation)"
     per = f", per {seconds:.0f} s of motion" if settings.auto_duration else ""

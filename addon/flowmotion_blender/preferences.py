@@ -8,7 +8,7 @@ import warnings
 
 import bpy
 
-from . import jobs, package, properties
+from . import package, properties, timings
 
 ADDON_ID = __package__
 # "Test installation" times a generation this long, with this many steps (after a one-step warm-up
@@ -35,17 +35,69 @@ def model_path(prefs) -> str:
 _LOADED = {}
 
 
-def load_generator(prefs):
-    """The configured generator with the configured thread count (loaded once per model file)."""
-    folder = engine_folder(prefs)
-    package.import_flowmotion(folder).runtime.set_threads(prefs.threads or package.automatic_threads())
+def thread_count(prefs) -> int:
+    """The configured thread count for generation (0: every core), 'automatic' resolved for this Blender."""
+    return prefs.threads or package.automatic_threads(interactive=not bpy.app.background)
+
+
+def model_key(prefs) -> tuple:
+    """What identifies the configured model file's content: (its path, its time and size)."""
     path = model_path(prefs)
     stat = os.stat(path)
-    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
-    if _LOADED.get("key") != key:
-        _LOADED.clear()
-        _LOADED.update(key=key, generator=package.load_generator(path, folder))
-    return _LOADED["generator"]
+    return (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
+
+
+def loaded_generator(prefs):
+    """The configured generator when it is already loaded (nothing to wait for), else None."""
+    return _LOADED["generator"] if _LOADED.get("key") == model_key(prefs) else None
+
+
+def generator_loader(prefs):
+    """A function that loads the configured generator and keeps it (callable from a worker thread:
+    it reads no Blender data)."""
+    folder, key = engine_folder(prefs), model_key(prefs)
+
+    def load():
+        if _LOADED.get("key") != key:
+            generator = package.load_generator(key[0], folder)
+            _LOADED.clear()
+            _LOADED.update(key=key, generator=generator)
+        return _LOADED["generator"]
+
+    return load
+
+
+def load_generator(prefs):
+    """The configured generator with the configured thread count on this thread (loaded once per model file)."""
+    package.import_flowmotion(engine_folder(prefs)).runtime.set_threads(thread_count(prefs))
+    return generator_loader(prefs)()
+
+
+# This machine's measured runs, in Blender's user configuration (kept across sessions and add-on updates).
+TIMINGS_FILE = "flowmotion_timings.json"
+_TIMINGS = {}
+
+
+def timings_path() -> str:
+    return os.path.join(bpy.utils.user_resource("CONFIG"), TIMINGS_FILE)
+
+
+def measured_runs() -> timings.Timings:
+    """The record of runs measured on this machine (read once per file)."""
+    path = timings_path()
+    if _TIMINGS.get("path") != path:
+        _TIMINGS.update(path=path, record=timings.Timings.load(path))
+    return _TIMINGS["record"]
+
+
+def record_run(run: timings.Run) -> None:
+    """Adds a measured run to the record and keeps it on disk (an unwritable file only loses the record)."""
+    record = measured_runs()
+    record.add(run)
+    try:
+        record.save(_TIMINGS["path"])
+    except OSError as error:
+        print(f"FlowMotion: run times not kept ({error})")
 
 
 def installation_report(prefs) -> list:
@@ -65,10 +117,14 @@ def installation_report(prefs) -> list:
         generator.generate([PROBE_PROMPT], seconds=PROBE_SECONDS, steps=1)
         started = time.perf_counter()
         generator.generate([PROBE_PROMPT], seconds=PROBE_SECONDS, steps=PROBE_STEPS)
-    jobs.record_timing(time.perf_counter() - started, steps=PROBE_STEPS, motions=1, seconds=PROBE_SECONDS)
-    estimates = ", ".join(f"{name.title()} {jobs.expected_seconds(steps, 1, 4.0):.1f} s"
+    frames = round(PROBE_SECONDS * generator.fps)
+    record_run(timings.Run(seconds=time.perf_counter() - started, steps=PROBE_STEPS, motions=1, frames=frames,
+                           clauses=1))
+    frames = round(properties.ESTIMATE_SECONDS * generator.fps)
+    estimates = ", ".join(f"{name.title()} {measured_runs().estimate(steps=steps, motions=1, frames=frames, clauses=1):.1f} s"
                           for name, (steps, _) in properties.QUALITY_PRESETS.items())
-    lines.append(f"expected time of a 4-second motion: {estimates}")
+    lines.append(f"expected time of a {properties.ESTIMATE_SECONDS:g}-second motion: {estimates} (from "
+                 f"{len(measured_runs().runs)} runs measured here)")
     return lines
 
 
@@ -97,8 +153,9 @@ class FlowMotionPreferences(bpy.types.AddonPreferences):
         name="Model file", subtype="FILE_PATH",
         description="Generator checkpoint; empty uses the model bundled with the add-on")
     threads: bpy.props.IntProperty(name="Threads", default=0, min=0, max=256,
-                                   description="CPU threads for generation; 0: automatic (every core when "
-                                               "Blender was started with OMP_WAIT_POLICY=PASSIVE, else 1)")
+                                   description="CPU threads for generation; 0: automatic (when Blender was started "
+                                               "with OMP_WAIT_POLICY=PASSIVE, every core but one, which "
+                                               "keeps the interface responsive; else 1)")
     engine_folder: bpy.props.StringProperty(
         name="Engine folder", subtype="DIR_PATH",
         description="A folder holding the flowmotion package with its compiled module; empty uses the "

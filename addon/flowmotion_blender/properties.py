@@ -35,7 +35,12 @@ ROOT_MOTION_ITEMS = (
     ("IN_PLACE", "In place", "The hips stay over the armature's rest position (heights are kept)"),
 )
 MAX_VARIATIONS = 8
-MAX_SECONDS = 9.8  # the generator's longest motion
+# The generator's longest motion (flowmotion.generate.MAX_SECONDS), restated: the fields' limits are set
+# when the add-on registers, before its engine (which the preferences may locate) can be imported; a
+# test checks they agree.
+MAX_SECONDS = 9.8
+# The motion length the panel's expected time is given for when the duration comes from the prompt.
+ESTIMATE_SECONDS = 4.0
 
 
 def _is_armature(_settings, obj):
