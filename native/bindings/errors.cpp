@@ -1,4 +1,4 @@
-#include "flowmotion/error.hpp"
+#include "flowmotion/common/error.hpp"
 
 #include "bindings.hpp"
 

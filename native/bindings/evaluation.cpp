@@ -6,9 +6,9 @@
 #include <atomic>
 
 #include "bindings.hpp"
-#include "flowmotion/evaluator.hpp"
-#include "flowmotion/network.hpp"
-#include "flowmotion/sampler.hpp"
+#include "flowmotion/evaluation/evaluator.hpp"
+#include "flowmotion/model/network.hpp"
+#include "flowmotion/model/sampler.hpp"
 #include "numpy.hpp"
 #include "tensor_numpy.hpp"
 #include "train_progress.hpp"

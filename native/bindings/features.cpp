@@ -1,4 +1,4 @@
-#include "flowmotion/features.hpp"
+#include "flowmotion/motion/features.hpp"
 
 #include <pybind11/stl.h>
 
@@ -6,11 +6,11 @@
 #include <vector>
 
 #include "bindings.hpp"
-#include "flowmotion/jitter.hpp"
-#include "flowmotion/kinematics.hpp"
-#include "flowmotion/motion_arrays.hpp"
-#include "flowmotion/normalization.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/evaluation/measures/jitter.hpp"
+#include "flowmotion/motion/kinematics.hpp"
+#include "flowmotion/motion/motion_arrays.hpp"
+#include "flowmotion/motion/normalization.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "numpy.hpp"
 
 namespace py = pybind11;

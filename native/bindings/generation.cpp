@@ -3,9 +3,9 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
-#include "flowmotion/body_parts.hpp"
-#include "flowmotion/constraints.hpp"
-#include "flowmotion/sampler.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/model/constraints.hpp"
+#include "flowmotion/model/sampler.hpp"
 #include "numpy.hpp"
 
 namespace py = pybind11;

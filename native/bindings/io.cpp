@@ -3,10 +3,10 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
-#include "flowmotion/bvh.hpp"
-#include "flowmotion/exr.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/bvh.hpp"
+#include "flowmotion/motion/exr.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "numpy.hpp"
 
 namespace py = pybind11;

@@ -1,8 +1,8 @@
-#include "flowmotion/metrics.hpp"
+#include "flowmotion/evaluation/metrics.hpp"
 
-#include "flowmotion/ground_metrics.hpp"
-#include "flowmotion/label_accuracy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/evaluation/measures/ground_metrics.hpp"
+#include "flowmotion/evaluation/label_accuracy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 #include <pybind11/stl.h>
 

@@ -7,10 +7,10 @@
 #include <memory>
 
 #include "bindings.hpp"
-#include "flowmotion/length_estimator.hpp"
-#include "flowmotion/prompt_clauses.hpp"
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/model/length_estimator.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/model/trainer.hpp"
 #include "numpy.hpp"
 #include "tensor_numpy.hpp"
 #include "train_progress.hpp"

@@ -3,7 +3,7 @@
 
 #include <pybind11/pybind11.h>
 
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/model/trainer.hpp"
 
 namespace flowmotion::bindings {
 

@@ -9,9 +9,10 @@ set(FLOWMOTION_DEFAULT_REFERENCE_DATA "${PROJECT_SOURCE_DIR}/../shared/data/huma
 # CTest runs every test in its own process, and LibTorch's start-up would otherwise be paid by each.
 set(library_motion flowmotion_motion)
 set(library_corpus flowmotion_corpus)
-set(library_model flowmotion_model)
-foreach(area motion corpus model)
-  file(GLOB area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+set(library_model flowmotion_model flowmotion_corpus)  # the dataset tests read a procedural corpus
+set(library_evaluation flowmotion_evaluation)
+foreach(area motion corpus model evaluation)
+  file(GLOB_RECURSE area_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT area_sources)
     continue()
   endif()

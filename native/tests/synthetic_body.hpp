@@ -7,12 +7,12 @@
 #include <cmath>
 #include <functional>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/quaternion.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion::testing {
 
-constexpr double kPi = 3.14159265358979323846;
 // HumanML3D joint indices (the spec's skeleton table).
 constexpr int kPelvis = 0, kLeftKnee = 4, kRightKnee = 5, kLeftAnkle = 7, kRightAnkle = 8,
               kLeftToe = 10, kRightToe = 11, kHead = 15, kLeftWrist = 20, kRightWrist = 21;

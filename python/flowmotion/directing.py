@@ -1,5 +1,5 @@
 """Directed generation: what a motion must do besides what its prompt says, from Python values to
-the core's Constraints (native/include/flowmotion/constraints.hpp has the contract and the maths).
+the core's Constraints (native/include/flowmotion/model/constraints.hpp has the contract and the maths).
 
 World coordinates throughout: metres, Y up, frames at the model's fps; a yaw is radians about +Y,
 0 facing +Z and pi/2 facing +X.

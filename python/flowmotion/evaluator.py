@@ -2,7 +2,7 @@
 trained from scratch on a dataset's training split (their published weights and GloVe vectors cannot
 be had here). ``train_evaluator(data_dir, out)`` writes an evaluator checkpoint; ``Evaluator.load``
 reads it back and embeds texts (tagged words) and motions (features in data units) into the shared
-space whose distances the metrics use. See native/include/flowmotion/evaluator.hpp.
+space whose distances the metrics use. See native/include/flowmotion/evaluation/evaluator.hpp.
 """
 
 from __future__ import annotations

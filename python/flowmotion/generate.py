@@ -26,7 +26,7 @@ MIN_SECONDS, MAX_SECONDS = _native.model.min_seconds, _native.model.max_seconds 
 MAX_TIMELINE_SECONDS = _native.model.max_timeline_seconds
 # The duration of a motion asked for without one, from a checkpoint without a length estimator.
 FALLBACK_SECONDS = _native.model.fallback_seconds
-# Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/sampler.hpp).
+# Sigma in frames of the Gaussian over time applied to generated motion (native/include/flowmotion/model/sampler.hpp).
 DEFAULT_SMOOTHING = _native.model.default_smoothing
 DEFAULT_TIME_EXPONENT = _native.model.default_time_exponent  # flow solvers' time grid (i / steps)^p
 

@@ -154,7 +154,7 @@ def label_accuracy(motions: Sequence, labels: Sequence[dict]) -> LabelAccuracy:
 
     ``motions``: joints ``[F, 22, 3]`` (metres, Y up, 20 fps), one per clip; ``labels``: the clips'
     label dicts (:func:`read_labels`). Each action is checked on its labelled time window, scaled by
-    the motion's length over the clip's. See native/include/flowmotion/label_accuracy.hpp for the
+    the motion's length over the clip's. See native/include/flowmotion/evaluation/label_accuracy.hpp for the
     attributes checked per family and their tolerances.
     """
     if len(motions) != len(labels):

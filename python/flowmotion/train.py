@@ -16,7 +16,7 @@ PRECISIONS = ("float32", "bfloat16")
 
 CancelToken = _native.model.CancelToken
 
-# Keyword options passed through to the core as they are (see native/include/flowmotion/trainer.hpp).
+# Keyword options passed through to the core as they are (see native/include/flowmotion/model/trainer.hpp).
 _INT_OPTIONS = ("width", "layers", "heads", "feedforward", "text_width", "text_layers", "text_heads",
                 "text_feedforward", "text_embedding", "text_max_tokens", "text_steps", "text_batch_size",
                 "decay_steps", "checkpoint_every", "log_every", "seed", "threads")
@@ -46,8 +46,8 @@ def train(
     Defaults follow the paper: AdamW, learning rate 1e-4, 10% condition dropout, target-predictive
     objective; "velocity" is its MFM baseline, "diffusion" the MDM-style DDPM baseline (cosine schedule,
     1000 steps, the network predicting the clean motion) on the same network. `precision="bfloat16"`
-    runs the network's passes in bfloat16 on float32 master weights (2.7 times faster here on
-    AVX-512-BF16). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
+    runs the network's passes in bfloat16 on float32 master weights (faster on CPUs with AVX-512-BF16;
+    docs/training.md). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
     eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
     after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
     encoder of another checkpoint instead of pre-training one (models to be compared should share

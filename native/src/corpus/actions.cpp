@@ -1,4 +1,5 @@
 #include "flowmotion/corpus/actions.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +11,6 @@ namespace flowmotion::corpus {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegree = kPi / 180.0;
 
 double uniform(std::mt19937_64& rng, double low, double high) {

@@ -7,8 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::corpus {
 

@@ -7,7 +7,7 @@
 #include <set>
 #include <stdexcept>
 
-#include "flowmotion/number_words.hpp"
+#include "flowmotion/common/number_words.hpp"
 
 namespace flowmotion::corpus {
 

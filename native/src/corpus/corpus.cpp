@@ -10,11 +10,11 @@
 #include <thread>
 
 #include "flowmotion/corpus/clip.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/features.hpp"
-#include "flowmotion/normalization.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/features.hpp"
+#include "flowmotion/motion/normalization.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::corpus {
 

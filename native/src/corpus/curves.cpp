@@ -1,4 +1,5 @@
 #include "flowmotion/corpus/curves.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +8,6 @@
 namespace flowmotion::corpus {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }
 
 double smootherstep(double u) {

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <filesystem>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/jitter.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/evaluation/measures/jitter.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/quaternion.hpp"
 
 namespace flowmotion::corpus {
 

@@ -1,4 +1,5 @@
 #include "flowmotion/corpus/segments.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,6 @@ namespace flowmotion::corpus {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Root path integration step (seconds).
 constexpr double kPathStep = 0.005;
 // Share of a stance phase spent rolling from heel strike to foot flat, and from heel off to lift.

@@ -1,4 +1,4 @@
-#include "flowmotion/evaluator.hpp"
+#include "flowmotion/evaluation/evaluator.hpp"
 
 #include <algorithm>
 #include <array>
@@ -9,10 +9,11 @@
 #include <numeric>
 #include <stdexcept>
 
-#include "checkpoint_archive.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/metrics.hpp"
-#include "flowmotion/runtime.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/evaluation/metrics.hpp"
+#include "flowmotion/model/runtime.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 namespace {
@@ -48,10 +49,6 @@ const std::vector<std::string> kUniversalTags = {"VERB", "NOUN", "DET", "ADP", "
 std::string lower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return text;
-}
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
 }
 
 torch::nn::GRU bidirectional_gru(int64_t input, int64_t hidden) {

@@ -1,4 +1,4 @@
-#include "flowmotion/label_accuracy.hpp"
+#include "flowmotion/evaluation/label_accuracy.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <set>
 #include <stdexcept>
 
-#include "flowmotion/action_measures.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/evaluation/measures/action_measures.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::metrics {
 namespace {

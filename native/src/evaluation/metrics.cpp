@@ -1,4 +1,4 @@
-#include "flowmotion/metrics.hpp"
+#include "flowmotion/evaluation/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>

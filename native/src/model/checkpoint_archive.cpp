@@ -1,4 +1,4 @@
-#include "checkpoint_archive.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
 
 #include <torch/csrc/jit/serialization/pickle.h>
 
@@ -7,7 +7,7 @@
 #include <iterator>
 #include <sstream>
 
-#include "flowmotion/error.hpp"
+#include "flowmotion/common/error.hpp"
 
 namespace flowmotion::archive {
 

@@ -1,4 +1,4 @@
-#include "flowmotion/constraints.hpp"
+#include "flowmotion/model/constraints.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,12 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "flowmotion/body_parts.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion {
 namespace {
 
-constexpr double kPiValue = 3.14159265358979323846;
 // How far (metres) a keyframe's pelvis may lie from the path at its frame before they contradict.
 constexpr double kPathTolerance = 0.25;
 // A path without headings turns the body to the direction its prediction at kPathTurnTime travels
@@ -108,7 +108,7 @@ Root root_of(const std::vector<double>& x, int64_t frames, int64_t dim, const Fe
 // of a + k pi nearest `near`.
 double half_angle_near(double yaw, double near) {
   const double a = -0.5 * yaw;
-  return a + kPiValue * std::round((near - a) / kPiValue);
+  return a + kPi * std::round((near - a) / kPi);
 }
 
 // Canonical coordinates of a world point under placement p.
@@ -371,7 +371,7 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     for (const PathPoint& p : path)
       if (p.heading) {
         double h = *p.heading - placement_.yaw;
-        if (!unwrapped_heading.empty()) h += 2 * kPiValue * std::round((unwrapped_heading.back() - h) / (2 * kPiValue));
+        if (!unwrapped_heading.empty()) h += 2 * kPi * std::round((unwrapped_heading.back() - h) / (2 * kPi));
         unwrapped_heading.push_back(h);
       }
     for (int64_t f = std::max(first, start_frames_); f <= last; ++f) {

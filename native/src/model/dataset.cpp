@@ -1,4 +1,4 @@
-#include "flowmotion/dataset.hpp"
+#include "flowmotion/model/dataset.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <random>
 #include <sstream>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,4 +1,4 @@
-#include "flowmotion/diffusion.hpp"
+#include "flowmotion/model/diffusion.hpp"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "flowmotion/flow.hpp"
+#include "flowmotion/model/flow.hpp"
 
 #include <cmath>
 #include <stdexcept>

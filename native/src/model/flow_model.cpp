@@ -1,7 +1,7 @@
-#include "flowmotion/flow_model.hpp"
+#include "flowmotion/model/flow_model.hpp"
 
-#include "checkpoint_archive.hpp"
-#include "flowmotion/error.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
+#include "flowmotion/common/error.hpp"
 
 namespace flowmotion {
 namespace {

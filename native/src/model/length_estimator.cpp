@@ -1,12 +1,12 @@
-#include "flowmotion/length_estimator.hpp"
+#include "flowmotion/model/length_estimator.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
 
-#include "flowmotion/flow_model.hpp"
-#include "flowmotion/prompt_clauses.hpp"
+#include "flowmotion/model/flow_model.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
 
 namespace flowmotion {
 namespace {

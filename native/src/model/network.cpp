@@ -1,4 +1,4 @@
-#include "flowmotion/network.hpp"
+#include "flowmotion/model/network.hpp"
 
 #include <cmath>
 #include <limits>

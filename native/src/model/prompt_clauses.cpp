@@ -1,4 +1,4 @@
-#include "flowmotion/prompt_clauses.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
 
 #include <algorithm>
 #include <cctype>

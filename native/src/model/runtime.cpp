@@ -1,4 +1,4 @@
-#include "flowmotion/runtime.hpp"
+#include "flowmotion/model/runtime.hpp"
 
 #include <link.h>
 #include <torch/torch.h>

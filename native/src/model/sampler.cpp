@@ -1,4 +1,4 @@
-#include "flowmotion/sampler.hpp"
+#include "flowmotion/model/sampler.hpp"
 
 #include <ATen/CPUGeneratorImpl.h>
 
@@ -8,10 +8,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "flowmotion/body_parts.hpp"
-#include "flowmotion/prompt_clauses.hpp"
-#include "flowmotion/skeleton.hpp"
-#include "flowmotion/temporal_filter.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
+#include "flowmotion/motion/skeleton.hpp"
+#include "flowmotion/motion/temporal_filter.hpp"
 
 namespace flowmotion {
 namespace {
@@ -616,7 +616,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     const int64_t F = features.size(0);
     FloatArray smoothed = gaussian_over_time(
         FloatArray({F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),
-        request.smoothing, std::max<int64_t>(0, D - kContactFeatures));
+        request.smoothing, std::max<int64_t>(0, D - kContactChannels));
     // The smoothing moves constrained frames by millimetres: meet the constraints once more.
     const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
     if (!projection.empty()) {

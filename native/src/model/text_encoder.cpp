@@ -1,10 +1,10 @@
-#include "flowmotion/text_encoder.hpp"
+#include "flowmotion/model/text_encoder.hpp"
 
 #include <stdexcept>
 #include <tuple>
 
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/network.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/model/network.hpp"
 
 namespace flowmotion {
 namespace {

@@ -1,10 +1,10 @@
-#include "flowmotion/tokenizer.hpp"
+#include "flowmotion/model/tokenizer.hpp"
 
 #include <algorithm>
 #include <map>
 #include <stdexcept>
 
-#include "flowmotion/number_words.hpp"
+#include "flowmotion/common/number_words.hpp"
 
 namespace flowmotion {
 namespace {

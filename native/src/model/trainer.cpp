@@ -1,4 +1,4 @@
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/model/trainer.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -7,11 +7,11 @@
 #include <memory>
 #include <unordered_map>
 
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/diffusion.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/flow.hpp"
-#include "flowmotion/runtime.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/model/diffusion.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/model/flow.hpp"
+#include "flowmotion/model/runtime.hpp"
 
 namespace flowmotion {
 namespace {
@@ -22,10 +22,6 @@ uint64_t step_seed(uint64_t seed, int64_t step) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return (z ^ (z >> 31)) >> 1;  // torch seeds are taken as signed
-}
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
 }
 
 class JsonLinesLog {

@@ -1,4 +1,4 @@
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 #include <sstream>
 #include <stdexcept>

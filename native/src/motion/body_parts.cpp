@@ -1,4 +1,4 @@
-#include "flowmotion/body_parts.hpp"
+#include "flowmotion/motion/body_parts.hpp"
 
 #include <algorithm>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-#include "flowmotion/bvh.hpp"
+#include "flowmotion/motion/bvh.hpp"
 
 #include <array>
 #include <cerrno>
@@ -10,14 +10,14 @@
 #include <stdexcept>
 
 #include "file_bytes.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/skeleton.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadiansPerDegree = kPi / 180.0;
 constexpr int kMaxChannelsPerJoint = 6;
 // End Sites of written rigs: a stub along the leaf's bone, this fraction of its length, so importers

@@ -1,4 +1,4 @@
-#include "flowmotion/exr.hpp"
+#include "flowmotion/motion/exr.hpp"
 
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
@@ -15,7 +15,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "flowmotion/error.hpp"
+#include "flowmotion/common/error.hpp"
 
 namespace flowmotion {
 

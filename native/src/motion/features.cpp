@@ -1,4 +1,4 @@
-#include "flowmotion/features.hpp"
+#include "flowmotion/motion/features.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/kinematics.hpp"
-#include "flowmotion/motion_arrays.hpp"
+#include "flowmotion/motion/kinematics.hpp"
+#include "flowmotion/motion/motion_arrays.hpp"
 
 namespace flowmotion {
 

@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "flowmotion/error.hpp"
+#include "flowmotion/common/error.hpp"
 
 namespace flowmotion::detail {
 

@@ -1,4 +1,4 @@
-#include "flowmotion/kinematics.hpp"
+#include "flowmotion/motion/kinematics.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "flowmotion/motion_arrays.hpp"
+#include "flowmotion/motion/motion_arrays.hpp"
 
 #include <array>
 #include <cmath>

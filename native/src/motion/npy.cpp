@@ -1,4 +1,4 @@
-#include "flowmotion/npy.hpp"
+#include "flowmotion/motion/npy.hpp"
 
 #include <cctype>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <limits>
 
 #include "file_bytes.hpp"
-#include "flowmotion/error.hpp"
+#include "flowmotion/common/error.hpp"
 
 namespace flowmotion {
 

@@ -1,4 +1,5 @@
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/motion/quaternion.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -8,7 +9,6 @@ namespace flowmotion {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegreesPerRadian = 180.0 / kPi;
 // Below this relative size a quaternion from between() is treated as the opposite-directions case.
 constexpr double kOppositeTolerance = 1e-12;

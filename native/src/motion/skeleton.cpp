@@ -1,4 +1,4 @@
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 #include <stdexcept>
 
@@ -7,7 +7,6 @@ namespace flowmotion {
 namespace {
 
 // Foot contacts close each frame's feature vector: two feet, two joints each.
-constexpr int kContactEntries = 4;
 
 std::vector<int> parents_from_chains(int joint_count, const std::vector<std::vector<int>>& chains) {
   std::vector<int> parents(static_cast<size_t>(joint_count), -1);
@@ -118,7 +117,7 @@ FeatureLayout::FeatureLayout(int joint_count)
       rotations(ric + 3 * (joint_count - 1)),
       velocities(rotations + 6 * (joint_count - 1)),
       contacts(velocities + 3 * joint_count),
-      dim(contacts + kContactEntries) {}
+      dim(contacts + kContactChannels) {}
 
 const Skeleton& humanml3d_skeleton() {
   static const Skeleton skeleton = build_humanml3d();

@@ -1,4 +1,4 @@
-#include "flowmotion/temporal_filter.hpp"
+#include "flowmotion/motion/temporal_filter.hpp"
 
 #include <cmath>
 #include <stdexcept>

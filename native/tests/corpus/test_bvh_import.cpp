@@ -7,9 +7,9 @@
 #include "flowmotion/corpus/bvh_import.hpp"
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/corpus/plausibility.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/features.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/features.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::corpus {
 namespace {

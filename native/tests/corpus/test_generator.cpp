@@ -12,8 +12,8 @@
 #include "flowmotion/corpus/clip.hpp"
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/corpus/plausibility.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion::corpus {

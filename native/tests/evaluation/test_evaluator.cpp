@@ -9,10 +9,11 @@
 #include <fstream>
 #include <iterator>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/evaluator.hpp"
-#include "flowmotion/flow_model.hpp"
-#include "flowmotion/metrics.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/evaluation/evaluator.hpp"
+#include "flowmotion/model/flow_model.hpp"
+#include "flowmotion/evaluation/metrics.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
 

@@ -1,12 +1,13 @@
 #include <gtest/gtest.h>
 
-#include "flowmotion/label_accuracy.hpp"
+#include "flowmotion/evaluation/label_accuracy.hpp"
 #include "synthetic_body.hpp"
 
 namespace mx = flowmotion::metrics;
 namespace ft = flowmotion::testing;
 using flowmotion::FloatArray;
 using flowmotion::Vec3;
+using flowmotion::kPi;
 using flowmotion::corpus::ActionLabel;
 
 namespace {
@@ -40,7 +41,7 @@ FloatArray walk(int64_t frames, double metres, double heading = 0.0) {
 
 FloatArray turn(double degrees) {
   return ft::motion(60, [=](int64_t f) {
-    return ft::Placement{{}, degrees * ft::kPi / 180.0 * ft::ramp(f, 60, 10)};
+    return ft::Placement{{}, degrees * kPi / 180.0 * ft::ramp(f, 60, 10)};
   });
 }
 
@@ -49,7 +50,7 @@ FloatArray jumps(int count) {
   return ft::motion(20 * count + 1, [=](int64_t f) {
     const double phase = static_cast<double>(f % 20) / 20.0;
     ft::Placement p;
-    if (phase >= 0.5) p.root.y = 0.15 * std::sin(2.0 * ft::kPi * (phase - 0.5));
+    if (phase >= 0.5) p.root.y = 0.15 * std::sin(2.0 * kPi * (phase - 0.5));
     return p;
   });
 }
@@ -73,7 +74,7 @@ TEST(LabelAccuracy, TurnDirectionAndAngle) {
 
 TEST(LabelAccuracy, CircleDirection) {
   const FloatArray counterclockwise = ft::motion(81, [](int64_t f) {
-    const double phi = 2.0 * ft::kPi * f / 80.0;
+    const double phi = 2.0 * kPi * f / 80.0;
     return ft::Placement{{1.0 - std::cos(phi), 0, std::sin(phi)}, phi};
   });
   EXPECT_EQ(verdicts(counterclockwise, label("walk_circle", "none", "counterclockwise", 0, 360)),
@@ -178,7 +179,7 @@ TEST(LabelAccuracy, ClipActionsAreCheckedOnTheirWindowsScaledToTheMotionsLength)
     const int64_t half = (frames - 1) / 2;
     const FloatArray joints = ft::motion(frames, [=](int64_t f) {
       const double walked = 2.0 * std::min<double>(f, half) / half;
-      const double turned = f <= half ? 0.0 : 0.5 * ft::kPi * ft::ramp(f - half, frames - half, 2);
+      const double turned = f <= half ? 0.0 : 0.5 * kPi * ft::ramp(f - half, frames - half, 2);
       return ft::Placement{{0, 0, walked}, turned};
     });
     const auto checks = mx::check_clip(joints, labels);

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "flowmotion/metrics.hpp"
+#include "flowmotion/evaluation/metrics.hpp"
 
 namespace mx = flowmotion::metrics;
 

@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <string>
 
-#include "flowmotion/bvh.hpp"
-#include "flowmotion/error.hpp"
+#include "flowmotion/motion/bvh.hpp"
+#include "flowmotion/common/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

@@ -4,8 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/npy.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/npy.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

@@ -6,11 +6,11 @@
 
 #include <cmath>
 
-#include "flowmotion/body_parts.hpp"
-#include "flowmotion/constraints.hpp"
-#include "flowmotion/features.hpp"
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/model/constraints.hpp"
+#include "flowmotion/motion/features.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "synthetic_body.hpp"
 #include "test_support.hpp"
 #include "tiny_generator.hpp"
@@ -131,7 +131,7 @@ TEST(Constraints, AWholeKeyAtFrameZeroPlacesTheMotionWhereAndAsItStands) {
   const FloatArray pose = body::motion(1, [](int64_t) {
     body::Placement p;
     p.root = {2.0, 0.0, -1.0};
-    p.heading = 0.5 * body::kPi;  // facing +X
+    p.heading = 0.5 * kPi;  // facing +X
     return p;
   });
   Constraints c;
@@ -139,7 +139,7 @@ TEST(Constraints, AWholeKeyAtFrameZeroPlacesTheMotionWhereAndAsItStands) {
   const ConstraintProjection p = projection(c, F);
   EXPECT_NEAR(p.placement().x, 2.0, 1e-6);
   EXPECT_NEAR(p.placement().z, -1.0, 1e-6);
-  EXPECT_NEAR(p.placement().yaw, 0.5 * body::kPi, 1e-6);
+  EXPECT_NEAR(p.placement().yaw, 0.5 * kPi, 1e-6);
   const FloatArray joints = world_joints(p.project(tensor_of(walking_features(F))), p.placement());
   for (int j = 0; j < 22; ++j) EXPECT_LT(distance(joint_at(joints, 0, j), &pose.data[static_cast<size_t>(3 * j)]), 1e-4) << j;
 }
@@ -161,7 +161,7 @@ TEST(Constraints, AContinuationStartsWithTheMotionsLastFramesWhereTheyStood) {
 TEST(Constraints, ATimedPathIsFollowedFrameByFrameAndSetsTheFacingWhereItHasHeadings) {
   const int64_t F = 80;
   Constraints c;
-  c.path = {{0.0, 0.0, 0.0, 0.0}, {1.0, 1.0, 40.0, 0.5 * body::kPi}, {1.0, 2.0, 79.0, 0.5 * body::kPi}};
+  c.path = {{0.0, 0.0, 0.0, 0.0}, {1.0, 1.0, 40.0, 0.5 * kPi}, {1.0, 2.0, 79.0, 0.5 * kPi}};
   const ConstraintProjection p = projection(c, F);
   const torch::Tensor projected = p.project(tensor_of(walking_features(F)));
   const FloatArray joints = world_joints(projected, p.placement());
@@ -172,7 +172,7 @@ TEST(Constraints, ATimedPathIsFollowedFrameByFrameAndSetsTheFacingWhereItHasHead
   }
   // Facing +X at frame 60 (a sidestep would face elsewhere than the path's tangent, +Z there).
   const FloatArray pose = pose_of(joints, 60);
-  EXPECT_NEAR(facing_yaw(pose.data.data(), kSkeleton), 0.5 * body::kPi, 0.05);
+  EXPECT_NEAR(facing_yaw(pose.data.data(), kSkeleton), 0.5 * kPi, 0.05);
 }
 
 TEST(Constraints, AnUntimedPathIsCoveredFromEndToEndTheWayThePromptTravels) {

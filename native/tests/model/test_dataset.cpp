@@ -6,10 +6,10 @@
 #include <set>
 
 #include "flowmotion/corpus/corpus.hpp"
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
 

@@ -5,13 +5,14 @@
 #include <cmath>
 #include <map>
 
-#include "flowmotion/diffusion.hpp"
+#include "flowmotion/model/diffusion.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 namespace df = flowmotion::diffusion;
+using flowmotion::kPi;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // The cosine schedule's closed form, written out again: abar(t) = f(t/T) / f(0).
 double closed_form_alpha_bar(int t, int T) {

@@ -4,9 +4,9 @@
 
 #include <cmath>
 
-#include "flowmotion/diffusion.hpp"
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/model/diffusion.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/model/trainer.hpp"
 #include "test_support.hpp"
 #include "tiny_generator.hpp"
 

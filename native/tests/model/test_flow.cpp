@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "flowmotion/flow.hpp"
+#include "flowmotion/model/flow.hpp"
 
 namespace fl = flowmotion::flow;
 

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <fstream>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/model/trainer.hpp"
 #include "test_support.hpp"
 #include "tiny_generator.hpp"
 

@@ -4,11 +4,11 @@
 
 #include <cmath>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/length_estimator.hpp"
-#include "flowmotion/prompt_clauses.hpp"
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/model/length_estimator.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/model/trainer.hpp"
 #include "test_support.hpp"
 #include "tiny_generator.hpp"
 

@@ -1,6 +1,6 @@
 #include <gtest/gtest.h>
 
-#include "flowmotion/network.hpp"
+#include "flowmotion/model/network.hpp"
 
 using flowmotion::MotionTransformer;
 using flowmotion::NetworkConfig;

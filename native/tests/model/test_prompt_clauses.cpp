@@ -1,7 +1,7 @@
 // Splitting prompts of several actions into one prompt per action.
 #include <gtest/gtest.h>
 
-#include "flowmotion/prompt_clauses.hpp"
+#include "flowmotion/model/prompt_clauses.hpp"
 
 using flowmotion::split_into_clauses;
 using Clauses = std::vector<std::string>;

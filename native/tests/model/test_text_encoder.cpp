@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/text_encoder.hpp"
-#include "flowmotion/tokenizer.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/model/text_encoder.hpp"
+#include "flowmotion/model/tokenizer.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
 

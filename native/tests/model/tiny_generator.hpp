@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/sampler.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/model/sampler.hpp"
+#include "flowmotion/model/trainer.hpp"
 #include "tiny_dataset.hpp"
 
 namespace flowmotion::testing::tiny {

@@ -3,8 +3,8 @@
 
 #include <algorithm>
 
-#include "flowmotion/body_parts.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 using namespace flowmotion;
 

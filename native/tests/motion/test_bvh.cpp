@@ -6,10 +6,10 @@
 #include <random>
 #include <string>
 
-#include "flowmotion/bvh.hpp"
-#include "flowmotion/error.hpp"
-#include "flowmotion/npy.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/bvh.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/npy.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

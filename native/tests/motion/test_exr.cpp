@@ -12,8 +12,8 @@
 #include <random>
 #include <string>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/exr.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/exr.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

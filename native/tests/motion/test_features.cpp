@@ -1,6 +1,6 @@
 // Feature extraction and recovery against the HumanML3D reference data, plus round trips on
 // motions built here.
-#include "flowmotion/features.hpp"
+#include "flowmotion/motion/features.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/kinematics.hpp"
-#include "flowmotion/npy.hpp"
+#include "flowmotion/motion/kinematics.hpp"
+#include "flowmotion/motion/npy.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

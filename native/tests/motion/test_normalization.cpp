@@ -1,4 +1,4 @@
-#include "flowmotion/normalization.hpp"
+#include "flowmotion/motion/normalization.hpp"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "flowmotion/npy.hpp"
+#include "flowmotion/motion/npy.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

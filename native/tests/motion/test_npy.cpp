@@ -7,8 +7,8 @@
 #include <random>
 #include <string>
 
-#include "flowmotion/error.hpp"
-#include "flowmotion/npy.hpp"
+#include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/npy.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

@@ -1,4 +1,5 @@
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/motion/quaternion.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +12,6 @@
 namespace flowmotion {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTight = 1e-12;
 
 void expect_vec_near(const Vec3& a, const Vec3& b, double tolerance) {

@@ -1,4 +1,4 @@
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 #include <gtest/gtest.h>
 

@@ -5,14 +5,15 @@
 #include <random>
 #include <stdexcept>
 
-#include "flowmotion/temporal_filter.hpp"
+#include "flowmotion/motion/temporal_filter.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 using flowmotion::FloatArray;
 using flowmotion::gaussian_over_time;
+using flowmotion::kPi;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // [F, D] with channel d's value at frame f given by `value`.
 template <typename Value>

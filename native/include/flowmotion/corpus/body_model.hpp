@@ -9,8 +9,8 @@
 
 #include <array>
 
-#include "flowmotion/quaternion.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/quaternion.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::corpus {
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/bvh.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/bvh.hpp"
 
 namespace flowmotion::corpus {
 

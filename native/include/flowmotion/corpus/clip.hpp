@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/actions.hpp"
 
 namespace flowmotion::corpus {

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/captions.hpp"
 #include "flowmotion/corpus/labels.hpp"
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion::corpus {
 

@@ -22,15 +22,14 @@
 #include <unordered_map>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/trainer.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/model/trainer.hpp"
 
 namespace flowmotion {
 
 constexpr const char* kEvaluatorFormat = "flowmotion-evaluator";
 constexpr int64_t kEvaluatorVersion = 1;
-constexpr int64_t kContactChannels = 4;    // the features' last 4 entries: foot contacts
 constexpr int64_t kMovementUnitFrames = 4;  // frames per movement unit (two stride-2 convolutions)
 
 // Guo et al.'s part-of-speech categories: nine universal tags, five lists of words that matter

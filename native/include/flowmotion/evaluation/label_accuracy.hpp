@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/labels.hpp"
 
 namespace flowmotion::metrics {

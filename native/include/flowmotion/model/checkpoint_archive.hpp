@@ -1,6 +1,6 @@
 // Checkpoint files of the model library (the generator's and the evaluator's): a LibTorch pickle
 // archive (torch::pickle_save) of a string-keyed dictionary, which Python's torch.load also reads.
-// Private to native/src/model.
+// Shared by the model and evaluation libraries; not bound to Python.
 #pragma once
 
 #include <torch/torch.h>

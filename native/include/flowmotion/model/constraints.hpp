@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 

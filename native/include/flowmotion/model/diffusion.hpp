@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/flow.hpp"
+#include "flowmotion/model/flow.hpp"
 
 namespace flowmotion::diffusion {
 

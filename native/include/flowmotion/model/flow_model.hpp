@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/length_estimator.hpp"
-#include "flowmotion/network.hpp"
-#include "flowmotion/text_encoder.hpp"
+#include "flowmotion/model/length_estimator.hpp"
+#include "flowmotion/model/network.hpp"
+#include "flowmotion/model/text_encoder.hpp"
 
 namespace flowmotion {
 

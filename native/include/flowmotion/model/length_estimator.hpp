@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/dataset.hpp"
-#include "flowmotion/text_encoder.hpp"
+#include "flowmotion/model/dataset.hpp"
+#include "flowmotion/model/text_encoder.hpp"
 
 namespace flowmotion {
 

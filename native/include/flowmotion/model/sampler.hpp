@@ -23,11 +23,11 @@
 #include <utility>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/constraints.hpp"
-#include "flowmotion/flow.hpp"
-#include "flowmotion/diffusion.hpp"
-#include "flowmotion/flow_model.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/model/constraints.hpp"
+#include "flowmotion/model/flow.hpp"
+#include "flowmotion/model/diffusion.hpp"
+#include "flowmotion/model/flow_model.hpp"
 
 namespace flowmotion {
 
@@ -47,14 +47,8 @@ constexpr double kMinClauseSeconds = 1.0;
 constexpr double kDefaultSmoothing = 0.7;
 // The flow solvers' default time grid exponent (flow::time_grid): t_i = (i / N)^2. At few steps the
 // uniform grid's long first steps, taken where the network can only predict the mean motion, flatten
-// what is left to the noise: hops came out 1 cm high and circles short of a full turn. Chosen on the
-// corpus's validation split (all 604 clips, benchmarks/label_failures.py --split val, 10 Euler steps):
-// label checks passed 0.810 on the uniform grid, 0.827-0.832 with exponents 1.5, 2, 2.5 and 3; 2 is
-// that plateau's middle. It buys speed: on 400 test clips 10 steps passed 0.811 on it and 0.764 on
-// the uniform grid, which needed 50 steps for 0.804.
+// what is left to the noise; the measured choice is in docs/sampling.md.
 constexpr double kDefaultTimeExponent = 2.0;
-// The features left unsmoothed: HumanML3D's and KIT-ML's last four, the foot contacts (0 or 1).
-constexpr int64_t kContactFeatures = 4;
 
 struct TimelineSegment {
   std::string prompt;

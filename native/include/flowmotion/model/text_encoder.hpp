@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/tokenizer.hpp"
+#include "flowmotion/model/tokenizer.hpp"
 
 namespace flowmotion {
 

@@ -11,14 +11,13 @@
 #include <functional>
 #include <string>
 
-#include "flowmotion/flow_model.hpp"
+#include "flowmotion/model/flow_model.hpp"
 
 namespace flowmotion {
 
 // Precision (network.hpp) of the forward and backward passes. bfloat16 keeps float32 master weights,
 // optimiser state and loss, and runs the network on a bfloat16 copy of the weights refreshed every
-// step: on this AVX-512-BF16 CPU a training step of the cpu preset ran 1.7 times faster (under load),
-// and the weights' updates keep float32 precision. Each bfloat16 batch is cut to its shortest sample's
+// step, so the weights' updates keep float32 precision (its speed-up is measured in docs/training.md). Each bfloat16 batch is cut to its shortest sample's
 // length (crop_to_shortest): the default model was trained so, from when the network could not yet
 // mask padding in bfloat16; it can now (encode_with_mask), but changing the crop would change what
 // the recipe reproduces. Runs with still padding mask instead: cropping would cut the padding off.

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 

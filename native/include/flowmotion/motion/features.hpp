@@ -2,8 +2,8 @@
 // from joint positions, and recovery of joint positions and rotations from them.
 #pragma once
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 

@@ -3,9 +3,9 @@
 
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/motion_arrays.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/motion_arrays.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 

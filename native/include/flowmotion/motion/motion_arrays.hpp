@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/quaternion.hpp"
 
 namespace flowmotion {
 

@@ -3,8 +3,8 @@
 
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 

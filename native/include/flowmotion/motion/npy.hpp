@@ -8,7 +8,7 @@
 #include <cstddef>
 #include <string>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 

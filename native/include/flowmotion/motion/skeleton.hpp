@@ -7,9 +7,12 @@
 #include <utility>
 #include <vector>
 
-#include "flowmotion/quaternion.hpp"
+#include "flowmotion/motion/quaternion.hpp"
 
 namespace flowmotion {
+
+// The last entries of every frame: foot contacts (0 or 1), two per foot.
+constexpr int kContactChannels = 4;
 
 // Where each block of a frame's feature vector lies, for J joints (dim = 12 J - 1):
 // [0] root angular velocity, [1:3] root linear velocity x z, [3] root height,

@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 

@@ -1,16 +1,16 @@
-#include "flowmotion/action_measures.hpp"
+#include "flowmotion/evaluation/measures/action_measures.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-#include "flowmotion/quaternion.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/quaternion.hpp"
+#include "flowmotion/motion/skeleton.hpp"
+#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion::metrics {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kLowLevel = 0.3, kHighLevel = 0.7;  // hysteresis levels of count_repetitions
 
 const Skeleton& skeleton() { return humanml3d_skeleton(); }

@@ -1,4 +1,4 @@
-#include "flowmotion/ground_metrics.hpp"
+#include "flowmotion/evaluation/measures/ground_metrics.hpp"
 
 #include <algorithm>
 #include <cmath>

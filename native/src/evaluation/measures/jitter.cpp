@@ -1,10 +1,10 @@
-#include "flowmotion/jitter.hpp"
+#include "flowmotion/evaluation/measures/jitter.hpp"
 
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
-#include "flowmotion/motion_arrays.hpp"
+#include "flowmotion/motion/motion_arrays.hpp"
 
 namespace flowmotion {
 

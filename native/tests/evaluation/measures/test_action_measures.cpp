@@ -2,12 +2,13 @@
 
 #include <cmath>
 
-#include "flowmotion/action_measures.hpp"
+#include "flowmotion/evaluation/measures/action_measures.hpp"
 #include "synthetic_body.hpp"
 
 namespace mx = flowmotion::metrics;
 using flowmotion::FloatArray;
 using flowmotion::Vec3;
+using flowmotion::kPi;
 
 using namespace flowmotion::testing;  // the synthetic body: Placement, motion, ramp, joint indices
 

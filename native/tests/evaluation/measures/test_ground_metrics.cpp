@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "flowmotion/ground_metrics.hpp"
+#include "flowmotion/evaluation/measures/ground_metrics.hpp"
 
 namespace mx = flowmotion::metrics;
 using flowmotion::FloatArray;

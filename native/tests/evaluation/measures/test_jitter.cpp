@@ -1,11 +1,11 @@
-#include "flowmotion/jitter.hpp"
+#include "flowmotion/evaluation/measures/jitter.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <stdexcept>
 
-#include "flowmotion/npy.hpp"
+#include "flowmotion/motion/npy.hpp"
 #include "test_support.hpp"
 
 namespace flowmotion {

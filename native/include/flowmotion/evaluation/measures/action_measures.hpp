@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion::metrics {
 

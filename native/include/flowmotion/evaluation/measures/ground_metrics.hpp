@@ -3,8 +3,8 @@
 // J the skeleton's joint count (KIT-ML's millimetres must be divided by 1000 first).
 #pragma once
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/skeleton.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::metrics {
 

@@ -1,7 +1,7 @@
 // Jitter of a motion: how much its joints' jerk (third time derivative) moves, in m/s^3.
 #pragma once
 
-#include "flowmotion/array.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 

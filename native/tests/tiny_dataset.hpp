@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/array.hpp"
-#include "flowmotion/npy.hpp"
+#include "flowmotion/motion/array.hpp"
+#include "flowmotion/motion/npy.hpp"
 
 namespace flowmotion::testing {
 
