@@ -48,8 +48,8 @@ def build(out: str, model: str = DEFAULT_MODEL) -> str:
     with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as archive:
         for source in _files(ADDON, ["*.py"]):
             archive.write(source, f"flowmotion_blender/{os.path.basename(source)}")
-        for source in _files(PACKAGE, ["*.py"]) + native:
-            archive.write(source, f"flowmotion_blender/vendor/flowmotion/{os.path.basename(source)}")
+        for source in _files(PACKAGE, ["*.py", "*/*.py"]) + native:
+            archive.write(source, f"flowmotion_blender/vendor/flowmotion/{os.path.relpath(source, PACKAGE)}")
         if os.path.isfile(model):
             # Stored, not deflated: network weights hardly compress, and deflating them is slow.
             archive.write(model, f"flowmotion_blender/models/{DEFAULT_MODEL_NAME}", zipfile.ZIP_STORED)

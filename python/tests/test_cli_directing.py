@@ -13,6 +13,7 @@ import pytest
 
 import flowmotion
 from flowmotion import cli, directing
+from flowmotion.cli import generation
 from test_model import TINY, write_dataset
 
 MM = 1e-3
@@ -64,8 +65,8 @@ def test_the_help_documents_the_directing_files():
         assert flag in text
     assert '"keys"' in text and "t,x,z" in text and '"prompt"' in text and "heading in degrees" in text
     # The documented default is the API's.
-    assert f"default: {directing.DEFAULT_START_FRAMES} of" in cli.__doc__
-    assert ", ".join(directing.BODY_PARTS) in " ".join(cli.__doc__.split())
+    assert f"default: {directing.DEFAULT_START_FRAMES} of" in generation.__doc__
+    assert ", ".join(directing.BODY_PARTS) in " ".join(generation.__doc__.split())
 
 
 # -- start -----------------------------------------------------------------------------------------------------

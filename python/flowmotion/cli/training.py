@@ -1,0 +1,104 @@
+"""The training commands: train, export, fit-lengths."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+from .common import EXIT_FAILURE, EXIT_OK, Runner, training_progress
+
+
+def add_train(subparsers) -> Runner:
+    p = subparsers.add_parser("train", help="train a generator on a dataset in HumanML3D's layout")
+    p.add_argument("data_dir", help="dataset directory (new_joint_vecs/, texts/, train.txt, Mean.npy, Std.npy)")
+    p.add_argument("--out", required=True, help="checkpoint to write")
+    p.add_argument("--preset", default="cpu", choices=("paper", "big", "cpu"))
+    p.add_argument("--objective", default="target", choices=("target", "velocity", "diffusion"),
+                   help="target (the paper's), velocity (MFM baseline) or diffusion (MDM-style DDPM baseline)")
+    p.add_argument("--steps", type=int, default=10000)
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--learning-rate", type=float, default=1e-4)
+    p.add_argument("--decay-steps", type=int, default=0,
+                   help="lower the learning rate linearly to 0 over the last N steps (0: constant)")
+    p.add_argument("--ema-decay", type=float, default=0.0)
+    p.add_argument("--precision", default="float32", choices=("float32", "bfloat16"),
+                   help="arithmetic of the network's passes (bfloat16: float32 master weights)")
+    p.add_argument("--text-steps", type=int, default=2000, help="text-encoder pre-training steps")
+    p.add_argument("--text-batch-size", type=int, default=64, help="text-encoder pre-training batch size")
+    p.add_argument("--text-encoder-from", help="reuse the frozen text encoder of this checkpoint (no pre-training)")
+    p.add_argument("--init-from", help="start from this checkpoint's weights where names and shapes match "
+                                       "(its text encoder too); a new run, not a resume")
+    p.add_argument("--word-tokens", action="store_true",
+                   help="condition on the text encoder's per-word features as well as the sentence embedding")
+    p.add_argument("--still-padding", type=float, default=0.0, metavar="P",
+                   help="with probability P lengthen a training sample by holding its first and last poses still, "
+                        "so that the length stops telling how often an action repeats (0: off)")
+    p.add_argument("--checkpoint-every", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=0, help="CPU threads (0 = all cores)")
+    p.add_argument("--resume", help="checkpoint to continue from")
+    p.add_argument("--json", action="store_true", help="print the result as JSON, no progress bar")
+    return _run_train
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    import json
+
+    from ..train import train
+
+    result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
+                   batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
+                   decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
+                   text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
+                   init_from=args.init_from, word_tokens=args.word_tokens, still_padding=args.still_padding,
+                   checkpoint_every=args.checkpoint_every,
+                   seed=args.seed, threads=args.threads, progress=None if args.json else training_progress)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"wrote {result['checkpoint']} after {result['step']} steps (last loss {result['last_loss']:.4f})")
+    return EXIT_FAILURE if result["cancelled"] else EXIT_OK
+
+
+def add_export(subparsers) -> Runner:
+    p = subparsers.add_parser("export", help="write a generation-only copy of a checkpoint (no optimiser state)")
+    p.add_argument("checkpoint")
+    p.add_argument("--out", required=True)
+    return _run_export
+
+
+def _run_export(args: argparse.Namespace) -> int:
+    from ..train import export_checkpoint
+
+    export_checkpoint(args.checkpoint, args.out)
+    print(f"wrote {args.out} ({os.path.getsize(args.out) / 1e6:.1f} MB)")
+    return EXIT_OK
+
+
+def add_fit_lengths(subparsers) -> Runner:
+    p = subparsers.add_parser("fit-lengths", help="add a length estimator to a checkpoint: durations read from the "
+                              "prompt's words, for prompts without one and the clauses of composed prompts")
+    p.add_argument("checkpoint")
+    p.add_argument("--data", required=True, help="the dataset the model was trained on (HumanML3D's layout)")
+    p.add_argument("--out", help="checkpoint to write (default: over CHECKPOINT)")
+    p.add_argument("--ridge", type=float, default=None, help="the regression's penalty on its weights (default 0.01)")
+    p.add_argument("--json", action="store_true", help="print the fit's scores as JSON")
+    return _run_fit_lengths
+
+
+def _run_fit_lengths(args: argparse.Namespace) -> int:
+    import json
+
+    from ..train import fit_lengths
+
+    ridge = {} if args.ridge is None else {"ridge": args.ridge}
+    scores = fit_lengths(args.checkpoint, args.data, args.out, **ridge)
+    if args.json:
+        print(json.dumps(scores))
+        return EXIT_OK
+    print(f"wrote {args.out or args.checkpoint}")
+    for split, score in scores.items():
+        if score["captions"]:
+            print(f"  {split}: {score['captions']} captions of one action, R^2 of log length {score['r_squared']:.3f}, "
+                  f"median error {score['median_error_frames']:.1f} frames")
+    return EXIT_OK
