@@ -25,7 +25,7 @@ import os
 import warnings
 
 import flowmotion
-from flowmotion import metrics
+from flowmotion.evaluation import metrics
 
 COUNT_WORDS = {1: "once", 2: "twice", 3: "three times", 4: "four times", 5: "five times", 6: "six times"}
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 
 import flowmotion
-from flowmotion import metrics
+from flowmotion.evaluation import metrics
 
 
 def _action(family: str, end: float, start: float = 0.0, **fields) -> dict:

@@ -25,9 +25,9 @@ import warnings
 import numpy as np
 
 import flowmotion
-from flowmotion import metrics
+from flowmotion.evaluation import metrics
 from flowmotion.directing import DEFAULT_START_FRAMES, body_part_joints
-from flowmotion.evaluator import Evaluator
+from flowmotion.evaluation import Evaluator
 from flowmotion.generate import Motion
 
 SHUFFLE_SEED = 1

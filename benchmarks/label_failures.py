@@ -21,7 +21,7 @@ import random
 import warnings
 
 import flowmotion
-from flowmotion import metrics
+from flowmotion.evaluation import metrics
 
 SHUFFLE_SEED = 1
 CAPTION_CHOICES = 5  # captions per clip in the procedural corpus

@@ -18,7 +18,8 @@ import random
 import numpy as np
 
 import flowmotion
-from flowmotion import features, metrics
+from flowmotion import features
+from flowmotion.evaluation import metrics
 
 
 def _split_clips(data: str, split: str, count: int) -> list:

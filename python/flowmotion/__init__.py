@@ -20,7 +20,7 @@ runtime.warn_if_reference_blas()
 from . import corpus, features, io, skeletons  # noqa: E402  (after the runtime is configured)
 from .generate import Generator, Motion, PromptWarning, split_into_clauses  # noqa: E402
 from .train import CancelToken, export_checkpoint, fit_lengths, train  # noqa: E402
-from .evaluator import Evaluator, train_evaluator  # noqa: E402
+from .evaluation import Evaluator, train_evaluator  # noqa: E402
 
 __all__ = ["CancelToken", "Evaluator", "FormatError", "export_checkpoint", "fit_lengths", "Generator", "Motion",
            "PromptWarning", "split_into_clauses", "corpus", "features", "io", "runtime", "skeletons", "train",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import flowmotion
-from flowmotion import cli, eval_report, evaluate
+from flowmotion import cli, evaluation
 
 TINY_GENERATOR = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
                       text_feedforward=32, text_embedding=8, text_max_tokens=8, text_steps=2, text_batch_size=4,
@@ -71,7 +71,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert result["rows"][1]["solver"] == "euler"
     assert result["mode"] == "QUICK" and result["quick"]
     real, model = result["rows"]
-    assert real["label"] == evaluate.REAL_ROW and model["checkpoint"] == str(generator)
+    assert real["label"] == evaluation.REAL_ROW and model["checkpoint"] == str(generator)
     # Every test item is drawn with the same window as in the reference set: identical sets.
     assert result["texts_per_replication"] == result["split_items"]
     assert abs(real["metrics"]["fid"]["mean"]) < 1e-4
@@ -98,7 +98,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert f"on equal parts for {model['label']}" in markdown
     model["length_estimator"] = True
     assert f"clauses sized by the checkpoint's length estimator for {model['label']};" in \
-        eval_report.markdown_table(result)
+        evaluation.markdown_table(result)
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
 
 
@@ -114,7 +114,7 @@ def test_eval_can_generate_every_prompt_whole_on_the_uniform_time_grid(models, c
     assert "(composition off)" in (out / "table.md").read_text()
     assert "uniform time grid" in (out / "table.md").read_text()
     with pytest.raises(ValueError, match="time_exponent"):
-        evaluate.Protocol(time_exponent=0.0).validate()
+        evaluation.Protocol(time_exponent=0.0).validate()
 
 
 class _Labelled:
@@ -128,7 +128,7 @@ class _Labelled:
 
 
 def test_label_accuracy_is_split_between_single_actions_and_sequences():
-    from test_metrics import _walk
+    from test_evaluation_metrics import _walk
 
     def action(family, direction, start, end):
         return {"family": family, "direction": direction, "start_seconds": start, "end_seconds": end}
@@ -139,10 +139,10 @@ def test_label_accuracy_is_split_between_single_actions_and_sequences():
         "sequence": {"frames": 40, "fps": 20.0, "actions": [action("walk_forward", "forward", 0.0, 1.0),
                                                             action("walk_backward", "backward", 1.0, 2.0)]},
         "unlabelled": None})
-    shares = evaluate._label_accuracy(split, ["single", "sequence", "unlabelled"], [_walk(40, 2.0)] * 3)
+    shares = evaluation.protocol._label_accuracy(split, ["single", "sequence", "unlabelled"], [_walk(40, 2.0)] * 3)
     assert shares == {"label_accuracy": pytest.approx(2 / 3), "label_accuracy_single": 1.0,
                       "label_accuracy_sequence": 0.5}
-    assert evaluate._label_accuracy(split, ["unlabelled"], [_walk(40, 2.0)]) == {
+    assert evaluation.protocol._label_accuracy(split, ["unlabelled"], [_walk(40, 2.0)]) == {
         "label_accuracy": None, "label_accuracy_single": None, "label_accuracy_sequence": None}
 
 
@@ -156,12 +156,12 @@ def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
                      "--guidance-list", "0.5,2.5", "--time-exponent", "1"])
     assert code == cli.EXIT_OK
     steps = json.loads((out / "sweep_steps.json").read_text())
-    assert [row["label"] for row in steps["rows"]] == [evaluate.REAL_ROW, "steps=1", "steps=2"]
+    assert [row["label"] for row in steps["rows"]] == [evaluation.REAL_ROW, "steps=1", "steps=2"]
     assert [row["steps"] for row in steps["rows"][1:]] == [1, 2]
     # Five rows give FID-J; the real row is the reference point itself.
     assert steps["rows"][0]["fid_j"] == pytest.approx(0.0, abs=1e-12)
     guidance = json.loads((out / "sweep_guidance.json").read_text())
-    assert [row["label"] for row in guidance["rows"]] == [evaluate.REAL_ROW, "guidance=0.5", "guidance=2.5"]
+    assert [row["label"] for row in guidance["rows"]] == [evaluation.REAL_ROW, "guidance=0.5", "guidance=2.5"]
     assert [row["guidance"] for row in guidance["rows"][1:]] == [0.5, 2.5]
     # 2 steps at guidance 2.5 is in both sweeps: evaluated once, so even its timing is the same in both.
     assert guidance["rows"][2]["metrics"] == steps["rows"][2]["metrics"]
@@ -172,9 +172,9 @@ def test_sweep_writes_tables_and_plots_with_fid_j(models, corpus, tmp_path):
 
 def test_a_diffusion_checkpoint_is_evaluated_with_its_own_sampler(models, corpus, tmp_path):
     evaluator, _, diffusion = models
-    protocol = evaluate.with_overrides(evaluate.QUICK, replications=2, steps=3)
-    result = evaluate.evaluate(evaluate.variants_for([str(diffusion)], protocol), evaluator, corpus,
-                               protocol=protocol)
+    protocol = evaluation.with_overrides(evaluation.QUICK, replications=2, steps=3)
+    result = evaluation.evaluate(evaluation.variants_for([str(diffusion)], protocol), evaluator, corpus,
+                                 protocol=protocol)
     assert [row["solver"] for row in result["rows"]] == [None, "ddim"]
     assert result["rows"][1]["metrics"]["fid"]["mean"] > 0
 

@@ -24,7 +24,7 @@ def add_train_evaluator(subparsers) -> Runner:
 def _run_train_evaluator(args: argparse.Namespace) -> int:
     import json
 
-    from ..evaluator import train_evaluator
+    from ..evaluation import train_evaluator
 
     result = train_evaluator(args.data_dir, args.out, steps=args.steps, batch_size=args.batch_size,
                              learning_rate=args.learning_rate, seed=args.seed, threads=args.threads,
@@ -61,13 +61,13 @@ def _add_protocol_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _protocol(args: argparse.Namespace):
-    from .. import evaluate
+    from .. import evaluation
 
-    base = evaluate.QUICK if args.quick else evaluate.Protocol()
-    return evaluate.with_overrides(base, replications=args.replications, samples=args.samples, steps=args.steps,
-                                   guidance=args.guidance, solver=args.solver, seed=args.seed,
-                                   compose=args.compose, smoothing=args.smoothing,
-                                   time_exponent=args.time_exponent)
+    base = evaluation.QUICK if args.quick else evaluation.Protocol()
+    return evaluation.with_overrides(base, replications=args.replications, samples=args.samples, steps=args.steps,
+                                     guidance=args.guidance, solver=args.solver, seed=args.seed,
+                                     compose=args.compose, smoothing=args.smoothing,
+                                     time_exponent=args.time_exponent)
 
 
 def _evaluation_progress():
@@ -98,13 +98,13 @@ def add_eval(subparsers) -> Runner:
 
 
 def _run_eval(args: argparse.Namespace) -> int:
-    from .. import eval_report, evaluate
+    from .. import evaluation
 
     protocol = _protocol(args)
-    result = evaluate.evaluate(evaluate.variants_for(args.checkpoints, protocol), args.evaluator, args.data,
-                               split=args.split, protocol=protocol, progress=_evaluation_progress())
-    paths = eval_report.write_report(result, args.out, "table", "Evaluation")
-    print(eval_report.markdown_table(result, "Evaluation"))
+    result = evaluation.evaluate(evaluation.variants_for(args.checkpoints, protocol), args.evaluator, args.data,
+                                 split=args.split, protocol=protocol, progress=_evaluation_progress())
+    paths = evaluation.write_report(result, args.out, "table", "Evaluation")
+    print(evaluation.markdown_table(result, "Evaluation"))
     _print_written(paths)
     return EXIT_OK
 
@@ -131,27 +131,27 @@ def add_sweep(subparsers) -> Runner:
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
-    from .. import eval_report, evaluate
+    from .. import evaluation
 
     if not args.steps_list and not args.guidance_list:
         raise ValueError("give --steps-list, --guidance-list or both")
     protocol = _protocol(args)
-    steps = [evaluate.Variant(f"steps={s}", args.checkpoint, s, protocol.guidance) for s in args.steps_list or []]
-    guidance = [evaluate.Variant(f"guidance={g:g}", args.checkpoint, protocol.steps, g)
+    steps = [evaluation.Variant(f"steps={s}", args.checkpoint, s, protocol.guidance) for s in args.steps_list or []]
+    guidance = [evaluation.Variant(f"guidance={g:g}", args.checkpoint, protocol.steps, g)
                 for g in args.guidance_list or []]
     # The setting both sweeps hold (the protocol's steps and guidance) is evaluated once, for both tables.
     evaluated = {}
     for variant in steps + guidance:
         evaluated.setdefault((variant.steps, variant.guidance), variant)
-    result = evaluate.evaluate(list(evaluated.values()), args.evaluator, args.data, split=args.split,
-                               protocol=protocol, progress=_evaluation_progress())
+    result = evaluation.evaluate(list(evaluated.values()), args.evaluator, args.data, split=args.split,
+                                 protocol=protocol, progress=_evaluation_progress())
     paths = []
     for parameter, variants in (("steps", steps), ("guidance", guidance)):
         if variants:
-            subset = eval_report.sweep_subset(
+            subset = evaluation.sweep_subset(
                 result, {v.label: evaluated[(v.steps, v.guidance)].label for v in variants})
-            paths += eval_report.write_report(subset, args.out, f"sweep_{parameter}", f"{parameter} sweep",
-                                              sweep=parameter)
-            print(eval_report.markdown_table(subset, f"{parameter} sweep"))
+            paths += evaluation.write_report(subset, args.out, f"sweep_{parameter}", f"{parameter} sweep",
+                                             sweep=parameter)
+            print(evaluation.markdown_table(subset, f"{parameter} sweep"))
     _print_written(paths)
     return EXIT_OK

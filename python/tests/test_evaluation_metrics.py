@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from flowmotion import metrics
+from flowmotion.evaluation import metrics
 
 
 def test_frechet_distance_of_diagonal_gaussians_is_the_closed_form():

@@ -12,8 +12,8 @@ from typing import Callable, List, Optional, Sequence
 
 import numpy as np
 
-from . import _checks
-from ._native_loader import load_native
+from .. import _checks
+from .._native_loader import load_native
 
 _native = load_native().evaluation
 

@@ -1,4 +1,4 @@
-"""Reports of an evaluation (flowmotion.evaluate): the FlowMotion paper's Table 1 layout as Markdown
+"""Reports of an evaluation (protocol.evaluate): the FlowMotion paper's Table 1 layout as Markdown
 and JSON, the steps and guidance sweeps (its Table 3 and Fig. 8) as tables and PNG plots, and its
 Fig. 1-style scatter of FID against |Jitter - Jitter_real|. Plots use matplotlib's Agg backend."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 from typing import List, Mapping, Optional
 
-from .evaluate import save_json
+from .protocol import save_json
 
 # Table 1's columns, then ours: (metric key, header, digits, scale). Arrows: lower / closer to real
 # / higher is better.

@@ -23,11 +23,11 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import features as motion_features
+from .. import features as motion_features
+from .._native_loader import load_native
+from ..generate import DEFAULT_SMOOTHING, DEFAULT_TIME_EXPONENT, Generator
 from . import metrics
-from ._native_loader import load_native
 from .evaluator import Evaluator
-from .generate import DEFAULT_SMOOTHING, DEFAULT_TIME_EXPONENT, Generator
 
 _native = load_native().evaluation
 

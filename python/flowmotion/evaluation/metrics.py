@@ -12,13 +12,12 @@ row ``i`` belongs together; generations per prompt are ``[P, G, D]``.
 from __future__ import annotations
 
 import json
-import os
 from typing import Dict, List, Sequence, Tuple, TypedDict
 
 import numpy as np
 
-from . import _checks
-from ._native_loader import load_native
+from .. import _checks
+from .._native_loader import load_native
 
 _native = load_native().metrics
 
