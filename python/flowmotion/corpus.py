@@ -2,23 +2,32 @@
 
 ``synthesize`` writes ``new_joints/``, ``new_joint_vecs/``, ``texts/``, ``labels/``, the split lists and
 ``Mean.npy``/``Std.npy`` into a directory; every clip depends only on (seed, clip index), so the same
-arguments give identical files whatever the thread count. ``corpus_stats`` measures floor
-penetration, stance foot slide, NaN, joint angles beyond human limits and jitter of such a directory.
+arguments give identical files whatever the thread count. ``write_clips`` adds clips of other motion
+(``import_bvh``'s) to such a directory. ``corpus_stats`` measures floor penetration, stance foot slide,
+NaN, joint angles beyond human limits and jitter of a directory; ``plausibility_failures`` says which
+bars of a plausible corpus a report misses.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from typing import Any
+from typing import Any, Iterable, Optional, Sequence
 
 import numpy as np
 
+from . import features, io
 from ._native_loader import load_native
 
 _native = load_native()
 
 MAX_SEED = 2**64 - 1
+
+# The bars of a plausible corpus (metres; jitter as a ratio to that of real motion capture converted
+# the same way). Generated motion that sinks, slides or shakes more would teach the model to.
+MAX_FLOOR_PENETRATION = 0.01   # the deepest joint below the floor
+MAX_SLIDE_MEAN = 0.01          # stance foot slide, mean over stance phases; a plausible corpus stays below it
+JITTER_RATIO_RANGE = (0.5, 2.0)
 
 
 def _check_int(value: Any, name: str, low: int, high: int | None = None) -> int:
@@ -88,3 +97,55 @@ def corpus_stats(data_dir: str | os.PathLike, fps: float = 20.0) -> dict:
     if not (isinstance(fps, (int, float)) and fps > 0):
         raise ValueError(f"fps must be a positive number, got {fps!r}")
     return dict(_native.corpus_stats(os.fspath(data_dir), float(fps)))
+
+
+def plausibility_failures(report: dict, reference: Optional[dict] = None) -> list[str]:
+    """The bars of a plausible corpus that `report` (corpus_stats) misses, one sentence each; empty when
+    it is plausible. The bars: no clip with NaN, no joint deeper than MAX_FLOOR_PENETRATION below the
+    floor, a mean stance slide below MAX_SLIDE_MEAN and, given the report of a `reference` directory,
+    jitter within JITTER_RATIO_RANGE times the reference's (jitter_ratio)."""
+    failures = []
+    if report["clips_with_nan"] > 0:
+        failures.append(f"{report['clips_with_nan']} clips hold NaN")
+    if report["max_floor_penetration"] > MAX_FLOOR_PENETRATION:
+        failures.append(f"a joint goes {report['max_floor_penetration'] * 100:.2f} cm below the floor "
+                        f"(at most {MAX_FLOOR_PENETRATION * 100:g} cm)")
+    if report["slide_mean"] >= MAX_SLIDE_MEAN:
+        failures.append(f"stance feet slide {report['slide_mean'] * 100:.2f} cm on average "
+                        f"(under {MAX_SLIDE_MEAN * 100:g} cm)")
+    if reference is not None:
+        ratio, (low, high) = jitter_ratio(report, reference), JITTER_RATIO_RANGE
+        if not low <= ratio <= high:
+            failures.append(f"jitter is {ratio:.2f} times the reference's (between {low:g} and {high:g})")
+    return failures
+
+
+def jitter_ratio(report: dict, reference: dict) -> float:
+    """The jitter of `report` over that of `reference` (both corpus_stats reports)."""
+    return report["jitter"] / max(reference["jitter"], 1e-9)
+
+
+def caption_line(caption: str) -> str:
+    """A caption as a line of a HumanML3D text file, its words tagged X (unknown part of speech): a
+    caption written by hand carries no grammar of ours."""
+    words = [w.strip(".,;:!?\"'()").lower() for w in caption.split()]
+    return caption + "#" + " ".join(f"{w}/X" for w in words if w) + "#0.0#0.0"
+
+
+def write_clips(out: str | os.PathLike, clips: Iterable[tuple[str, np.ndarray, Sequence[str]]]) -> list[str]:
+    """Adds clips (id, joints [F, 22, 3] in metres, captions) to the HumanML3D-layout directory `out`
+    (created if missing): new_joints/ID.npy, new_joint_vecs/ID.npy (the joints' features),
+    texts/ID.txt (a caption_line per caption), and the ids appended to all.txt. Returns the ids."""
+    out = os.fspath(out)
+    for sub in ("new_joints", "new_joint_vecs", "texts"):
+        os.makedirs(os.path.join(out, sub), exist_ok=True)
+    written = []
+    for clip_id, joints, captions in clips:
+        io.write_npy(os.path.join(out, "new_joints", clip_id + ".npy"), np.asarray(joints))
+        io.write_npy(os.path.join(out, "new_joint_vecs", clip_id + ".npy"), features.extract(joints))
+        with open(os.path.join(out, "texts", clip_id + ".txt"), "w", encoding="utf-8") as file:
+            file.writelines(caption_line(c) + "\n" for c in captions)
+        written.append(clip_id)
+    with open(os.path.join(out, "all.txt"), "a", encoding="utf-8") as file:
+        file.writelines(clip_id + "\n" for clip_id in written)
+    return written

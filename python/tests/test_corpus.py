@@ -65,9 +65,20 @@ def test_corpus_stats_reports_the_plausibility_figures(tmp_path):
     corpus.synthesize(tmp_path / "c", clips=20, seed=5)
     report = corpus.corpus_stats(tmp_path / "c")
     assert report["clips"] == 20 and report["clips_with_nan"] == 0
-    assert report["max_floor_penetration"] <= 0.01
-    assert report["slide_mean"] < 0.01
     assert report["jitter"] > 0
+    assert corpus.plausibility_failures(report, reference=report) == []
+
+
+def test_plausibility_failures_name_each_bar_missed():
+    good = {"clips_with_nan": 0, "max_floor_penetration": 0.0, "slide_mean": 0.0, "jitter": 10.0}
+    assert corpus.plausibility_failures(good) == []
+    high = corpus.JITTER_RATIO_RANGE[1]
+    bad = {"clips_with_nan": 2, "max_floor_penetration": corpus.MAX_FLOOR_PENETRATION * 1.5,
+           "slide_mean": corpus.MAX_SLIDE_MEAN, "jitter": 10.0 * high * 1.1}
+    failures = corpus.plausibility_failures(bad, reference=good)
+    assert len(failures) == 4
+    assert "NaN" in failures[0] and "floor" in failures[1] and "slide" in failures[2] and "jitter" in failures[3]
+    assert corpus.plausibility_failures({**good, "jitter": 10.0 * high}, reference=good) == []
 
 
 def test_bad_arguments_are_rejected(tmp_path):

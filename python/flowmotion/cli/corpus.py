@@ -29,12 +29,15 @@ def _run_synth(args: argparse.Namespace) -> int:
 
 
 def add_corpus_stats(subparsers) -> Runner:
+    from ..corpus import JITTER_RATIO_RANGE
+
+    low, high = JITTER_RATIO_RANGE
     parser = subparsers.add_parser(
         "corpus-stats", help="plausibility report of a HumanML3D-layout directory")
     parser.add_argument("data_dir", help="directory holding new_joints/")
     parser.add_argument("--fps", type=float, default=20.0, help="frame rate (default 20)")
     parser.add_argument("--reference", help="a second directory (e.g. converted real motion "
-                        "capture) whose jitter the corpus must stay within a factor 2 of")
+                        f"capture) whose jitter the corpus must stay within {low:g} to {high:g} times of")
     return _run_corpus_stats
 
 
@@ -46,30 +49,29 @@ def _run_corpus_stats(args: argparse.Namespace) -> int:
         ("clips", f"{report['clips']}", ""),
         ("frames", f"{report['frames']}", ""),
         ("clips with NaN", f"{report['clips_with_nan']}", "0"),
-        ("max floor penetration", f"{report['max_floor_penetration'] * 100:.2f} cm", "<= 1 cm"),
+        ("max floor penetration", f"{report['max_floor_penetration'] * 100:.2f} cm",
+         f"<= {corpus.MAX_FLOOR_PENETRATION * 100:g} cm"),
         ("frames below floor > 1 cm", f"{report['frames_below_floor'] * 100:.3f} %", ""),
         ("stance phases", f"{report['stance_phases']}", ""),
-        ("stance slide mean", f"{report['slide_mean'] * 100:.2f} cm", "< 1 cm"),
+        ("stance slide mean", f"{report['slide_mean'] * 100:.2f} cm", f"< {corpus.MAX_SLIDE_MEAN * 100:g} cm"),
         ("stance slide 95th percentile", f"{report['slide_p95'] * 100:.2f} cm", ""),
         ("stance slide max", f"{report['slide_max'] * 100:.2f} cm", ""),
         ("stance phases sliding > 1 cm", f"{report['slides_over_tolerance'] * 100:.2f} %", ""),
         ("frames beyond joint limits", f"{report['frames_beyond_limits'] * 100:.3f} %", ""),
         ("jitter", f"{report['jitter']:.1f} m/s^3", ""),
     ]
-    failed = (report["clips_with_nan"] > 0 or report["max_floor_penetration"] > 0.01
-              or report["slide_mean"] >= 0.01)
-    if args.reference:
-        reference = corpus.corpus_stats(args.reference, fps=args.fps)
-        ratio = report["jitter"] / max(reference["jitter"], 1e-9)
+    reference = corpus.corpus_stats(args.reference, fps=args.fps) if args.reference else None
+    if reference is not None:
+        low, high = corpus.JITTER_RATIO_RANGE
         rows.append(("reference jitter", f"{reference['jitter']:.1f} m/s^3", ""))
-        rows.append(("jitter / reference", f"{ratio:.2f}", "0.5 .. 2"))
-        failed = failed or not 0.5 <= ratio <= 2.0
+        rows.append(("jitter / reference", f"{corpus.jitter_ratio(report, reference):.2f}", f"{low:g} .. {high:g}"))
+    failures = corpus.plausibility_failures(report, reference)
     width = max(len(name) for name, _, _ in rows)
     print(f"plausibility of {args.data_dir}")
     for name, value, bar in rows:
         print(f"  {name:<{width}}  {value:>14}  {bar}")
-    print("result: " + ("FAIL" if failed else "pass"))
-    return EXIT_FAILURE if failed else EXIT_OK
+    print("result: " + ("FAIL: " + "; ".join(failures) if failures else "pass"))
+    return EXIT_FAILURE if failures else EXIT_OK
 
 
 def add_import_bvh(subparsers) -> Runner:
@@ -87,21 +89,13 @@ def add_import_bvh(subparsers) -> Runner:
     return _run_import_bvh
 
 
-def _caption_line(caption: str) -> str:
-    # Imported captions carry no grammar of ours: their words are tagged X (unknown part of speech).
-    words = [w.strip(".,;:!?\"'()").lower() for w in caption.split()]
-    return caption + "#" + " ".join(f"{w}/X" for w in words if w) + "#0.0#0.0"
-
-
 def _read_lines(path: str) -> list[str]:
     with open(path, encoding="utf-8") as f:
         return [line.strip() for line in f if line.strip() and not line.lstrip().startswith("#")]
 
 
 def _run_import_bvh(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from .. import corpus, features, io
+    from .. import corpus
 
     captions = _read_lines(args.captions) if args.captions else []
     segments = []
@@ -118,9 +112,7 @@ def _run_import_bvh(args: argparse.Namespace) -> int:
                 raise ValueError(f"{args.segments}:{number}: expected `START END caption` with "
                                  "0 <= START < END")
             segments.append((start, end, parts[2]))
-    for sub in ("new_joints", "new_joint_vecs", "texts"):
-        os.makedirs(os.path.join(args.out, sub), exist_ok=True)
-    written = []
+    clips = []  # every take read and cut before anything is written
     for path in args.files:
         joints, mapping = corpus.import_bvh(path, mapping=args.mapping, fps=args.fps)
         stem = os.path.splitext(os.path.basename(path))[0]
@@ -133,14 +125,8 @@ def _run_import_bvh(args: argparse.Namespace) -> int:
                     raise ValueError(f"{args.segments}: segment {k + 1} ({start}-{end} s) lies outside "
                                      f"the {len(joints) / args.fps:.1f} s take")
                 pieces.append((f"{stem}_{k:02d}", joints[first:last + 1], [caption]))
-        for clip_id, clip, texts in pieces:
-            io.write_npy(os.path.join(args.out, "new_joints", clip_id + ".npy"), np.asarray(clip))
-            io.write_npy(os.path.join(args.out, "new_joint_vecs", clip_id + ".npy"), features.extract(clip))
-            with open(os.path.join(args.out, "texts", clip_id + ".txt"), "w", encoding="utf-8") as f:
-                f.writelines(_caption_line(c) + "\n" for c in texts)
-            written.append(clip_id)
+        clips += pieces
         print(f"{path}: mapping {mapping}, {len(joints)} frames at {args.fps:g} fps -> "
               f"{len(pieces)} clip(s)")
-    with open(os.path.join(args.out, "all.txt"), "a", encoding="utf-8") as f:
-        f.writelines(clip_id + "\n" for clip_id in written)
+    corpus.write_clips(args.out, clips)
     return EXIT_OK
