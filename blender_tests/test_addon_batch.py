@@ -5,6 +5,7 @@ import os
 import subprocess
 
 import bpy
+import numpy as np
 import pytest
 
 import addon_support
@@ -86,3 +87,68 @@ def test_batch_from_blenders_command_line_with_cycles(installed, tiny_checkpoint
 def test_batch_names_a_missing_armature(batch, tmp_path):
     with pytest.raises(ValueError, match="no armature named 'Nobody'"):
         batch.run([], "Nobody", str(tmp_path), generator=object())
+
+
+def still_pixels(path):
+    image = bpy.data.images.load(str(path))
+    pixels = np.empty(image.size[0] * image.size[1] * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return pixels.reshape(-1, 4)[:, :3]
+
+
+def test_stills_of_a_rig_without_a_mesh_show_a_stand_in_body(batch, tiny_checkpoint, tmp_path, capfd):
+    from flowmotion_blender import stand_in
+
+    bpy.data.objects.remove(bpy.data.objects["Cube"])  # the factory scene's camera stays, looking at the origin
+    addon_support.enable_rigify()
+    bpy.ops.object.armature_human_metarig_add()
+    bpy.context.active_object.name = "Hero"
+    prompts = tmp_path / "prompts.txt"
+    prompts.write_text("a person walks forward | 2 | 5\na person jumps | 2 | 6\n")
+    objects = len(bpy.data.objects)
+    written = batch.main(["--prompts", str(prompts), "--armature", "Hero", "--out", str(tmp_path / "out"),
+                          "--render", "WORKBENCH", "--render-size", "160x90", "--quality", "DRAFT",
+                          "--model", tiny_checkpoint, "--no-save"])
+    assert "Hero has no mesh and an armature does not render" in capfd.readouterr().out
+    stills = [still_pixels(p) for p in written if p.endswith(".png")]
+    assert len(stills) == 2
+    background = stills[0][0]  # a corner: the world's colour
+    for still in stills:
+        body = np.abs(still - background).max(axis=1) > 0.05
+        print(f"\na still: {body.mean() * 100:.1f}% of its pixels off the background")
+        assert body.mean() > 0.005
+    changed = (np.abs(stills[0] - stills[1]).max(axis=1) > 0.05).mean()
+    print(f"the two prompts' stills differ in {changed * 100:.1f}% of their pixels")
+    assert changed > 0.002
+    # The stand-in is gone once rendered; a rig that has a mesh renders as it is.
+    assert len(bpy.data.objects) == objects and stand_in.COLLECTION_NAME not in bpy.data.collections
+    assert not stand_in.has_body(bpy.data.objects["Hero"], bpy.context.scene)
+    bpy.ops.mesh.primitive_cube_add()
+    bpy.context.active_object.modifiers.new("rig", "ARMATURE").object = bpy.data.objects["Hero"]
+    assert stand_in.has_body(bpy.data.objects["Hero"], bpy.context.scene)
+
+
+def test_a_stand_in_limb_follows_its_bone(addon):
+    from flowmotion_blender import stand_in
+    from test_addon_retarget import add_rig
+    from flowmotion import skeletons
+
+    armature, _ = add_rig("mixamo", skeletons.get("humanml3d"))  # centimetres under a 1/100 scale
+    bone = armature.pose.bones["mixamorig:LeftForeArm"]
+    bone.rotation_mode = "QUATERNION"
+    bone.rotation_quaternion = (0.9, 0.3, 0.2, 0.1)  # posed when the body is made
+    bpy.context.view_layer.update()
+    body = stand_in.add_stand_in_body(armature, bpy.context.scene)
+    limb = body.objects["limb mixamorig:LeftForeArm"]
+    for rotation in ((0.9, 0.3, 0.2, 0.1), (0.7, -0.2, 0.5, 0.4)):
+        bone.rotation_quaternion = rotation
+        bpy.context.view_layer.update()
+        head = armature.matrix_world @ bone.head
+        tail = armature.matrix_world @ bone.tail
+        corners = np.array([tuple(limb.matrix_world @ v.co) for v in limb.data.vertices])
+        axis = (tail - head).normalized()
+        along = (corners - np.array(head)) @ np.array(axis)
+        across = np.linalg.norm(corners - np.array(head) - along[:, None] * np.array(axis), axis=1)
+        np.testing.assert_allclose(sorted(set(np.round(along, 6))), [0.0, (tail - head).length], atol=1e-5)
+        np.testing.assert_allclose(across, stand_in.LIMB_RADIUS * np.sqrt(2), rtol=1e-4)

@@ -16,12 +16,12 @@ import time
 
 import bpy
 import numpy as np
-from mathutils import Matrix, Vector
+from mathutils import Vector
 
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path[:0] = [os.path.join(REPOSITORY, "python"), os.path.join(REPOSITORY, "addon")]
 
-from flowmotion_blender import api, jobs, package, properties  # noqa: E402
+from flowmotion_blender import api, jobs, package, properties, stand_in  # noqa: E402
 
 # Each prompt with the length the corpus's clips of it have (a circle takes 5-9 s, two forward jumps
 # alone 3 s): a model asked to fill a longer span adds actions the prompt never named.
@@ -35,7 +35,6 @@ QUALITY = "STANDARD"
 GAP_FRAMES = 12  # between consecutive NLA strips
 SHEET_FRAMES = 6  # frames side by side in a contact sheet
 SHEET_TILE = (240, 320)  # width, height of one frame of a contact sheet, pixels
-LIMB_RADIUS = 0.035  # metres: the stand-in body drawn around each deforming bone
 CAMERA_OFFSET = Vector((2.5, -4.0, 0.5))  # from the body's root: a three-quarter view from the front
 BACKGROUND = (0.62, 0.68, 0.75)
 
@@ -66,30 +65,6 @@ def new_scene_with_metarig():
     bpy.ops.mesh.primitive_plane_add(size=40.0)
     bpy.context.active_object.name = "Floor"
     return metarig
-
-
-def unit_box() -> bpy.types.Mesh:
-    """A box from y = 0 to 1 with x, z in [-1, 1]: scaled per bone to its length and radius."""
-    corners = [(x, y, z) for x in (-1, 1) for y in (0, 1) for z in (-1, 1)]
-    faces = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
-    mesh = bpy.data.meshes.new("FlowMotionLimb")
-    mesh.from_pydata(corners, [], faces)
-    return mesh
-
-
-def add_stand_in_body(armature) -> None:
-    """Renders show no bones: a box around each deforming bone, parented to it, stands in for a body."""
-    mesh = unit_box()
-    for bone in armature.data.bones:
-        if not bone.use_deform or bone.length < 1e-3:
-            continue
-        limb = bpy.data.objects.new(f"limb_{bone.name}", mesh)
-        bpy.context.scene.collection.objects.link(limb)
-        limb.parent = armature
-        limb.parent_type = "BONE"
-        limb.parent_bone = bone.name
-        size = Matrix.Diagonal((LIMB_RADIUS, bone.length, LIMB_RADIUS, 1.0))
-        limb.matrix_world = armature.matrix_world @ bone.matrix_local @ size
 
 
 def root_world_position(armature) -> Vector:
@@ -159,7 +134,7 @@ def main(argv) -> int:
     metarig = timings.run("scene: Rigify human metarig", new_scene_with_metarig)
     scene = bpy.context.scene
     configure_render(scene)
-    add_stand_in_body(metarig)
+    stand_in.add_stand_in_body(metarig, scene)  # renders show no bones
     skeleton = package.source_skeleton()
     steps, solver = properties.QUALITY_PRESETS[QUALITY]
 

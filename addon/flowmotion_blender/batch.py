@@ -1,5 +1,6 @@
 """Headless batch generation: a file of prompts -> actions in the .blend, BVH (and FBX / glTF) files,
-optional preview renders.
+optional preview renders (a still of each motion's middle frame through the scene's camera; a rig
+without a mesh is shown as a box around each deforming bone, only while rendering).
 
     blender -b scene.blend --python-expr "import flowmotion_blender.batch as b; b.main()" -- \\
         --prompts prompts.txt --armature Armature --out results [--fbx] [--gltf] [--render WORKBENCH]
@@ -37,7 +38,7 @@ from typing import Optional
 
 import bpy
 
-from . import api, jobs, package, preferences, properties
+from . import api, jobs, package, preferences, properties, stand_in
 
 RENDER_ENGINES = {"WORKBENCH": "BLENDER_WORKBENCH", "CYCLES": "CYCLES"}
 RENDER_SIZE = (480, 270)
@@ -192,23 +193,42 @@ def run(prompts, armature_name: str, out: str, *, generator=None, formats=(), re
     os.makedirs(out, exist_ok=True)
     if quality not in properties.QUALITY_PRESETS:
         raise ValueError(f"unknown quality {quality!r}; expected one of {', '.join(properties.QUALITY_PRESETS)}")
+    scene = bpy.context.scene
+    if render and scene.camera is None:
+        raise ValueError(f"--render needs a camera in the scene ({bpy.data.filepath or 'the scene'} has none)")
+    body = None
+    if render and not stand_in.has_body(armature, scene):
+        print(f"flowmotion batch: {armature.name} has no mesh and an armature does not render: the stills show "
+              "a box around each deforming bone (not saved in the .blend)")
+        body = stand_in.add_stand_in_body(armature, scene)
+    try:
+        written = _generate_each(prompts, armature, out, generator, formats, render, render_size,
+                                 dict(quality=quality, guidance=guidance, foot_lock=foot_lock, compose=compose,
+                                      preset=preset))
+    finally:
+        if body is not None:
+            stand_in.remove_stand_in_body(body)
+    if save and bpy.data.filepath:
+        bpy.ops.wm.save_mainfile()
+        written.append(bpy.data.filepath)
+    return written
+
+
+def _generate_each(prompts, armature, out, generator, formats, render, render_size, options) -> list:
+    """run's loop: each line generated, exported and rendered -> written paths."""
     written = []
     for index, line in enumerate(prompts, 1):
         settings = dict(getattr(line, "settings", None) or {})
         timeline = settings.get("timeline") if settings.get("use_timeline") else None
         name = _slug(index, line.prompt or " ".join(p for p, _ in timeline or ()))
         # The action kept in the saved .blend though only the last one is assigned (a fake user).
-        action = api.generate_take(armature, line.prompt, generator=generator, name=name, quality=quality,
-                                   guidance=guidance, foot_lock=foot_lock, compose=compose, preset=preset,
-                                   seconds=line.seconds, seed=line.seed, **settings).action
+        action = api.generate_take(armature, line.prompt, generator=generator, name=name, seconds=line.seconds,
+                                   seed=line.seed, **options, **settings).action
         base = os.path.join(out, name)
         written += _export(armature, action, base, formats)
         if render:
             written.append(_render(action, base + ".png", render, render_size))
         print(f"flowmotion batch: {line.prompt or 'timeline'!r} -> {action.name}")
-    if save and bpy.data.filepath:
-        bpy.ops.wm.save_mainfile()
-        written.append(bpy.data.filepath)
     return written
 
 
