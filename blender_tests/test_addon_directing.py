@@ -578,42 +578,72 @@ def test_a_new_action_filled_between_keys_keeps_the_blocking_and_variations_land
         armature.animation_data.action = action
 
 
-def test_fill_between_keys_into_the_action_is_one_undo_step(addon, panel, skeleton):
-    armature, _ = placed_rig("human", skeleton)
+PANEL_OPTIONS = ["start_from_pose", "extend", "end_on_pose", "fill_between_keys", "follow_curve", "loop",
+                 "keep_parts", "layer", "timeline"]
+
+
+def set_up_option(option, addon, armature, mapping):
+    """The scene an animator has before using the panel option -> (the operator, its arguments)."""
+    generate, walk = bpy.ops.flowmotion.generate, "a person walks forward"
+    if option == "start_from_pose":
+        pose_by_hand(armature, mapping)
+        return generate, dict(start_from="POSE")
+    if option == "extend":
+        addon.api.generate(armature, walk, **QUICK)
+        return bpy.ops.flowmotion.extend, dict(extend_seconds=1.0)
+    if option == "end_on_pose":
+        return generate, dict(end_pose="REST")
+    if option == "fill_between_keys":
+        sparse_action(addon, armature, mapping, [1, 13, 25, 37])
+        return generate, dict(fill_keys=True, result_target="ACTIVE")
+    if option == "follow_curve":
+        return generate, dict(path_object=ground_curve(armature, mapping).name, path_speed="CONSTANT",
+                              path_facing="ALONG")
+    if option == "loop":
+        return generate, dict(loop="CYCLE")
+    if option == "keep_parts":
+        addon.api.generate(armature, walk, **QUICK)
+        return generate, dict(keep_parts={"lower_body"})
+    if option == "layer":
+        return generate, dict(layer_prompt="a person waves", layer_parts={"right_arm"})
+    assert option == "timeline"
+    return generate, dict(use_timeline=True, timeline=[{"name": "", "prompt": walk, "seconds": 2.0},
+                                                       {"name": "", "prompt": "a person jumps", "seconds": 1.5}])
+
+
+def file_state(rig_name):
+    """What the file holds for the rig: its active action and NLA strips by name, and every action's
+    keys, Cycles modifiers, cyclic range, fake user and stored placement."""
+    animation = bpy.data.objects[rig_name].animation_data
+    actions = {a.name: (keys_of(a), [[m.type for m in c.modifiers] for c in a.fcurves], a.use_cyclic,
+                        a.use_frame_range, a.use_fake_user, a.get("flowmotion_scale")) for a in bpy.data.actions}
+    active = animation.action.name if animation and animation.action else None
+    strips = [s.action.name for t in animation.nla_tracks for s in t.strips] if animation else []
+    return active, strips, actions
+
+
+@pytest.mark.parametrize("kind", RIGS)
+@pytest.mark.parametrize("option", PANEL_OPTIONS)
+def test_each_panel_option_is_one_undo_step_and_survives_saving(addon, panel, skeleton, tmp_path, kind, option):
+    armature, _ = placed_rig(kind, skeleton)
     name = armature.name
-    mapping = mapped_bones(addon, armature, skeleton)
-    sparse = sparse_action(addon, armature, mapping, [1, 13, 25, 37])
-    before = keys_of(sparse)
-    bpy.ops.ed.undo_push(message="blocking")
-    assert bpy.ops.flowmotion.generate(prompt="a person walks forward", fill_keys=True,
-                                       result_target="ACTIVE") == {"FINISHED"}
+    operator, arguments = set_up_option(option, addon, armature, mapped_bones(addon, armature, skeleton))
+    bpy.ops.ed.undo_push(message="set-up")  # a click pushes one; a script's operators do not
+    before = file_state(name)
+    assert operator(prompt="a person walks", **arguments) == {"FINISHED"}
     bpy.ops.ed.undo_push(message="Generate")  # what the interface does after an operator with UNDO
-    action = bpy.data.objects[name].animation_data.action
-    assert action.name == "blocking" and keys_of(action) != before and len(action.fcurves[0].keyframe_points) == 37
+    made = file_state(name)
+    assert made[0] is not None and made[2][made[0]] != before[2].get(made[0]), "the option changed nothing"
+    if option in ("extend", "fill_between_keys"):
+        assert made[0] == before[0] and len(made[2]) == len(before[2])  # into the active action
     bpy.ops.ed.undo()
-    action = bpy.data.objects[name].animation_data.action
-    assert action.name == "blocking" and keys_of(action) == before
-
-
-def test_extend_is_one_undo_step(addon, panel, skeleton):
-    armature, _ = placed_rig("mixamo", skeleton)
-    name = armature.name
-    assert bpy.ops.flowmotion.generate(prompt="a person walks forward") == {"FINISHED"}
-    action = armature.animation_data.action
-    before, end = keys_of(action), action.frame_range[1]
-    bpy.ops.ed.undo_push(message="first take")
-    panel.extend_seconds = 1.0
-    assert bpy.ops.flowmotion.extend(prompt="a person jumps") == {"FINISHED"}
-    bpy.ops.ed.undo_push(message="Extend")
-    action = bpy.data.objects[name].animation_data.action
-    assert action.frame_range[1] == end + 24 and len(bpy.data.actions) == 1
-    assert bpy.ops.flowmotion.extend(prompt="a person waves", extend_seconds=0.5) == {"FINISHED"}
-    bpy.ops.ed.undo_push(message="Extend again")
-    assert bpy.data.objects[name].animation_data.action.frame_range[1] == end + 36
-    bpy.ops.ed.undo()
-    bpy.ops.ed.undo()
-    action = bpy.data.objects[name].animation_data.action
-    assert action.frame_range[1] == end and keys_of(action) == before
+    assert file_state(name) == before, "one undo step leaves the rig and its actions as they were"
+    assert operator(prompt="a person walks", **arguments) == {"FINISHED"}
+    made = file_state(name)
+    path = str(tmp_path / f"{option}.blend")
+    bpy.ops.wm.save_as_mainfile(filepath=path)
+    bpy.ops.wm.open_mainfile(filepath=path)
+    assert file_state(name) == made, "saving and reopening keeps every action as it was"
 
 
 def test_directed_takes_and_settings_survive_saving(addon, panel, skeleton, tmp_path):
@@ -694,3 +724,13 @@ def test_the_longest_motion_is_the_generators(addon):
     from flowmotion_blender import properties
 
     assert properties.MAX_SECONDS == flowmotion.generate.MAX_SECONDS
+
+
+def test_the_source_rate_is_the_generators(addon, tiny_checkpoint):
+    import flowmotion
+
+    from flowmotion_blender import directing, retarget
+
+    rate = flowmotion.Generator.load(tiny_checkpoint).fps
+    assert directing.source_fps() == rate == flowmotion.skeletons.get("humanml3d").fps
+    assert retarget.SOURCE_FPS == rate  # restated for the settings' defaults, read before the engine is

@@ -9,6 +9,7 @@ import bpy
 import addon_support
 from addon_support import addon, addon_zip, installed, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
 from test_addon_retarget import add_rig
+from test_addon_directing import mapped_bones, placed_rig, pose_by_hand, static_heads
 
 # The issue asks for joints -> rig -> joints within 1 cm on every rig.
 ROUND_TRIP_TOLERANCE = 0.01
@@ -52,6 +53,8 @@ def test_clip_comes_back_off_the_rig(addon, skeleton, motion, kind):
     back, want = round_trip(armature, skeleton, motion, fps=20.0)
     error = report(f"{kind} at 20 fps", back, want, skeleton.joint_names)
     assert error.max() < ROUND_TRIP_TOLERANCE
+    if kind == "preview":
+        return  # the preview skeleton has the source's own proportions: its heads are the clip
     # The rig's heads themselves are not the clip (they keep the rig's proportions): the check can fail.
     from flowmotion_blender import api
 
@@ -118,3 +121,29 @@ def test_current_pose_rest_pose_and_an_explicit_body(addon, skeleton, motion):
                                np.linalg.norm(body[1:] - body[parents], axis=-1), atol=1e-5)
     with pytest.raises(ValueError, match="needs an armature"):
         api.armature_joints(bpy.data.objects["Cube"], skeleton=skeleton)
+
+
+@pytest.mark.parametrize("kind", ["human", "mixamo"])
+def test_a_pose_set_by_hand_comes_back_onto_the_rig(addon, skeleton, kind):
+    """rig -> joints -> rig: a pose read off the rig and put back on it with the placement it was read
+    with lands where it was (the bones' heads, in the world)."""
+    from flowmotion_blender import api
+
+    armature, _ = placed_rig(kind, skeleton)
+    mapping = mapped_bones(addon, armature, skeleton)
+    pose_by_hand(armature, mapping)
+    bones = list(mapping.values())
+    posed = static_heads(armature, bones)
+    joints = api.armature_joints(armature, skeleton=skeleton)
+    scale, offset = api.reading_placement(armature, skeleton=skeleton)
+    for bone in armature.pose.bones:  # back to rest: the action alone has to bring the pose back
+        bone.rotation_quaternion, bone.location = (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    bpy.context.view_layer.update()
+    assert np.linalg.norm(static_heads(armature, bones) - posed, axis=-1).max() > 0.1
+    api.apply_motion(armature, np.repeat(joints, 2, axis=0), start_frame=1, scale=scale, offset=offset,
+                     skeleton=skeleton)
+    bpy.context.scene.frame_set(1)
+    error = np.linalg.norm(static_heads(armature, bones) - posed, axis=-1)
+    print(f"\n{kind}: a pose by hand put back on the rig: max {error.max() * 100:.3f} cm "
+          f"({bones[int(np.argmax(error))]})")
+    assert error.max() < ROUND_TRIP_TOLERANCE

@@ -18,6 +18,7 @@ writes a generated motion with the plan. Nothing here draws or registers anythin
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Optional
 
@@ -25,7 +26,13 @@ import numpy as np
 
 from . import api, bone_mapping, keyframes, package
 
-SOURCE_FPS = 20.0
+
+@functools.lru_cache(maxsize=None)
+def source_fps() -> float:
+    """The generator's frame rate, read from the core (its skeleton's table)."""
+    return package.source_skeleton().fps
+
+
 # The generator's body parts (flowmotion.directing.BODY_PARTS), restated: the panel's menus are defined
 # when the add-on registers, before its engine (which the preferences may locate) can be imported; a test
 # checks they agree.
@@ -168,7 +175,7 @@ class Plan:
             return np.interp(np.arange(self.scene_frames, dtype=np.float64), offsets, sources)
         count = self.scene_frames
         if count is None:
-            count = int(round((last - self.first_written) * fps / SOURCE_FPS)) + 1
+            count = int(round((last - self.first_written) * fps / source_fps())) + 1
         return np.linspace(self.first_written, last, max(count, 1))
 
 
@@ -370,14 +377,14 @@ def estimated_seconds(generator, prompt: str) -> float:
 
 def _frames_of(seconds: float) -> int:
     """The generator's frames for a duration, rounded as the core rounds (half away from zero)."""
-    return int(math.floor(seconds * SOURCE_FPS + 0.5))
+    return int(math.floor(seconds * source_fps() + 0.5))
 
 
 def _check_frames(frames: int, what: str) -> None:
     flowmotion = _flowmotion()
     low, high = flowmotion.generate.MIN_SECONDS, flowmotion.generate.MAX_SECONDS
-    if not low * SOURCE_FPS <= frames <= high * SOURCE_FPS:
-        raise ValueError(f"{what} lasts {frames / SOURCE_FPS:.2f} s; one motion lasts {low} to {high} s "
+    if not low * source_fps() <= frames <= high * source_fps():
+        raise ValueError(f"{what} lasts {frames / source_fps():.2f} s; one motion lasts {low} to {high} s "
                          "(a timeline makes longer ones)")
 
 
@@ -406,8 +413,8 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
                 raise ValueError(f"timeline row {i + 1} has no prompt")
         frames = sum(_frames_of(s) for _, s in out.timeline)
         limit = _flowmotion().generate.MAX_TIMELINE_SECONDS
-        if frames > limit * SOURCE_FPS + 1e-6:
-            raise ValueError(f"the timeline lasts {frames / SOURCE_FPS:.1f} s; at most {limit:.0f} s")
+        if frames > limit * source_fps() + 1e-6:
+            raise ValueError(f"the timeline lasts {frames / source_fps():.1f} s; at most {limit:.0f} s")
         out.seconds = None
     world_anchored = (d.start_from != "NONE" or d.end_pose == "FRAME" or d.fill_keys or d.path_object is not None
                       or bool(d.keep_parts))
@@ -450,7 +457,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         need_action("Continue action")
         end = float(action.frame_range[1])
         carried = _flowmotion().directing.DEFAULT_START_FRAMES  # source frames the continuation carries on
-        times = [end - (carried - 1 - i) * fps / SOURCE_FPS for i in range(carried)]
+        times = [end - (carried - 1 - i) * fps / source_fps() for i in range(carried)]
         joints = read(times)
         start_pose = joints[-1]
         out.options["start"] = joints
@@ -470,14 +477,14 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         low, high = (d.fill_start, d.fill_end) if d.fill_end > d.fill_start else _action_keyed_range(action)
         low, high = int(low), int(high)
         keyed = [f for f in _keyed_frames(action, low, high) if low < f < high]
-        frames = int(round((high - low) * SOURCE_FPS / fps)) + 1
+        frames = int(round((high - low) * source_fps() / fps)) + 1
         _check_frames(frames, f"frames {low} to {high}")
         pairs, used = [], set()
         for frame in [low, high] + keyed:  # the range's ends first: they always hold
             source = int(round((frame - low) * (frames - 1) / (high - low)))
             if source in used:
                 out.notes.append(f"the key at frame {frame} is less than a frame of the generator's "
-                                 f"{SOURCE_FPS:.0f} fps from another: left out")
+                                 f"{source_fps():.0f} fps from another: left out")
                 continue
             used.add(source)
             pairs.append((frame, source))
@@ -496,7 +503,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         if d.start_from != "NONE":
             raise ValueError("Keep takes the whole of the action's frames: set Start to Free")
         low, high = action.frame_range
-        frames = int(round((high - low) * SOURCE_FPS / fps)) + 1
+        frames = int(round((high - low) * source_fps() / fps)) + 1
         _check_frames(frames, f"the active action ({low:g} to {high:g})")
         step = (high - low) / (frames - 1)
         joints = read([low + t * step for t in range(frames)])
@@ -506,7 +513,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         floor = float(extended[..., 1].min())
         placement = flowmotion.directing.Placement(float(joints[0, 0, 0]), float(joints[0, 0, 2]),
                                                    float(facing_yaw(joints[0])))
-        kept = flowmotion.generate.Motion(features=features, fps=SOURCE_FPS, skeleton=skeleton.name,
+        kept = flowmotion.generate.Motion(features=features, fps=source_fps(), skeleton=skeleton.name,
                                           prompt="kept", seed=0, placement=placement)
         out.options["keep"] = (kept, list(d.keep_parts))
         out.keep_placement, out.keep_floor = (placement.x, placement.z, placement.yaw), floor
@@ -533,7 +540,7 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
             frames = _frames_of(length)
             _check_frames(frames, "the motion")
     if frames is not None and not timeline and not d.keep_parts:
-        out.seconds = frames / SOURCE_FPS
+        out.seconds = frames / source_fps()
 
     # The end.
     if d.end_pose != "NONE":
@@ -568,8 +575,8 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         timed = d.path_speed == "CONSTANT" or d.path_facing != "PROMPT"
         if timed:
             arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-            begin_time = out.first_written / SOURCE_FPS
-            times = begin_time + arc / arc[-1] * ((frames - 1) / SOURCE_FPS - begin_time)
+            begin_time = out.first_written / source_fps()
+            times = begin_time + arc / arc[-1] * ((frames - 1) / source_fps() - begin_time)
             rows = [times, points[:, 0], points[:, 1]]
             if d.path_facing == "ALONG":
                 step = np.diff(points, axis=0)

@@ -22,6 +22,8 @@ import numpy as np
 from . import bone_mapping, rotations
 from .foot_lock import lock_feet
 
+# The generator's frame rate (its skeleton's fps in the core), restated: the settings and the panel use it
+# when the add-on registers and draws, before its engine can be imported; a test checks they agree.
 SOURCE_FPS = 20.0
 
 # HumanML3D is Y up and faces +Z with the character's left on +X; Blender is Z up and faces -Y with the

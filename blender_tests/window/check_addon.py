@@ -1,12 +1,14 @@
 """The add-on in a real Blender window (not part of make test: run it with
 `scripts/try_addon_window.sh blender_tests/window/check_addon.py`): the modal Generate with the
-model loading in the background, Esc mid-run, Ctrl+Z, save and reopen. Each check prints a line;
+model loading in the background, Esc mid-run, the status bar back to its own once a run ends, Ctrl+Z,
+save and reopen. Each check prints a line;
 screenshots go to build/window/ (FLOWMOTION_WINDOW_OUT)."""
 
 import os
 import sys
 
 import bpy
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import session  # noqa: E402
@@ -25,6 +27,13 @@ def wait_while_running(state, limit=120.0):
         waited += 0.1
 
 
+def status_bar_is_idle(idle, name):
+    """After a run ends: a timer such as this one runs before the main loop draws, so a screenshot taken
+    on the tick that sees the end shows the frame before it; one tick later the status bar is redrawn."""
+    session.screenshot(name)
+    return np.array_equal(session.status_bar(name), idle)
+
+
 def steps():
     session.install_addon()
     state = bpy.context.window_manager.flowmotion_job
@@ -39,6 +48,8 @@ def steps():
     def rig():  # looked up each time: undo and reopening rebuild the data
         return bpy.data.objects[rig_name]
     yield 1.0
+    session.screenshot("0_idle.png")
+    idle = session.status_bar("0_idle.png")
 
     # First Generate: the model loads on a worker thread, with its own status; Esc cancels.
     with session.view3d_override():
@@ -57,7 +68,8 @@ def steps():
     yield from wait_while_running(state, 30.0)
     check(state.status.startswith("Cancelled"), f"Esc cancels mid-run ({state.status!r})")
     check(rig().animation_data is None or rig().animation_data.action is None, "nothing was changed")
-    session.screenshot("3_cancelled.png")
+    yield 0.2
+    check(status_bar_is_idle(idle, "3_cancelled.png"), "the status bar no longer shows the run once cancelled")
 
     # Generate to the end, then Ctrl+Z removes the take.
     with session.view3d_override():
@@ -65,7 +77,8 @@ def steps():
     yield from wait_while_running(state)
     check(state.status.startswith("Done"), f"Generate finishes ({state.status!r})")
     check(rig().animation_data is not None and rig().animation_data.action is not None, "the take is on the rig")
-    session.screenshot("4_done.png")
+    yield 0.2
+    check(status_bar_is_idle(idle, "4_done.png"), "the status bar no longer shows the run once done")
     session.press("ctrl+z")
     yield 1.0
     check(rig().animation_data is None or rig().animation_data.action is None, "Ctrl+Z removes the take")

@@ -13,6 +13,7 @@ import traceback
 
 import addon_utils
 import bpy
+import numpy as np
 
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 OUT = os.environ.get("FLOWMOTION_WINDOW_OUT", os.path.join(REPOSITORY, "build", "window"))
@@ -51,6 +52,19 @@ def screenshot(name: str) -> str:
     path = os.path.join(OUT, name)
     subprocess.run(["import", "-window", "root", path], check=False, capture_output=True, timeout=30)
     return path
+
+
+STATUS_BAR_ROWS = 26  # the status bar's height at the default interface scale, pixels
+
+
+def status_bar(name: str) -> np.ndarray:
+    """The left half of the window's status bar in the screenshot name -> pixels [rows, width / 2, 4]."""
+    image = bpy.data.images.load(os.path.join(OUT, name))
+    width, height = image.size
+    pixels = np.empty(width * height * 4, dtype=np.float32)
+    image.pixels.foreach_get(pixels)
+    bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[:STATUS_BAR_ROWS, :width // 2]  # an image's rows start at the bottom
 
 
 def run_steps(steps) -> None:
