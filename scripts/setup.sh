@@ -11,6 +11,7 @@ PACKAGES=(
   python3-setuptools python3-wheel python3-venv python3-pip
   python3-torch            # benchmarks compare against a PyTorch-eager loop
   python3-matplotlib python3-tqdm
+  python3-flake8           # make lint-python
   libopenexr-dev openexr   # OpenEXR library and exrheader
   libgtest-dev
   blender
