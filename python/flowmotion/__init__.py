@@ -1,8 +1,9 @@
 """FlowMotion: text-driven 3D human motion generation (target-predictive conditional flow matching).
 
 The heavy lifting happens in the C++ core (``flowmotion._native``); this package holds thin, typed
-wrappers with argument checks: ``features`` (HumanML3D feature format), ``io`` (NPY, BVH, EXR files)
-and ``runtime`` (BLAS and threads).
+wrappers with argument checks: ``features`` (HumanML3D feature format), ``io`` (NPY, BVH, EXR files),
+``corpus`` (the procedural corpus), ``evaluation`` (the text-to-motion evaluation protocol), ``cli``
+(the command line) and ``runtime`` (BLAS and threads).
 """
 
 from __future__ import annotations
