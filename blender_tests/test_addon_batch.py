@@ -1,6 +1,7 @@
 """The headless batch entry point with a real (tiny) model: a prompts file -> actions saved in the
 .blend, BVH / FBX / glTF files and preview renders, in process and from Blender's command line."""
 
+import json
 import os
 import subprocess
 
@@ -54,6 +55,19 @@ def test_prompts_file_parsing(batch, tmp_path):
         ("a person walks", 3.0, 7), ("a person jumps", None, 1), ("a person waves", None, 11)]
     path.write_text("a person walks | three\n")
     with pytest.raises(ValueError, match=r"prompts.txt:1: seconds must be a number"):
+        batch.read_prompts(str(path))
+
+
+@pytest.mark.parametrize("entry, message", [
+    ({"timeline": [["a person walks", None]]}, r"entry 1: timeline must be \[\[prompt, seconds\], \.\.\.\]"),
+    ({"timeline": [[3, 2]]}, r"entry 1: timeline must be"),
+    ({"prompt": "a person waves", "keep_parts": 5}, r"entry 1: keep_parts must be a body part or a list of them"),
+    ({"prompt": "a person waves", "layer_parts": [["arms"]]}, r"entry 1: layer_parts must be a body part or a list"),
+])
+def test_json_prompts_of_the_wrong_type_are_refused_naming_the_entry(batch, tmp_path, entry, message):
+    path = tmp_path / "prompts.json"
+    path.write_text(json.dumps([entry]))
+    with pytest.raises(ValueError, match=message):
         batch.read_prompts(str(path))
 
 

@@ -59,6 +59,10 @@ JSON_SHORTHANDS = ("extend",)
 _BATCH_OWN = ("quality", "guidance", "foot_lock", "compose", "mapping_preset")  # set by the command line
 
 
+def _is_number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float))
+
+
 def read_json_prompts(path: str, default_seed: int = 0) -> list:
     """Parses a JSON prompts file (see the module's docstring); errors name the file and entry."""
     from . import properties
@@ -82,25 +86,29 @@ def read_json_prompts(path: str, default_seed: int = 0) -> list:
                              f"{', '.join(sorted(known))}")
         settings = {k: v for k, v in entry.items() if k not in ("prompt", "seconds", "seed")}
         seconds, seed = entry.get("seconds"), entry.get("seed", default_seed + len(lines))
-        if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, (int, float))):
+        if seconds is not None and not _is_number(seconds):
             raise ValueError(f"{where}: seconds must be a number, got {seconds!r}")
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise ValueError(f"{where}: seed must be a whole number, got {seed!r}")
         if "extend" in settings:
             extend = settings.pop("extend")
-            if isinstance(extend, bool) or not isinstance(extend, (int, float)):
+            if not _is_number(extend):
                 raise ValueError(f"{where}: extend is the seconds to append, got {extend!r}")
             settings.update(start_from="ACTION", result_target="ACTIVE")
             seconds = float(extend)
         if "timeline" in settings:
             rows = settings["timeline"]
-            if not (isinstance(rows, list) and all(isinstance(r, list) and len(r) == 2 for r in rows)):
+            if not (isinstance(rows, list) and all(isinstance(r, list) and len(r) == 2 and isinstance(r[0], str)
+                                                   and _is_number(r[1]) for r in rows)):
                 raise ValueError(f"{where}: timeline must be [[prompt, seconds], ...], got {rows!r}")
-            settings["timeline"] = tuple((str(p), float(t)) for p, t in rows)
+            settings["timeline"] = tuple((p, float(t)) for p, t in rows)
             settings.setdefault("use_timeline", True)
         for name in ("keep_parts", "layer_parts"):
             if name in settings:
-                settings[name] = {settings[name]} if isinstance(settings[name], str) else set(settings[name])
+                parts = settings[name]
+                if not (isinstance(parts, str) or isinstance(parts, list) and all(isinstance(p, str) for p in parts)):
+                    raise ValueError(f"{where}: {name} must be a body part or a list of them, got {parts!r}")
+                settings[name] = {parts} if isinstance(parts, str) else set(parts)
         prompt = entry.get("prompt", "")
         if not isinstance(prompt, str) or not (prompt.strip() or settings.get("use_timeline")):
             raise ValueError(f"{where}: needs a prompt (or a timeline)")

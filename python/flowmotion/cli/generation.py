@@ -145,11 +145,21 @@ def _read_csv(path: str) -> list[tuple[int, list[str]]]:
 def _json_number(value, where: str, low: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f"{where} must be a number, got {value!r}")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond any float
+        number = math.inf
+    if not math.isfinite(number):
         raise ValueError(f"{where} must be a finite number, got {value!r}")
-    if low is not None and value < low:
+    if low is not None and number < low:
         raise ValueError(f"{where} must be at least {low:g}, got {value!r}")
-    return float(value)
+    return number
+
+
+def _nearest_frame(frames: float, where: str) -> int:
+    if not math.isfinite(frames):
+        raise ValueError(f"{where} lies beyond any motion")
+    return int(math.floor(frames + 0.5))
 
 
 def _csv_number(text: str, where: str) -> float:
@@ -319,9 +329,9 @@ def _read_keyframes(path: str, generator) -> dict:
             number = _json_number(key["frame"], f"{where}'s frame", 0)
             if number != int(number):
                 raise ValueError(f"{where}'s frame must be a whole number, got {key['frame']!r}")
-            frame = int(math.floor(number * generator.fps / file_fps + 0.5))
+            frame = _nearest_frame(number * generator.fps / file_fps, f"{where}'s frame")
         else:
-            frame = int(math.floor(_json_number(key["time"], f"{where}'s time", 0) * generator.fps + 0.5))
+            frame = _nearest_frame(_json_number(key["time"], f"{where}'s time", 0) * generator.fps, f"{where}'s time")
         if "joints" not in key:
             raise ValueError(f'{where} has no "joints"')
         joints = key["joints"]
