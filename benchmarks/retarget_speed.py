@@ -37,8 +37,8 @@ CLICK_TARGET_SECONDS = 3.0
 
 
 def reference_clip(skeleton):
-    folder = os.environ.get("FLOWMOTION_REFERENCE_DATA") or os.path.join(REPOSITORY, "..", "shared", "data",
-                                                                           "humanml3d-ref")
+    folder = (os.environ.get("FLOWMOTION_REFERENCE_DATA")
+              or os.path.join(REPOSITORY, "..", "shared", "data", "humanml3d-ref"))
     joints_path = os.path.join(folder, "new_joints", "012314.npy")
     if not os.path.exists(joints_path):
         raise SystemExit(f"reference clip not found at {joints_path} (set FLOWMOTION_REFERENCE_DATA)")
@@ -133,7 +133,8 @@ def main():
             model, kind = untrained_checkpoint(scratch), "untrained cpu preset"
         parameters = package.parameter_count(model)
         seconds = time_click_to_action(armature, model, args.clicks)
-    print(f"\nClick to action: Generate, Standard preset ({properties.QUALITY_PRESETS['STANDARD'][0]} steps), {SECONDS:.0f} s motion, foot lock, "
+    print(f"\nClick to action: Generate, Standard preset ({properties.QUALITY_PRESETS['STANDARD'][0]} steps), "
+          f"{SECONDS:.0f} s motion, foot lock, "
           f"onto the same metarig; model {model} ({kind}, {parameters:,} parameters), "
           f"{flowmotion.runtime.threads()} threads")
     print(f"first click (loads the model) {seconds[0]:.2f} s; later clicks median "

@@ -8,14 +8,12 @@ every coordinate frame between the scene and the generator is exercised."""
 
 import json
 import math
-import os
 
 import bpy
 import numpy as np
 import pytest
-from mathutils import Euler, Matrix, Quaternion, Vector
+from mathutils import Matrix, Quaternion, Vector
 
-import addon_support
 from addon_support import addon, addon_zip, installed, model, skeleton, tiny_checkpoint  # noqa: F401  (fixtures)
 from test_addon_retarget import add_rig
 
@@ -151,9 +149,10 @@ def test_extend_appends_to_the_active_action_without_a_pop(addon, scene, skeleto
 # Fill between keys
 
 
-def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward"):
+def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward", joints=None):
     """A blocking pass: a generated motion's poses keyed on a few frames only (rotations of the mapped
-    bones and the root's location, Bezier between) -> the action, active."""
+    bones, or of those of joints, and the root's location, Bezier between) -> the action, active. The
+    bones left unkeyed hold the pose of the last frame read."""
     dense = addon.api.generate(armature, dense_prompt, seconds=3.0, quality="DRAFT", seed=11)
     sparse = bpy.data.actions.new("blocking")
     armature.animation_data.action = sparse
@@ -165,9 +164,12 @@ def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks
                          for b in mapping.values()}
     armature.animation_data.action = sparse
     root = mapping["pelvis"]
+    keyed = {mapping[j] for j in joints} if joints is not None else set(mapping.values())
     for frame in frames:
         for bone, (rotation, location) in values[frame].items():
             pose_bone = armature.pose.bones[bone]
+            if bone not in keyed:
+                continue
             pose_bone.rotation_quaternion = rotation
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame, group=bone)
             if bone == root:
@@ -195,6 +197,47 @@ def test_fill_between_keys_passes_through_the_keyed_poses(addon, scene, skeleton
     got = heads(armature, bones, keys)
     error = np.linalg.norm(got - keyed, axis=-1)
     assert error_line(f"{kind}: keyed bones at their keys {keys}", error, bones) < KEY_TOLERANCE
+
+
+# The bones of a blocking pass that keys the hips and the left leg only (rotations; the root's location).
+KEYED_LEG = ("pelvis", "left_hip", "left_knee", "left_ankle")
+# The joints those bones hold: their heads, and what their poses carry (the pelvis's hips and spine1,
+# the ankle's toe), whether a bone is keyed on rotation only or not.
+HELD_BY_KEYED_LEG = ("pelvis", "left_hip", "right_hip", "spine1", "left_knee", "left_ankle", "left_foot")
+
+
+@pytest.mark.parametrize("kind", RIGS)
+def test_fill_between_only_the_keyed_bones_holds_their_joints_and_frees_the_rest(addon, scene, skeleton, model,
+                                                                                 kind):
+    from flowmotion_blender import bone_mapping
+
+    armature, _ = placed_rig(kind, skeleton)
+    mapping = mapped_bones(addon, armature, skeleton)
+    keys = [1, 10, 25, 37, 49]
+    sparse = sparse_action(addon, armature, mapping, keys, joints=KEYED_LEG)
+    held = bone_mapping.joints_held_by([mapping[j] for j in KEYED_LEG], mapping,
+                                       bone_mapping.SourceSkeleton.of(skeleton))
+    assert held == HELD_BY_KEYED_LEG
+    held_bones = [mapping[j] for j in held]
+    free_bones = [b for j, b in mapping.items() if j not in held]
+    keyed = heads(armature, held_bones + free_bones, keys)
+    takes = {}
+    for keyed_only in (True, False):
+        armature.animation_data.action = sparse
+        action = addon.api.fill_between_keys(armature, "a person walks forward", 1, 49, keyed_only=keyed_only,
+                                             generator=model, **QUICK)
+        takes[keyed_only] = heads(armature, held_bones + free_bones, keys)
+        assert action != sparse and tuple(action.frame_range) == (1.0, 49.0)
+    error = np.linalg.norm(takes[True][:, :len(held)] - keyed[:, :len(held)], axis=-1)
+    assert error_line(f"{kind}: the keyed bones' joints at their keys, only keyed bones", error,
+                      held_bones) < KEY_TOLERANCE
+    whole = np.linalg.norm(takes[False] - keyed, axis=-1)
+    assert error_line(f"{kind}: every bone at the keys, whole body", whole, held_bones + free_bones) < KEY_TOLERANCE
+    # The range's first key holds the whole pose (it places the motion); the later ones leave the rest free.
+    free = np.linalg.norm(takes[True][1:, len(held):] - takes[False][1:, len(held):], axis=-1)
+    print(f"{kind}: the unkeyed bones at the keys up to {free.max() * 100:.1f} cm (mean {free.mean() * 100:.1f} cm) "
+          "from the whole-body fill's")
+    assert free.max() > 5 * KEY_TOLERANCE, "the unkeyed bones follow the prompt, not the blocking's pose"
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -677,8 +720,10 @@ def test_directed_takes_and_settings_survive_saving(addon, panel, skeleton, tmp_
     assert action["flowmotion_scale"] > 0 and len(action["flowmotion_offset"]) == 3
     settings = bpy.context.scene.flowmotion
     assert (settings.start_from, settings.end_pose, settings.end_frame) == ("POSE", "FRAME", 30)
-    assert settings.path_object.name == curve_name and (settings.path_speed, settings.path_facing) == ("CONSTANT", "KEEP")
-    assert settings.loop == "IN_PLACE" and settings.keep_parts == {"lower_body"} and settings.layer_parts == {"right_arm"}
+    assert settings.path_object.name == curve_name
+    assert (settings.path_speed, settings.path_facing) == ("CONSTANT", "KEEP")
+    assert settings.loop == "IN_PLACE"
+    assert settings.keep_parts == {"lower_body"} and settings.layer_parts == {"right_arm"}
     assert [(r.prompt, r.seconds) for r in settings.timeline] == [("a person walks", 3.0), ("a person sits down", 2.5)]
     assert settings.use_timeline and settings.extend_seconds == 1.25
 

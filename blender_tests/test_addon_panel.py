@@ -263,7 +263,6 @@ def test_long_texts_are_wrapped_to_the_panel(addon):
     assert panel.joint_label("left_shoulder") == "L shoulder" and panel.joint_label("spine3") == "Spine 3"
 
 
-
 def test_nothing_is_cut_in_the_directing_and_timeline_panels_with_every_option_shown(addon, settings, skeleton):
     add_rig("human", skeleton)
     data = bpy.data.curves.new("a rather long curve name for a path", "CURVE")

@@ -108,7 +108,8 @@ def test_one_line_messages(addon):
     assert operators.one_line("short\n  and plain") == "short and plain"
     listed = "the mapping leaves these unmapped: " + ", ".join(f"joint_number_{i}" for i in range(30))
     line = operators.one_line(listed)
-    assert len(line) <= operators.MESSAGE_LIMIT and line.startswith("the mapping leaves these unmapped: joint_number_0, ")
+    assert len(line) <= operators.MESSAGE_LIMIT
+    assert line.startswith("the mapping leaves these unmapped: joint_number_0, ")
     assert line.endswith(" more")
     prose = "word " * 60
     line = operators.one_line(prose)
@@ -259,7 +260,7 @@ def test_a_long_prompts_actions_keep_whole_words_and_seeds_in_blender(addon, set
 
 
 def test_the_panel_shows_the_generated_duration_and_frames_at_the_scenes_rate(addon, settings, skeleton,
-                                                                            tiny_checkpoint):
+                                                                              tiny_checkpoint):
     import flowmotion
     from flowmotion_blender import panel
 

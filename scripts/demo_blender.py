@@ -145,7 +145,8 @@ def main(argv) -> int:
                                          steps=steps, solver=solver)
         motion = timings.run(f"generate: {name}", lambda: jobs.GenerationJob(generator, request).run().result()[0])
         if len(motion.clauses) > 1:
-            print(f"flowmotion demo: {prompt!r} composed of {len(motion.clauses)} clauses: {' | '.join(motion.clauses)}")
+            print(f"flowmotion demo: {prompt!r} composed of {len(motion.clauses)} clauses: "
+                  f"{' | '.join(motion.clauses)}")
         contacts = jobs.contacts_of(motion, skeleton)
         action = timings.run(f"retarget + keys: {name}", lambda: api.apply_motion(
             metarig, motion.joints, contacts, foot_lock=True, name=name, source_fps=motion.fps, skeleton=skeleton))

@@ -10,7 +10,7 @@ bl_info = {
     "category": "Animation",
 }
 
-from . import api, operators, panel, preferences, properties  # noqa: F401  (api: the Python API)
+from . import api, operators, panel, preferences, properties  # noqa: E402, F401  (after bl_info; api: the Python API)
 
 # Registration order: properties before the classes that use them; unregistered in reverse.
 _MODULES = (properties, preferences, operators, panel)

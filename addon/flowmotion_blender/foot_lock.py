@@ -9,8 +9,6 @@ way along the leg instead.
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from .bone_mapping import LEGS
@@ -143,9 +141,9 @@ def lock_feet(plan, source: np.ndarray, posed: np.ndarray, contacts: np.ndarray,
               pinned=None) -> np.ndarray:
     """Moves the leg joints of source [F, J, 3] so that the posed feet (posed [F, J, 3], armature space)
     stay where they were planted while contacts [F, C] says so, each knee within KNEE_BUDGET_DEGREES of
-    its own flexion -> source [F, J, 3] (only its directions matter). up [3]: the armature's up. plan: retarget.Plan (skeleton,
-    mapping, rest). pinned: frames (fractional allowed) that keep the motion's own feet, easing in and
-    out around them."""
+    its own flexion -> source [F, J, 3] (only its directions matter). up [3]: the armature's up. plan:
+    retarget.Plan (skeleton, mapping, rest). pinned: frames (fractional allowed) that keep the motion's
+    own feet, easing in and out around them."""
     index = plan.skeleton.index
     blend = int(round(BLEND_SECONDS * fps))
     free = free_weights(source.shape[0], pinned, blend)[:, None]

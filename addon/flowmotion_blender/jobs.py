@@ -19,6 +19,8 @@ import warnings
 # they were generated with (directing.Plan; None for a plain generation).
 LAST_MOTIONS = {}
 LAST_PLANS = {}
+
+
 @dataclasses.dataclass(frozen=True)
 class GenerationRequest:
     prompt: str
@@ -194,7 +196,8 @@ class ModelLoad:
 _IGNORED = re.compile(r"^unknown word '(?P<word>.+)' ignored$")
 _READ_AS = re.compile(r"^unknown word '(?P<word>.+)' read as '(?P<known>.+)'$")
 _TRUNCATED = re.compile(r"^text of (?P<words>\d+) words truncated to the encoder's (?P<kept>\d+)\b")
-_TOO_MANY = re.compile(r" names (?P<count>\d+) actions in a row, too many for (?P<seconds>[0-9.]+) s\b.*: generated as one$")
+_TOO_MANY = re.compile(r" names (?P<count>\d+) actions in a row, too many for (?P<seconds>[0-9.]+) s\b"
+                       r".*: generated as one$")
 
 
 def warning_lines(messages) -> list:

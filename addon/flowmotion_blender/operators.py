@@ -9,7 +9,7 @@ import types
 
 import bpy
 
-from . import api, bone_mapping, directing, jobs, keyframes, package, preferences, properties, timings
+from . import bone_mapping, directing, jobs, keyframes, package, preferences, properties, timings
 
 # How often the modal operator looks at the running job (seconds).
 POLL_SECONDS = 0.1
@@ -289,7 +289,8 @@ class _Generating:
     def execute(self, context):
         try:
             values, notes = self._check(context)
-            job, directing_notes = self._generation(context, values, preferences.load_generator(preferences.get(context)))
+            generator = preferences.load_generator(preferences.get(context))
+            job, directing_notes = self._generation(context, values, generator)
             self._finish(context, job.run(), values, notes + directing_notes)
         except (ValueError, RuntimeError) as error:
             return self._failed(context, error)

@@ -110,8 +110,8 @@ def installation_report(prefs) -> list:
     lines.append(f"BLAS: {blas['kind']} ({blas['library']})")
     generator = load_generator(prefs)
     lines.append(f"threads: {flowmotion.runtime.threads()}")
-    lines.append(f"model: {generator.path} ({package.parameter_count(generator.path):,} parameters, {generator.skeleton} "
-                 f"skeleton, {generator.fps:g} frames a second)")
+    lines.append(f"model: {generator.path} ({package.parameter_count(generator.path):,} parameters, "
+                 f"{generator.skeleton} skeleton, {generator.fps:g} frames a second)")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the probe's words need not be in the model's vocabulary
         generator.generate([PROBE_PROMPT], seconds=PROBE_SECONDS, steps=1)
@@ -121,7 +121,8 @@ def installation_report(prefs) -> list:
     record_run(timings.Run(seconds=time.perf_counter() - started, steps=PROBE_STEPS, motions=1, frames=frames,
                            clauses=1))
     frames = round(properties.ESTIMATE_SECONDS * generator.fps)
-    estimates = ", ".join(f"{name.title()} {measured_runs().estimate(steps=steps, motions=1, frames=frames, clauses=1):.1f} s"
+    runs = measured_runs()
+    estimates = ", ".join(f"{name.title()} {runs.estimate(steps=steps, motions=1, frames=frames, clauses=1):.1f} s"
                           for name, (steps, _) in properties.QUALITY_PRESETS.items())
     lines.append(f"expected time of a {properties.ESTIMATE_SECONDS:g}-second motion: {estimates} (from "
                  f"{len(measured_runs().runs)} runs measured here)")

@@ -70,7 +70,6 @@ class RetargetResult:
         return int(self.rotations.shape[0])
 
 
-
 # ----------------------------------------------------------------------------------------------------
 # Resampling
 
@@ -219,7 +218,8 @@ class Plan:
         return rotations.continuous(np.stack(columns, axis=1))
 
 
-def retarget(joints: np.ndarray, skeleton: bone_mapping.SourceSkeleton, rig: bone_mapping.TargetRig, mapping: Mapping[str, str], *,
+def retarget(joints: np.ndarray, skeleton: bone_mapping.SourceSkeleton, rig: bone_mapping.TargetRig,
+             mapping: Mapping[str, str], *,
              fps: float = SOURCE_FPS, source_fps: float = SOURCE_FPS, contacts: Optional[np.ndarray] = None,
              foot_lock: bool = False, in_place: bool = False,
              orientation: np.ndarray = Y_UP_TO_Z_UP, scale: Optional[float] = None, offset=None,

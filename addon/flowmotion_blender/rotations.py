@@ -73,4 +73,3 @@ def continuous(q: np.ndarray) -> np.ndarray:
         flip = np.sum(q[f] * q[f - 1], axis=-1) < 0.0
         q[f][flip] *= -1.0
     return q
-

@@ -110,7 +110,8 @@ def build_constraints(generator, *, start=None, start_frames: Optional[int] = No
         if isinstance(start, Motion):
             count = DEFAULT_START_FRAMES if start_frames is None else start_frames
             if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= start.features.shape[0]:
-                raise ValueError(f"start_frames must be 1..{start.features.shape[0]} (the start motion's frames), got {count!r}")
+                raise ValueError(f"start_frames must be 1..{start.features.shape[0]} (the start motion's frames), "
+                                 f"got {count!r}")
             first = start.features.shape[0] - count
             c.start_features = start.features[first:]
             c.start_placement = _native.model.placement_at(start.features, first, start.placement, start.skeleton)
@@ -119,12 +120,13 @@ def build_constraints(generator, *, start=None, start_frames: Optional[int] = No
             if joints.ndim == 2 and joints.shape == (len(names), 3):
                 joints = joints[None]
             if joints.ndim != 3 or joints.shape[1:] != (len(names), 3):
-                raise ValueError(f"start must be a Motion, a pose ({len(names)}, 3) or joints (frames, {len(names)}, 3), "
-                                 f"got shape {joints.shape}")
+                raise ValueError(f"start must be a Motion, a pose ({len(names)}, 3) or joints (frames, "
+                                 f"{len(names)}, 3), got shape {joints.shape}")
             if start_frames is not None:
                 if (isinstance(start_frames, bool) or not isinstance(start_frames, (int, np.integer))
                         or not 1 <= start_frames <= joints.shape[0]):
-                    raise ValueError(f"start_frames must be 1..{joints.shape[0]} (the start's frames), got {start_frames!r}")
+                    raise ValueError(f"start_frames must be 1..{joints.shape[0]} (the start's frames), "
+                                     f"got {start_frames!r}")
                 joints = joints[-int(start_frames):]
             c.start_joints = joints.astype(np.float32)
     if keyframes is not None:

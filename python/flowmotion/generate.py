@@ -91,7 +91,7 @@ class Motion:
             motion_io.write_bvh(path, self.joints, fps=self.fps, skeleton=self.skeleton)
         elif lower.endswith(".exr"):
             motion_io.write_exr(path, self.joints, self.rotations, fps=self.fps, skeleton=self.skeleton,
-                         attributes={"prompt": self.prompt, "seed": str(self.seed)})
+                                attributes={"prompt": self.prompt, "seed": str(self.seed)})
         else:
             raise ValueError(f"cannot save a motion as {path!r}: use .npy, .bvh, .exr or results.npy")
 
@@ -258,7 +258,8 @@ class Generator:
         keyframe or timed path point, and by a start's frames. Bad constraints raise ValueError
         naming the value; a path faster than the training data's motion warns (PromptWarning).
         """
-        timeline = prompts if isinstance(prompts, list) and prompts and isinstance(prompts[0], _native.model.TimelineSegment) else None
+        segments_given = isinstance(prompts, list) and prompts and isinstance(prompts[0], _native.model.TimelineSegment)
+        timeline = prompts if segments_given else None
         prompts = [] if timeline else _prompt_list(prompts)
         if seconds is not None:
             seconds = _check_number("seconds", seconds)
@@ -315,7 +316,8 @@ class Generator:
         for i, segment in enumerate(segments):
             if not (isinstance(segment, (tuple, list)) and len(segment) == 2 and isinstance(segment[0], str)):
                 raise TypeError(f"timeline segment {i} must be (prompt, seconds), got {segment!r}")
-            timeline.append(_native.model.TimelineSegment(segment[0], _check_number(f"segment {i}'s seconds", segment[1])))
+            seconds = _check_number(f"segment {i}'s seconds", segment[1])
+            timeline.append(_native.model.TimelineSegment(segment[0], seconds))
         if not timeline:
             raise ValueError("the timeline has no segment")
         if options.get("loop"):

@@ -98,7 +98,11 @@ def make_rig(positions, names=NAMES, seed=0, extra_root=True):
         else:
             parent_bone = index_of[parent]
         child = PRIMARY_CHILD.get(j)
-        tail = positions[child] if child is not None else positions[j] + 0.08 * (positions[j] - positions[PARENTS[j]]) / max(np.linalg.norm(positions[j] - positions[PARENTS[j]]), 1e-9)
+        if child is not None:
+            tail = positions[child]
+        else:
+            along = positions[j] - positions[PARENTS[j]]
+            tail = positions[j] + 0.08 * along / max(np.linalg.norm(along), 1e-9)
         bone_names.append(names[j]), parents.append(parent_bone), heads.append(positions[j]), tails.append(tail)
         index_of[j] = len(bone_names) - 1
     rests = []
@@ -209,19 +213,23 @@ SMPL_CENTRE = [("pelvis", "Pelvis"), ("spine1", "Spine1"), ("spine2", "Spine2"),
                ("neck", "Neck"), ("head", "Head")]
 SMPL_SIDED = {stem: stem.capitalize() for stem in SIDED}
 
+RIGIFY_BONES = RIGIFY_CENTRE + sided(RIGIFY_SIDED, "{}.L".format, "{}.R".format)
+MIXAMO_BONES = MIXAMO_CENTRE + sided(MIXAMO_SIDED, "Left{}".format, "Right{}".format)
+SMPL_BONES = SMPL_CENTRE + sided(SMPL_SIDED, "L_{}".format, "R_{}".format)
 CONVENTIONS = {
-    "rigify metarig": ("RIGIFY", RIGIFY_CENTRE + sided(RIGIFY_SIDED, "{}.L".format, "{}.R".format), []),
-    "rigify ORG": ("RIGIFY", [(j, "ORG-" + b) for j, b in RIGIFY_CENTRE + sided(RIGIFY_SIDED, "{}.L".format, "{}.R".format)],
+    "rigify metarig": ("RIGIFY", RIGIFY_BONES, []),
+    "rigify ORG": ("RIGIFY", [(j, "ORG-" + b) for j, b in RIGIFY_BONES],
                    ["DEF-spine", "DEF-thigh.L", "DEF-thigh.L.001", "MCH-thigh_ik.L", "spine.005"]),
-    "rigify DEF": ("RIGIFY", [(j, "DEF-" + b) for j, b in RIGIFY_CENTRE + sided(RIGIFY_SIDED, "{}.L".format, "{}.R".format)],
+    "rigify DEF": ("RIGIFY", [(j, "DEF-" + b) for j, b in RIGIFY_BONES],
                    ["DEF-thigh.L.001", "DEF-upper_arm.R.001", "DEF-spine.005", "root", "torso"]),
-    "mixamo": ("MIXAMO", [(j, "mixamorig:" + b) for j, b in MIXAMO_CENTRE + sided(MIXAMO_SIDED, "Left{}".format, "Right{}".format)],
+    "mixamo": ("MIXAMO", [(j, "mixamorig:" + b) for j, b in MIXAMO_BONES],
                ["mixamorig:LeftHandIndex1", "mixamorig:HeadTop_End"]),
-    "smpl L_": ("SMPL", SMPL_CENTRE + sided(SMPL_SIDED, "L_{}".format, "R_{}".format), []),
-    "smpl add-on": ("SMPL", [(j, "m_avg_" + b) for j, b in SMPL_CENTRE + sided(SMPL_SIDED, "L_{}".format, "R_{}".format)],
+    "smpl L_": ("SMPL", SMPL_BONES, []),
+    "smpl add-on": ("SMPL", [(j, "m_avg_" + b) for j, b in SMPL_BONES],
                     ["m_avg_root", "m_avg_L_Hand"]),
     "smpl-x snake case": ("SMPL", [(j, j) for j in NAMES], ["jaw", "left_eye_smplhf"]),
-    "_l/_r": ("SMPL", [(j, b.lower()) for j, b in SMPL_CENTRE] + sided({s: s for s in SIDED}, "{}_l".format, "{}_r".format), []),
+    "_l/_r": ("SMPL", [(j, b.lower()) for j, b in SMPL_CENTRE]
+              + sided({s: s for s in SIDED}, "{}_l".format, "{}_r".format), []),
     "Left/Right words": ("MIXAMO", MIXAMO_CENTRE + sided(MIXAMO_SIDED, "Left_{}".format, "Right_{}".format), []),
 }
 
@@ -267,9 +275,10 @@ def test_mapping_errors_name_missing_bones_shared_bones_and_broken_hierarchy():
     with pytest.raises(bone_mapping.MappingError,
                        match=r"one bone cannot follow two joints: left_elbow \(left_elbow and right_elbow\)"):
         bone_mapping.validate_mapping({**IDENTITY_MAPPING, "right_elbow": "left_elbow"}, SKELETON, rig)
-    with pytest.raises(bone_mapping.MappingError, match="bone right_knee \\(for left_knee\\) is not below bone left_hip"):
+    with pytest.raises(bone_mapping.MappingError,
+                       match="bone right_knee \\(for left_knee\\) is not below bone left_hip"):
         bone_mapping.validate_mapping({**IDENTITY_MAPPING, "left_knee": "right_knee", "right_knee": "left_knee"},
-                                  SKELETON, rig)
+                                      SKELETON, rig)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -427,7 +436,8 @@ def check_posture_kept(locked, free):
     body = [0, 1, 2, 3, 6, 9, 12, 15, 16, 17, 18, 19, 20, 21]
     np.testing.assert_allclose(locked[:, body], free[:, body], atol=1e-9)
     for side in (0, 1):
-        assert np.abs(knee_flexion(locked, side) - knee_flexion(free, side)).max() < foot_lock.KNEE_BUDGET_DEGREES + 1e-6
+        change = np.abs(knee_flexion(locked, side) - knee_flexion(free, side)).max()
+        assert change < foot_lock.KNEE_BUDGET_DEGREES + 1e-6
 
 
 def test_foot_lock_keeps_planted_feet_still_and_the_body_its_posture():

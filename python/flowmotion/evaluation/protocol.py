@@ -315,8 +315,8 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
     samples = min(protocol.samples, items)
     if samples < protocol.samples:
         notes.append(f"split '{split}' holds {items} items: {samples} texts per replication")
-    tracker = _Tracker(len(variants) * (protocol.replications * samples + protocol.mm_prompts * protocol.mm_generations),
-                       progress)
+    generations = protocol.replications * samples + protocol.mm_prompts * protocol.mm_generations
+    tracker = _Tracker(len(variants) * generations, progress)
     tracker.report("embedding the real motion")
     reference = model.embed_motions(data.draw(list(range(items)), REFERENCE_SEED + protocol.seed)["features"])
 
@@ -359,8 +359,8 @@ def evaluate(variants: Sequence[Variant], evaluator: str | os.PathLike, data_dir
                      "metrics": _summary(replications[variant.label])})
     rule = _add_fid_j(rows, notes)
     return {"mode": "QUICK" if protocol.quick else "full", "quick": protocol.quick, "data": data_dir, "split": split,
-            "evaluator": os.fspath(evaluator), "evaluator_parameters": model.parameters, "protocol": asdict(protocol), "texts_per_replication": samples,
-            "split_items": items, "fid_j_rule": rule, "notes": notes, "rows": rows,
+            "evaluator": os.fspath(evaluator), "evaluator_parameters": model.parameters, "protocol": asdict(protocol),
+            "texts_per_replication": samples, "split_items": items, "fid_j_rule": rule, "notes": notes, "rows": rows,
             "seconds": time.monotonic() - started}
 
 

@@ -118,7 +118,8 @@ def plot_fid_jitter(result: dict, path: str | os.PathLike) -> None:
     for row in result["rows"]:
         x = abs(row["metrics"]["jitter"]["mean"] - real_jitter)
         y = row["metrics"]["fid"]["mean"]
-        axes.scatter([x], [y], marker="*" if row["checkpoint"] is None else "o", s=120 if row["checkpoint"] is None else 50)
+        real = row["checkpoint"] is None
+        axes.scatter([x], [y], marker="*" if real else "o", s=120 if real else 50)
         axes.annotate(row["label"], (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
     axes.set_xlabel("|Jitter − Jitter_real| (m/s³)")
     axes.set_ylabel("FID")
