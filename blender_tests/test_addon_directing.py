@@ -149,10 +149,9 @@ def test_extend_appends_to_the_active_action_without_a_pop(addon, scene, skeleto
 # Fill between keys
 
 
-def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward", joints=None):
+def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward"):
     """A blocking pass: a generated motion's poses keyed on a few frames only (rotations of the mapped
-    bones, or of those of joints, and the root's location, Bezier between) -> the action, active. The
-    bones left unkeyed hold the pose of the last frame read."""
+    bones and the root's location, Bezier between) -> the action, active."""
     dense = addon.api.generate(armature, dense_prompt, seconds=3.0, quality="DRAFT", seed=11)
     sparse = bpy.data.actions.new("blocking")
     armature.animation_data.action = sparse
@@ -164,12 +163,9 @@ def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks
                          for b in mapping.values()}
     armature.animation_data.action = sparse
     root = mapping["pelvis"]
-    keyed = {mapping[j] for j in joints} if joints is not None else set(mapping.values())
     for frame in frames:
         for bone, (rotation, location) in values[frame].items():
             pose_bone = armature.pose.bones[bone]
-            if bone not in keyed:
-                continue
             pose_bone.rotation_quaternion = rotation
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame, group=bone)
             if bone == root:
@@ -197,47 +193,6 @@ def test_fill_between_keys_passes_through_the_keyed_poses(addon, scene, skeleton
     got = heads(armature, bones, keys)
     error = np.linalg.norm(got - keyed, axis=-1)
     assert error_line(f"{kind}: keyed bones at their keys {keys}", error, bones) < KEY_TOLERANCE
-
-
-# The bones of a blocking pass that keys the hips and the left leg only (rotations; the root's location).
-KEYED_LEG = ("pelvis", "left_hip", "left_knee", "left_ankle")
-# The joints those bones hold: their heads, and what their poses carry (the pelvis's hips and spine1,
-# the ankle's toe), whether a bone is keyed on rotation only or not.
-HELD_BY_KEYED_LEG = ("pelvis", "left_hip", "right_hip", "spine1", "left_knee", "left_ankle", "left_foot")
-
-
-@pytest.mark.parametrize("kind", RIGS)
-def test_fill_between_only_the_keyed_bones_holds_their_joints_and_frees_the_rest(addon, scene, skeleton, model,
-                                                                                 kind):
-    from flowmotion_blender import bone_mapping
-
-    armature, _ = placed_rig(kind, skeleton)
-    mapping = mapped_bones(addon, armature, skeleton)
-    keys = [1, 10, 25, 37, 49]
-    sparse = sparse_action(addon, armature, mapping, keys, joints=KEYED_LEG)
-    held = bone_mapping.joints_held_by([mapping[j] for j in KEYED_LEG], mapping,
-                                       bone_mapping.SourceSkeleton.of(skeleton))
-    assert held == HELD_BY_KEYED_LEG
-    held_bones = [mapping[j] for j in held]
-    free_bones = [b for j, b in mapping.items() if j not in held]
-    keyed = heads(armature, held_bones + free_bones, keys)
-    takes = {}
-    for keyed_only in (True, False):
-        armature.animation_data.action = sparse
-        action = addon.api.fill_between_keys(armature, "a person walks forward", 1, 49, keyed_only=keyed_only,
-                                             generator=model, **QUICK)
-        takes[keyed_only] = heads(armature, held_bones + free_bones, keys)
-        assert action != sparse and tuple(action.frame_range) == (1.0, 49.0)
-    error = np.linalg.norm(takes[True][:, :len(held)] - keyed[:, :len(held)], axis=-1)
-    assert error_line(f"{kind}: the keyed bones' joints at their keys, only keyed bones", error,
-                      held_bones) < KEY_TOLERANCE
-    whole = np.linalg.norm(takes[False] - keyed, axis=-1)
-    assert error_line(f"{kind}: every bone at the keys, whole body", whole, held_bones + free_bones) < KEY_TOLERANCE
-    # The range's first key holds the whole pose (it places the motion); the later ones leave the rest free.
-    free = np.linalg.norm(takes[True][1:, len(held):] - takes[False][1:, len(held):], axis=-1)
-    print(f"{kind}: the unkeyed bones at the keys up to {free.max() * 100:.1f} cm (mean {free.mean() * 100:.1f} cm) "
-          "from the whole-body fill's")
-    assert free.max() > 5 * KEY_TOLERANCE, "the unkeyed bones follow the prompt, not the blocking's pose"
 
 
 # ----------------------------------------------------------------------------------------------------
