@@ -149,9 +149,10 @@ def test_extend_appends_to_the_active_action_without_a_pop(addon, scene, skeleto
 # Fill between keys
 
 
-def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward"):
+def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks forward", joints=None):
     """A blocking pass: a generated motion's poses keyed on a few frames only (rotations of the mapped
-    bones and the root's location, Bezier between) -> the action, active."""
+    bones, or of those of joints, and the root's location, Bezier between) -> the action, active. The
+    bones left unkeyed hold the pose of the last frame read."""
     dense = addon.api.generate(armature, dense_prompt, seconds=3.0, quality="DRAFT", seed=11)
     sparse = bpy.data.actions.new("blocking")
     armature.animation_data.action = sparse
@@ -163,9 +164,12 @@ def sparse_action(addon, armature, mapping, frames, dense_prompt="a person walks
                          for b in mapping.values()}
     armature.animation_data.action = sparse
     root = mapping["pelvis"]
+    keyed = {mapping[j] for j in joints} if joints is not None else set(mapping.values())
     for frame in frames:
         for bone, (rotation, location) in values[frame].items():
             pose_bone = armature.pose.bones[bone]
+            if bone not in keyed:
+                continue
             pose_bone.rotation_quaternion = rotation
             pose_bone.keyframe_insert("rotation_quaternion", frame=frame, group=bone)
             if bone == root:
@@ -193,6 +197,49 @@ def test_fill_between_keys_passes_through_the_keyed_poses(addon, scene, skeleton
     got = heads(armature, bones, keys)
     error = np.linalg.norm(got - keyed, axis=-1)
     assert error_line(f"{kind}: keyed bones at their keys {keys}", error, bones) < KEY_TOLERANCE
+
+
+# The bones of a blocking pass that keys the hips and the left leg only (rotations; the root's location).
+KEYED_LEG = ("pelvis", "left_hip", "left_knee", "left_ankle")
+# The joints those bones hold: their heads, and what their poses carry (the pelvis's hips and spine1,
+# the ankle's toe), whether a bone is keyed on rotation only or not.
+HELD_BY_KEYED_LEG = ("pelvis", "left_hip", "right_hip", "spine1", "left_knee", "left_ankle", "left_foot")
+
+
+@pytest.mark.parametrize("kind", RIGS)
+def test_fill_between_only_the_keyed_bones_holds_their_joints_and_frees_the_rest(addon, scene, skeleton, model,
+                                                                                 kind):
+    from flowmotion_blender import bone_mapping
+
+    armature, _ = placed_rig(kind, skeleton)
+    mapping = mapped_bones(addon, armature, skeleton)
+    keys = [1, 10, 25, 37, 49]
+    sparse = sparse_action(addon, armature, mapping, keys, joints=KEYED_LEG)
+    held = bone_mapping.joints_held_by([mapping[j] for j in KEYED_LEG], mapping,
+                                       bone_mapping.SourceSkeleton.of(skeleton))
+    assert held == HELD_BY_KEYED_LEG
+    held_bones = [mapping[j] for j in held]
+    free_bones = [b for j, b in mapping.items() if j not in held]
+    keyed, takes = {}, {}
+    for keyed_only in (True, False):
+        armature.animation_data.action = sparse
+        for bone in free_bones:  # the unkeyed bones as the blocking left them, whatever the take before did
+            armature.pose.bones[bone].rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+        keyed[keyed_only] = heads(armature, held_bones + free_bones, keys)
+        action = addon.api.fill_between_keys(armature, "a person walks forward", 1, 49, keyed_only=keyed_only,
+                                             generator=model, **QUICK)
+        takes[keyed_only] = heads(armature, held_bones + free_bones, keys)
+        assert action != sparse and tuple(action.frame_range) == (1.0, 49.0)
+    error = np.linalg.norm(takes[True][:, :len(held)] - keyed[True][:, :len(held)], axis=-1)
+    assert error_line(f"{kind}: the keyed bones' joints at their keys, only keyed bones", error,
+                      held_bones) < KEY_TOLERANCE
+    whole = np.linalg.norm(takes[False] - keyed[False], axis=-1)
+    assert error_line(f"{kind}: every bone at the keys, whole body", whole, held_bones + free_bones) < KEY_TOLERANCE
+    # The range's first key holds the whole pose (it places the motion); the later ones leave the rest free.
+    free = np.linalg.norm(takes[True][1:, len(held):] - takes[False][1:, len(held):], axis=-1)
+    print(f"{kind}: the unkeyed bones at the keys up to {free.max() * 100:.1f} cm (mean {free.mean() * 100:.1f} cm) "
+          "from the whole-body fill's")
+    assert free.max() > 5 * KEY_TOLERANCE, "the unkeyed bones follow the prompt, not the blocking's pose"
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -494,6 +541,36 @@ def test_a_timeline_of_rows_becomes_one_action(addon, scene, skeleton, model):
     assert tuple(action.frame_range) == (1.0, 1.0 + round(1199 * SCENE_FPS / 20))
 
 
+@pytest.mark.parametrize("kind", RIGS)
+def test_a_timeline_as_one_strip_per_row_plays_as_the_one_action(addon, scene, skeleton, model, kind):
+    from flowmotion_blender import operators
+
+    armature, _ = placed_rig(kind, skeleton)
+    bones = list(mapped_bones(addon, armature, skeleton).values())
+    rows = [("a person walks forward", 2.0), ("a person jumps", 1.5), ("a person waves", 2.5)]
+    one = addon.api.generate_timeline(armature, rows, generator=model, **QUICK)
+    first, last = (int(f) for f in one.frame_range)
+    joined = heads(armature, bones, range(first, last + 1))
+    armature.animation_data.action = None
+    action = addon.api.generate_timeline(armature, rows, strip_per_row=True, generator=model, **QUICK)
+    animation = armature.animation_data
+    assert animation.action is None and len(animation.nla_tracks) == 1
+    strips = list(animation.nla_tracks[0].strips)
+    assert [s.action.name for s in strips] == [operators.take_name(p, QUICK["seed"]) for p, _ in rows]
+    assert [s.name for s in strips] == [s.action.name for s in strips] and strips[0].action == action
+    assert all(s.action.use_fake_user and s.action.users == 2 for s in strips)  # the strip's and the fake user
+    # End to end over the one action's frames, each as long as its row (to a scene frame).
+    assert strips[0].frame_start == first and strips[-1].frame_end == last
+    for strip, after in zip(strips, strips[1:]):
+        assert strip.frame_end == after.frame_start
+    for strip, (_, seconds) in zip(strips, rows):
+        assert abs((strip.frame_end - strip.frame_start) - seconds * SCENE_FPS) <= 1.0
+    # Played through the NLA, the strips are the one action's motion frame by frame: no pop where they meet.
+    played = heads(armature, bones, range(first, last + 1))
+    assert error_line(f"{kind}: the strips against the one action", np.linalg.norm(played - joined, axis=-1),
+                      bones) < 1e-4
+
+
 # ----------------------------------------------------------------------------------------------------
 # The operators: arguments, one undo step, saving
 
@@ -576,13 +653,15 @@ def test_a_new_action_filled_between_keys_keeps_the_blocking_and_variations_land
         armature.animation_data.action = action
 
 
-PANEL_OPTIONS = ["start_from_pose", "extend", "end_on_pose", "fill_between_keys", "follow_curve", "loop",
-                 "keep_parts", "layer", "timeline"]
+PANEL_OPTIONS = ["start_from_pose", "extend", "end_on_pose", "fill_between_keys", "fill_keyed_bones", "follow_curve",
+                 "loop", "keep_parts", "layer", "timeline", "timeline_strips"]
 
 
 def set_up_option(option, addon, armature, mapping):
-    """The scene an animator has before using the panel option -> (the operator, its arguments)."""
+    """The scene an animator has before using the panel option -> (the operator, its arguments). Only
+    keyed bones and one strip per row are set in the panel: an argument left out takes the panel's."""
     generate, walk = bpy.ops.flowmotion.generate, "a person walks forward"
+    rows = [{"name": "", "prompt": walk, "seconds": 2.0}, {"name": "", "prompt": "a person jumps", "seconds": 1.5}]
     if option == "start_from_pose":
         pose_by_hand(armature, mapping)
         return generate, dict(start_from="POSE")
@@ -594,6 +673,13 @@ def set_up_option(option, addon, armature, mapping):
     if option == "fill_between_keys":
         sparse_action(addon, armature, mapping, [1, 13, 25, 37])
         return generate, dict(fill_keys=True, result_target="ACTIVE")
+    if option == "fill_keyed_bones":
+        sparse_action(addon, armature, mapping, [1, 13, 25, 37], joints=KEYED_LEG)
+        bpy.context.scene.flowmotion.fill_keyed_only = True
+        return generate, dict(fill_keys=True, result_target="ACTIVE")
+    if option == "timeline_strips":
+        bpy.context.scene.flowmotion.timeline_strips = True
+        return generate, dict(use_timeline=True, timeline=rows)
     if option == "follow_curve":
         return generate, dict(path_object=ground_curve(armature, mapping).name, path_speed="CONSTANT",
                               path_facing="ALONG")
@@ -605,8 +691,7 @@ def set_up_option(option, addon, armature, mapping):
     if option == "layer":
         return generate, dict(layer_prompt="a person waves", layer_parts={"right_arm"})
     assert option == "timeline"
-    return generate, dict(use_timeline=True, timeline=[{"name": "", "prompt": walk, "seconds": 2.0},
-                                                       {"name": "", "prompt": "a person jumps", "seconds": 1.5}])
+    return generate, dict(use_timeline=True, timeline=rows)
 
 
 def file_state(rig_name):
@@ -631,9 +716,18 @@ def test_each_panel_option_is_one_undo_step_and_survives_saving(addon, panel, sk
     assert operator(prompt="a person walks", **arguments) == {"FINISHED"}
     bpy.ops.ed.undo_push(message="Generate")  # what the interface does after an operator with UNDO
     made = file_state(name)
-    assert made[0] is not None and made[2][made[0]] != before[2].get(made[0]), "the option changed nothing"
-    if option in ("extend", "fill_between_keys"):
+    plan = addon.jobs.LAST_PLANS[bpy.context.scene.name]
+    if option == "timeline_strips":  # two rows: two actions, two strips, the active action untouched
+        assert plan.timeline_strips and made[0] == before[0] and len(made[1]) == len(before[1]) + 2
+        assert len(made[2]) == len(before[2]) + 2
+    else:
+        assert made[0] is not None and made[2][made[0]] != before[2].get(made[0]), "the option changed nothing"
+    if option in ("extend", "fill_between_keys", "fill_keyed_bones"):
         assert made[0] == before[0] and len(made[2]) == len(before[2])  # into the active action
+    if option == "fill_keyed_bones":  # the keys after the first hold the keyed leg's joints only
+        names = list(skeleton.joint_names)
+        later = [key for frame, key in plan.options["keyframes"].items() if frame > 0]
+        assert later and all(tuple(sorted(key, key=names.index)) == HELD_BY_KEYED_LEG for key in later)
     bpy.ops.ed.undo()
     assert file_state(name) == before, "one undo step leaves the rig and its actions as they were"
     assert operator(prompt="a person walks", **arguments) == {"FINISHED"}
@@ -663,7 +757,7 @@ def test_directed_takes_and_settings_survive_saving(addon, panel, skeleton, tmp_
     for prompt, seconds in (("a person walks", 3.0), ("a person sits down", 2.5)):
         row = panel.timeline.add()
         row.prompt, row.seconds = prompt, seconds
-    panel.use_timeline, panel.extend_seconds = True, 1.25
+    panel.use_timeline, panel.extend_seconds, panel.timeline_strips, panel.fill_keyed_only = True, 1.25, True, True
     path = str(tmp_path / "directed.blend")
     bpy.ops.wm.save_as_mainfile(filepath=path)
     bpy.ops.wm.open_mainfile(filepath=path)
@@ -681,6 +775,7 @@ def test_directed_takes_and_settings_survive_saving(addon, panel, skeleton, tmp_
     assert settings.keep_parts == {"lower_body"} and settings.layer_parts == {"right_arm"}
     assert [(r.prompt, r.seconds) for r in settings.timeline] == [("a person walks", 3.0), ("a person sits down", 2.5)]
     assert settings.use_timeline and settings.extend_seconds == 1.25
+    assert settings.timeline_strips and settings.fill_keyed_only
 
 
 def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint, tmp_path):
@@ -701,6 +796,13 @@ def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint
     lines = batch.read_prompts(str(prompts))
     assert lines[2].settings == {"start_from": "ACTION", "result_target": "ACTIVE"} and lines[2].seconds == 1.0
     assert lines[3].settings == {"keep_parts": {"lower_body"}}
+    columns = tmp_path / "columns.json"  # every setting is a column: only keyed bones, one strip per row
+    columns.write_text(json.dumps([
+        {"prompt": "a person dances", "fill_keys": True, "fill_keyed_only": True},
+        {"timeline": [["a person walks", 2], ["a person jumps", 2]], "timeline_strips": True}]))
+    assert [line.settings for line in batch.read_prompts(str(columns))] == [
+        {"fill_keys": True, "fill_keyed_only": True},
+        {"timeline": (("a person walks", 2.0), ("a person jumps", 2.0)), "timeline_strips": True, "use_timeline": True}]
     written = batch.main(["--prompts", str(prompts), "--armature", "Hero", "--out", str(tmp_path / "out"),
                           "--quality", "DRAFT", "--model", tiny_checkpoint, "--no-save"])
     assert len([p for p in written if p.endswith(".bvh")]) == 5

@@ -264,11 +264,12 @@ def extend(armature, prompt, seconds=2.0, **settings):
     return generate(armature, prompt, **settings)
 
 
-def fill_between_keys(armature, prompt, frame_start=0, frame_end=0, **settings):
+def fill_between_keys(armature, prompt, frame_start=0, frame_end=0, keyed_only=False, **settings):
     """The active action's keyed poses from frame_start to frame_end (both 0: its keyed frames) become
     keys the motion passes through, the prompt's motion between them -> the action (default: a new one;
-    result_target="ACTIVE" writes into the active action over the range)."""
-    settings.update(fill_keys=True, fill_start=int(frame_start), fill_end=int(frame_end))
+    result_target="ACTIVE" writes into the active action over the range). keyed_only: each key holds
+    only the joints of the bones keyed on its frame (bone_mapping.joints_held_by), not the whole pose."""
+    settings.update(fill_keys=True, fill_start=int(frame_start), fill_end=int(frame_end), fill_keyed_only=keyed_only)
     return generate(armature, prompt, **settings)
 
 
@@ -293,7 +294,10 @@ def regenerate_parts(armature, prompt, keep=("lower_body",), layer_prompt="", la
     return generate(armature, prompt, **settings)
 
 
-def generate_timeline(armature, rows, **settings):
-    """One motion of (prompt, seconds) rows in a row, up to 60 s, as one action -> the action."""
-    settings.update(use_timeline=True, timeline=tuple((str(p), float(s)) for p, s in rows))
+def generate_timeline(armature, rows, strip_per_row=False, **settings):
+    """One motion of (prompt, seconds) rows in a row, up to 60 s, as one action -> the action; with
+    strip_per_row, cut where the rows meet into an action and NLA strip a row on one new track, end to
+    end -> the first row's action."""
+    settings.update(use_timeline=True, timeline=tuple((str(p), float(s)) for p, s in rows),
+                    timeline_strips=strip_per_row)
     return generate(armature, "", **settings)

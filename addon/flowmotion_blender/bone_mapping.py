@@ -231,3 +231,15 @@ def mapped_ancestor(joint: str, mapping: Mapping[str, str], skeleton: SourceSkel
         parent = skeleton.parent(parent)
     return parent
 
+
+def joints_held_by(bones, mapping: Mapping[str, str], skeleton: SourceSkeleton) -> tuple:
+    """The source joints that keyed bones hold (Fill between keys, only keyed bones), in the skeleton's
+    order: for each bone the mapping drives, its joint (the bone's head) and that joint's children, the
+    joints the bone's pose carries even when it is keyed on rotation only (the next joint along its
+    chain, which its tail points at; for the pelvis the hips and spine1, for spine3 the neck and
+    collars). Bones the mapping leaves out hold nothing."""
+    keyed = set(bones)
+    heads = {joint for joint, bone in mapping.items() if bone in keyed}
+    carried = {name for name, parent in zip(skeleton.joint_names, skeleton.parents)
+               if parent >= 0 and skeleton.joint_names[parent] in heads}
+    return tuple(name for name in skeleton.joint_names if name in heads | carried)

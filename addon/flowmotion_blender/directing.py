@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import re
 from typing import Optional
 
 import numpy as np
@@ -78,6 +79,7 @@ MAX_PATH_POINTS = 200
 # A curve starting farther than this (metres, source) from where the motion starts is joined to it.
 PATH_JOIN_DISTANCE = 0.1
 _FACE_JOINTS = (2, 1, 17, 16)  # HumanML3D's right hip, left hip, right shoulder, left shoulder
+_BONE_PATH = re.compile(r'pose\.bones\["((?:[^"\\]|\\.)*)"\]')  # a pose bone's data path, its name escaped
 
 
 @dataclasses.dataclass
@@ -89,6 +91,7 @@ class Direction:
     end_frame: int = 1
     end_pose_action: object = None  # a bpy Action (Pose Library asset)
     fill_keys: bool = False
+    fill_keyed_only: bool = False  # only the joints of the bones keyed at each key (pinned_joints)
     fill_start: int = 0  # 0 and 0 (or end <= start): the active action's keyed frames
     fill_end: int = 0
     path_object: object = None  # a curve object
@@ -101,6 +104,7 @@ class Direction:
     layer_parts: tuple = ()
     use_timeline: bool = False
     timeline: tuple = ()  # ((prompt, seconds), ...)
+    timeline_strips: bool = False  # each row its own action and NLA strip
 
     @classmethod
     def of(cls, values) -> "Direction":
@@ -139,6 +143,7 @@ class Plan:
     options: dict  # generate()'s directing keywords: start, keyframes, path, loop, layers, keep
     seconds: Optional[float]  # None: the duration the prompt implies
     timeline: tuple = ()
+    timeline_strips: bool = False  # the written motion cut where the rows meet (row_spans)
     end_shape: Optional[np.ndarray] = None  # a pose [22, 3] to end on where the motion arrives
     start_frame: float = 1.0  # the scene frame of the first written frame
     first_written: int = 0  # the motion's frames before it are the rig's own (a continuation's)
@@ -211,15 +216,24 @@ def place_pose(shape: np.ndarray, x: float, z: float, yaw: float) -> np.ndarray:
     return _turn(canonical, yaw) + np.array([x, 0.0, z])
 
 
-def _keyed_frames(action, low: float, high: float) -> list:
-    """The whole frames in [low, high] on which the action keys a pose bone."""
-    frames = set()
+def _keyed_bones(action, low: float, high: float) -> dict:
+    """{whole frame in [low, high]: names of the pose bones the action keys on it (any property)}."""
+    import bpy
+
+    bones = {}
     for curve in action.fcurves:
-        if curve.data_path.startswith("pose.bones"):
+        match = _BONE_PATH.match(curve.data_path)
+        if match:
+            bone = bpy.utils.unescape_identifier(match.group(1))
             for point in curve.keyframe_points:
                 if low - 0.5 <= point.co[0] <= high + 0.5:
-                    frames.add(int(round(point.co[0])))
-    return sorted(frames)
+                    bones.setdefault(int(round(point.co[0])), set()).add(bone)
+    return bones
+
+
+def _keyed_frames(action, low: float, high: float) -> list:
+    """The whole frames in [low, high] on which the action keys a pose bone."""
+    return sorted(_keyed_bones(action, low, high))
 
 
 def _action_keyed_range(action) -> tuple:
@@ -322,11 +336,15 @@ def part_joints(parts, joint_names) -> list:
     return [name for i, name in enumerate(joint_names) if part_of_joint(i, name) in wanted]
 
 
+def rig_mapping(armature, preset, overrides, skeleton) -> dict:
+    """{joint: bone} of the armature's bone mapping."""
+    source = bone_mapping.SourceSkeleton.of(skeleton)
+    return bone_mapping.detect_mapping(keyframes.rig_of(armature).bone_names, source, preset, overrides)[1]
+
+
 def kept_curves(armature, action, joints, preset, overrides, skeleton) -> tuple:
     """The quaternion and location F-curves of the bones that joints drive, as they are in action."""
-    source = bone_mapping.SourceSkeleton.of(skeleton)
-    rig = keyframes.rig_of(armature)
-    _, mapping = bone_mapping.detect_mapping(rig.bone_names, source, preset, overrides)
+    mapping = rig_mapping(armature, preset, overrides, skeleton)
     paths = {}
     for joint in joints:
         bone = mapping.get(joint)
@@ -416,6 +434,9 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
         if frames > limit * source_fps() + 1e-6:
             raise ValueError(f"the timeline lasts {frames / source_fps():.1f} s; at most {limit:.0f} s")
         out.seconds = None
+        out.timeline_strips = d.timeline_strips
+        if d.timeline_strips:
+            out.notes.append(f"one NLA strip per row: {len(out.timeline)} strips on a new track")
     world_anchored = (d.start_from != "NONE" or d.end_pose == "FRAME" or d.fill_keys or d.path_object is not None
                       or bool(d.keep_parts))
     if world_anchored:
@@ -490,12 +511,22 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
             pairs.append((frame, source))
         pairs.sort()
         poses = read([frame for frame, _ in pairs])
+        # Only keyed bones: each later key holds the joints of the bones keyed on its frame; the first
+        # holds the whole pose, which places the motion (the generator's frame 0 needs every joint).
+        bones_at = _keyed_bones(action, low, high) if d.fill_keyed_only else {}
+        mapping = rig_mapping(armature, preset, overrides, skeleton) if d.fill_keyed_only else {}
+        source_skeleton, names = bone_mapping.SourceSkeleton.of(skeleton), list(skeleton.joint_names)
         for (frame, source), pose in zip(pairs, poses):
-            keyframes_[source] = pose
+            if source == 0 or not d.fill_keyed_only:
+                keyframes_[source] = pose
+                continue
+            held = bone_mapping.joints_held_by(bones_at.get(frame, ()), mapping, source_skeleton)
+            if held:
+                keyframes_[source] = {joint: pose[names.index(joint)] for joint in held}
         out.key_times = tuple((float(frame - low), float(source)) for frame, source in pairs)
         out.scene_frames = int(high - low) + 1
         out.start_frame = float(low)
-        out.pinned = tuple(source for _, source in pairs)
+        out.pinned = tuple(source for _, source in pairs if source in keyframes_)
 
     # Keep parts of the active action.
     if d.keep_parts:
@@ -666,10 +697,24 @@ def placed_joints(plan_: Plan, motion) -> np.ndarray:
     return joints
 
 
+def row_spans(plan_: Plan, frames: int, times: np.ndarray) -> list:
+    """(first, last) written frame of each timeline row of a motion of `frames` written at `times`
+    (Plan.output_times): cut at the written frame nearest each row's first source frame, which both
+    neighbours keep (one strip ends on it, the next starts on it). The rows' frames are the motion's
+    last ones (a continuation's carried frames come first)."""
+    counts = [_frames_of(s) for _, s in plan_.timeline]
+    starts = frames - sum(counts) + np.cumsum([0] + counts[:-1])
+    cuts = np.round(np.interp(starts, times, np.arange(len(times)))).astype(int)
+    cuts[0] = 0
+    ends = list(cuts[1:]) + [len(times) - 1]
+    return [(int(first), int(last)) for first, last in zip(cuts, ends)]
+
+
 def apply(plan_: Plan, armature, motion, *, preset="AUTO", overrides=None, foot_lock=True, root_motion="KEEP",
-          target=None, name="FlowMotion", scene=None, skeleton=None, contacts=None):
-    """Writes one generated motion with plan_ onto armature -> the action. contacts [F, 4]: the
-    motion's foot contacts (for foot lock)."""
+          target=None, name="FlowMotion", row_names=None, scene=None, skeleton=None, contacts=None) -> list:
+    """Writes one generated motion with plan_ onto armature -> [the action], or with timeline strips
+    the rows' actions (named row_names, default the rows' prompts; the track named name). contacts
+    [F, 4]: the motion's foot contacts (for foot lock)."""
     import bpy
 
     scene = scene or bpy.context.scene
@@ -685,16 +730,20 @@ def apply(plan_: Plan, armature, motion, *, preset="AUTO", overrides=None, foot_
     pinned_output = [float(np.interp(p, times, np.arange(len(times)))) for p in pinned
                      if times[0] - 1e-6 <= p <= times[-1] + 1e-6]
     lock = foot_lock and plan_.foot_lock and contacts is not None
-    action = api.apply_motion(
-        armature, joints, contacts if lock else None, preset=preset, overrides=overrides, foot_lock=lock,
-        in_place=root_motion == "IN_PLACE", start_frame=plan_.start_frame, target=target or plan_.target,
-        name=name, scene=scene, skeleton=skeleton, scale=plan_.scale, offset=plan_.offset, times=times,
-        pinned=pinned_output)
+    placing = dict(preset=preset, overrides=overrides, foot_lock=lock, in_place=root_motion == "IN_PLACE",
+                   skeleton=skeleton, scale=plan_.scale, offset=plan_.offset, times=times, pinned=pinned_output)
+    if plan_.timeline_strips:
+        result = api.retarget_onto(armature, joints, contacts if lock else None, fps=fps, **placing)
+        names = row_names or [prompt for prompt, _ in plan_.timeline]
+        return keyframes.write_strips(armature, result, row_spans(plan_, frames, times), names,
+                                      start_frame=plan_.start_frame, track_name=name)
+    action = api.apply_motion(armature, joints, contacts if lock else None, start_frame=plan_.start_frame,
+                              target=target or plan_.target, name=name, scene=scene, **placing)
     if plan_.keep_curves:
         restore_curves(action, plan_.keep_curves, plan_.start_frame, plan_.start_frame + len(times) - 1)
     if plan_.cycles:
         keyframes.make_cyclic(action, with_offset=plan_.loop == "CYCLE" and root_motion != "IN_PLACE")
-    return action
+    return [action]
 
 
 def request_for(values, generator, *, scene, skeleton):
@@ -732,23 +781,26 @@ def request_for(values, generator, *, scene, skeleton):
 
 def write_take(values, motion, plan_: Optional[Plan], *, name: str, scene, skeleton):
     """Puts one generated motion on values.armature with the retargeting settings in values, as plan_
-    says (None: a plain motion, from values.start_frame) -> the action, given a fake user so that a
-    take replaced by the next one stays in the saved file."""
-    from . import jobs
+    says (None: a plain motion, from values.start_frame) -> the action (with timeline strips, the first
+    row's), each action made given a fake user so that a take replaced by the next one stays in the
+    saved file."""
+    from . import jobs, operators
 
     contacts = jobs.contacts_of(motion, skeleton) if values.foot_lock else None
     if plan_ is not None:
-        action = apply(plan_, values.armature, motion, preset=values.mapping_preset, overrides=values.overrides,
-                       foot_lock=values.foot_lock, root_motion=values.root_motion, name=name, scene=scene,
-                       skeleton=skeleton, contacts=contacts)
+        row_names = [operators.take_name(prompt, motion.seed) for prompt, _ in plan_.timeline]
+        actions = apply(plan_, values.armature, motion, preset=values.mapping_preset, overrides=values.overrides,
+                        foot_lock=values.foot_lock, root_motion=values.root_motion, name=name, row_names=row_names,
+                        scene=scene, skeleton=skeleton, contacts=contacts)
     else:
-        action = api.apply_motion(
+        actions = [api.apply_motion(
             values.armature, motion.joints, contacts, preset=values.mapping_preset, overrides=values.overrides,
             foot_lock=values.foot_lock and contacts is not None, in_place=values.root_motion == "IN_PLACE",
             start_frame=values.start_frame, target=values.result_target, source_fps=motion.fps,
-            name=name, scene=scene, skeleton=skeleton)
-    action.use_fake_user = True
+            name=name, scene=scene, skeleton=skeleton)]
+    for action in actions:
+        action.use_fake_user = True
     if getattr(values, "fit_frame_range", False):
-        start, end = action.frame_range
+        start, end = actions[0].frame_range[0], actions[-1].frame_range[1]
         scene.frame_start, scene.frame_end = int(round(start)), max(int(round(end)), int(round(start)))
-    return action
+    return actions[0]

@@ -6,6 +6,8 @@ keyframe_insert call costs about 170 us; a 6-second motion on a full rig would t
 
 from __future__ import annotations
 
+import dataclasses
+
 import bpy
 import numpy as np
 
@@ -170,6 +172,36 @@ def make_cyclic(action: bpy.types.Action, with_offset: bool) -> None:
     action.use_cyclic = True
 
 
+def store_placement(action: bpy.types.Action, result: retarget.RetargetResult) -> None:
+    """Keeps on the action how its motion sits on the armature (api.armature_joints reads it back)."""
+    action["flowmotion_scale"] = result.scale
+    action["flowmotion_offset"] = [float(v) for v in result.offset]
+
+
+def write_strips(armature: bpy.types.Object, result: retarget.RetargetResult, spans, names, *,
+                 start_frame: int = 1, track_name: str = "FlowMotion") -> list:
+    """Puts result on armature cut into spans [(first, last) frame of result, inclusive]: each span an
+    action of its own (named from names) and a strip of it on one new NLA track, at start_frame + first,
+    so that the strips lie end to end as the frames did (neighbouring spans share their boundary frame,
+    where one strip ends and the next starts) -> the actions, in order."""
+    for bone in result.bone_names:
+        armature.pose.bones[bone].rotation_mode = "QUATERNION"
+    animation = armature.animation_data or armature.animation_data_create()
+    track = animation.nla_tracks.new()
+    track.name = track_name
+    actions = []
+    for (first, last), name in zip(spans, names):
+        part = dataclasses.replace(result, rotations=result.rotations[first:last + 1],
+                                   root_locations=result.root_locations[first:last + 1])
+        action = bpy.data.actions.new(name)
+        action.id_root = "OBJECT"
+        fill_action(action, part, start_frame + first)
+        store_placement(action, result)
+        track.strips.new(name, int(start_frame + first), action)
+        actions.append(action)
+    return actions
+
+
 def write_action(armature: bpy.types.Object, result: retarget.RetargetResult, *, start_frame: int = 1,
                  target: str = "NEW", name: str = "FlowMotion") -> bpy.types.Action:
     """Puts result on armature as a new action, into the current one (emptied, or over the frames
@@ -186,8 +218,7 @@ def write_action(armature: bpy.types.Object, result: retarget.RetargetResult, *,
         splice_action(armature, action, result, start_frame)
         for bone in result.bone_names:
             armature.pose.bones[bone].rotation_mode = "QUATERNION"
-        action["flowmotion_scale"] = result.scale
-        action["flowmotion_offset"] = [float(v) for v in result.offset]
+        store_placement(action, result)
         return action
     for bone in result.bone_names:
         armature.pose.bones[bone].rotation_mode = "QUATERNION"
@@ -200,8 +231,7 @@ def write_action(armature: bpy.types.Object, result: retarget.RetargetResult, *,
         action = bpy.data.actions.new(name)
         action.id_root = "OBJECT"
     fill_action(action, result, start_frame)
-    action["flowmotion_scale"] = result.scale
-    action["flowmotion_offset"] = [float(v) for v in result.offset]
+    store_placement(action, result)
     if target == "NLA":
         track = animation.nla_tracks.new()
         track.name = name

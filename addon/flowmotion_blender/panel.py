@@ -261,6 +261,7 @@ class VIEW3D_PT_flowmotion_directing(_Sidebar, bpy.types.Panel):
             row = layout.row(align=True)
             row.prop(settings, "fill_start")
             row.prop(settings, "fill_end")
+            layout.prop(settings, "fill_keyed_only")
         labelled(layout, settings, "path_object", "Follow curve")
         if settings.path_object is not None:
             column = layout.column(align=True)
@@ -300,6 +301,7 @@ class VIEW3D_PT_flowmotion_timeline(_Sidebar, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("flowmotion.timeline_add", text="", icon="ADD")
         row.operator("flowmotion.timeline_remove", text="", icon="REMOVE")
+        layout.prop(settings, "timeline_strips")
         total = sum(row.seconds for row in settings.timeline)
         row = layout.row()
         row.active = False

@@ -158,6 +158,13 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
         name="Fill between keys", default=False,
         description="The active action's keyed poses in the frame range become keys the motion passes through "
                     "(whole body), the prompt filling between them")
+    fill_keyed_only: bpy.props.BoolProperty(
+        name="Only keyed bones", default=False,
+        description="At each keyed frame only the joints of the bones keyed there are held: a keyed bone holds "
+                    "the joint at its head and the joints its pose carries (its children: the next joint along "
+                    "its chain; for the pelvis the hips and spine, for the chest the neck and collars), even "
+                    "when it is keyed on rotation only; the other joints follow the prompt. The range's first frame "
+                    "holds the whole pose, which places the motion. Off: the whole pose at every key")
     fill_start: bpy.props.IntProperty(name="From", default=0,
                                       description="First frame of the range (From 0 and To 0: the action's keys)")
     fill_end: bpy.props.IntProperty(name="To", default=0, description="Last frame of the range")
@@ -188,6 +195,11 @@ class FlowMotionSettings(bpy.types.PropertyGroup):
         name="Timeline", default=False,
         description="Generate the rows below as one motion (up to 60 s) instead of the prompt")
     timeline: bpy.props.CollectionProperty(type=FlowMotionTimelineRow, name="Timeline rows")
+    timeline_strips: bpy.props.BoolProperty(
+        name="One strip per row", default=False,
+        description="Generate the rows as one motion, then cut it where the rows meet: each row becomes an "
+                    "action of its own, named after its prompt, and a strip on one new NLA track, end to end "
+                    "(whatever the Result); off: one action")
     timeline_index: bpy.props.IntProperty()
     extend_seconds: bpy.props.FloatProperty(
         name="Extend by", default=2.0, min=0.5, max=MAX_SECONDS - 0.2, unit="TIME_ABSOLUTE",
@@ -230,9 +242,10 @@ def fill_mapping_list(rig, armature, skeleton) -> None:
 GENERATE_SETTINGS = ("prompt", "prompt_text", "auto_duration", "seconds", "seed", "variations", "guidance",
                      "quality", "compose", "smooth", "target", "root_motion", "foot_lock", "start_frame",
                      "result_target", "fit_frame_range")
-DIRECTING_SETTINGS = ("start_from", "end_pose", "end_frame", "end_pose_action", "fill_keys", "fill_start",
-                      "fill_end", "path_object", "path_speed", "path_facing", "loop", "cycles_modifier",
-                      "keep_parts", "layer_prompt", "layer_parts", "use_timeline", "timeline")
+DIRECTING_SETTINGS = ("start_from", "end_pose", "end_frame", "end_pose_action", "fill_keys", "fill_keyed_only",
+                      "fill_start", "fill_end", "path_object", "path_speed", "path_facing", "loop", "cycles_modifier",
+                      "keep_parts", "layer_prompt", "layer_parts", "use_timeline", "timeline",
+                      "timeline_strips")
 GENERATE_SETTINGS += DIRECTING_SETTINGS
 # Settings that name a data-block (an operator takes its name): the bpy.data collection it is in.
 POINTER_SETTINGS = {"target": "objects", "prompt_text": "texts", "path_object": "objects",
