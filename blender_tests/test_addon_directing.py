@@ -790,7 +790,8 @@ def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint
                 "path_facing": "ALONG", "seed": 4},
                {"prompt": "a person jumps", "extend": 1.0},
                {"prompt": "a person waves", "keep_parts": ["lower_body"]},
-               {"timeline": [["a person walks forward", 3], ["a person sits down", 2]]}]
+               {"timeline": [["a person walks forward", 3], ["a person sits down", 2]]},
+               {"timeline": [["a person jumps", 1.5], ["a person waves", 2]], "timeline_strips": True}]
     prompts = tmp_path / "directed.json"
     prompts.write_text(json.dumps(entries))
     lines = batch.read_prompts(str(prompts))
@@ -805,7 +806,8 @@ def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint
         {"timeline": (("a person walks", 2.0), ("a person jumps", 2.0)), "timeline_strips": True, "use_timeline": True}]
     written = batch.main(["--prompts", str(prompts), "--armature", "Hero", "--out", str(tmp_path / "out"),
                           "--quality", "DRAFT", "--model", tiny_checkpoint, "--no-save"])
-    assert len([p for p in written if p.endswith(".bvh")]) == 5
+    bvh = [p for p in written if p.endswith(".bvh")]
+    assert len(bvh) == 6
     actions = {a.name: a for a in bpy.data.actions}
     assert actions["001_a_person_walks_forward"].use_cyclic
     # The extend went into the path take (the active action then), the kept take covers its frames.
@@ -814,6 +816,12 @@ def test_a_json_batch_directs_each_entry(addon, scene, skeleton, tiny_checkpoint
     assert tuple(actions["004_a_person_waves"].frame_range) == tuple(path_take.frame_range)
     timeline = next(a for name, a in actions.items() if name.startswith("005_a_person_walks_forward_a_person_sits"))
     assert timeline.frame_range[1] == 1 + round(99 * SCENE_FPS / 20)
+    # One strip per row: the BVH holds the whole timeline, played through its strips.
+    strips = bpy.data.objects["Hero"].animation_data.nla_tracks[-1].strips
+    assert [s.action.name for s in strips] == ["a person jumps [seed 5]", "a person waves [seed 5]"]
+    with open(bvh[-1]) as handle:
+        frame_count = next(int(line.split()[1]) for line in handle if line.startswith("Frames:"))
+    assert frame_count == 1 + round(69 * SCENE_FPS / 20)
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps([{"prompt": "a person walks", "loops": "CYCLE"}]))
     with pytest.raises(ValueError, match=r"bad.json: entry 1: unknown key 'loops'"):

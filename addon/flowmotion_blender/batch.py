@@ -143,10 +143,10 @@ def _slug(index: int, prompt: str) -> str:
     return f"{index:03d}_" + (re.sub(r"[^a-z0-9]+", "_", prompt.lower()).strip("_")[:40] or "motion")
 
 
-def _export(armature, action, base: str, formats) -> list:
-    """Exports the armature carrying action as BVH (always) and the formats asked for -> paths."""
+def _export(armature, frames, base: str, formats) -> list:
+    """Exports the armature over frames (start, end) as BVH (always) and the formats asked for -> paths."""
     scene = bpy.context.scene
-    start, end = (int(v) for v in action.frame_range)
+    start, end = (int(v) for v in frames)
     scene.frame_start, scene.frame_end = start, end
     for obj in bpy.context.view_layer.objects:
         obj.select_set(obj == armature)
@@ -163,7 +163,7 @@ def _export(armature, action, base: str, formats) -> list:
     return written
 
 
-def _render(action, path: str, engine: str, size) -> str:
+def _render(frames, path: str, engine: str, size) -> str:
     """A still of the motion's middle frame (the gpu module is never touched: headless safe)."""
     scene = bpy.context.scene
     scene.render.engine = RENDER_ENGINES[engine]
@@ -174,7 +174,7 @@ def _render(action, path: str, engine: str, size) -> str:
     scene.render.resolution_x, scene.render.resolution_y = size
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = "PNG"
-    start, end = action.frame_range
+    start, end = frames
     scene.frame_set(int((start + end) / 2))
     scene.render.filepath = path
     bpy.ops.render.render(write_still=True)
@@ -230,12 +230,17 @@ def _generate_each(prompts, armature, out, generator, formats, render, render_si
         timeline = settings.get("timeline") if settings.get("use_timeline") else None
         name = _slug(index, line.prompt or " ".join(p for p, _ in timeline or ()))
         # The action kept in the saved .blend though only the last one is assigned (a fake user).
-        action = api.generate_take(armature, line.prompt, generator=generator, name=name, seconds=line.seconds,
-                                   seed=line.seed, **options, **settings).action
+        take = api.generate_take(armature, line.prompt, generator=generator, name=name, seconds=line.seconds,
+                                 seed=line.seed, **options, **settings)
+        action, frames = take.action, take.action.frame_range
+        if take.plan is not None and take.plan.timeline_strips:  # the new track's strips play, end to end
+            armature.animation_data.action = None
+            strips = armature.animation_data.nla_tracks[-1].strips
+            frames = (strips[0].frame_start, strips[-1].frame_end)
         base = os.path.join(out, name)
-        written += _export(armature, action, base, formats)
+        written += _export(armature, frames, base, formats)
         if render:
-            written.append(_render(action, base + ".png", render, render_size))
+            written.append(_render(frames, base + ".png", render, render_size))
         print(f"flowmotion batch: {line.prompt or 'timeline'!r} -> {action.name}")
     return written
 
