@@ -51,7 +51,7 @@ def test_prompts_file_parsing(batch, tmp_path):
     path = tmp_path / "prompts.txt"
     path.write_text("# a comment\n\na person walks | 3 | 7\n  a person jumps  \na person waves | | 11\n")
     lines = batch.read_prompts(str(path))
-    assert [(l.prompt, l.seconds, l.seed) for l in lines] == [
+    assert [(line.prompt, line.seconds, line.seed) for line in lines] == [
         ("a person walks", 3.0, 7), ("a person jumps", None, 1), ("a person waves", None, 11)]
     path.write_text("a person walks | three\n")
     with pytest.raises(ValueError, match=r"prompts.txt:1: seconds must be a number"):

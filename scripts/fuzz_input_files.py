@@ -49,9 +49,10 @@ def seed_files() -> dict:
     pose = [[0.1 * j, 0.9, 0.0] for j in range(len(JOINT_NAMES))]
     seeds = {
         "keyframes.json": {"fps": 20, "keys": [{"frame": 0, "joints": pose},
-                                                {"time": 2.0, "joints": {"left_wrist": [0.3, 1.2, 0.4]}}]},
+                                               {"time": 2.0, "joints": {"left_wrist": [0.3, 1.2, 0.4]}}]},
         "path.json": {"points": [{"t": 0, "x": 0, "z": 0, "heading": 0}, {"t": 2, "x": 1, "z": 2, "heading": 45}]},
-        "timeline.json": [{"prompt": "a person walks forward", "seconds": 3}, {"prompt": "a person sits", "seconds": 2}],
+        "timeline.json": [{"prompt": "a person walks forward", "seconds": 3},
+                          {"prompt": "a person sits", "seconds": 2}],
     }
     files = {name: json.dumps(value).encode() for name, value in seeds.items()}
     files["path.csv"] = b"t,x,z,heading\n0,0,0,0\n1,0.5,1,10\n2,1,2,20\n"

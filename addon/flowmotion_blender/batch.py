@@ -38,7 +38,7 @@ from typing import Optional
 
 import bpy
 
-from . import api, jobs, package, preferences, properties, stand_in
+from . import api, package, preferences, properties, stand_in
 
 RENDER_ENGINES = {"WORKBENCH": "BLENDER_WORKBENCH", "CYCLES": "CYCLES"}
 RENDER_SIZE = (480, 270)

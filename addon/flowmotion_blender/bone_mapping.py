@@ -100,7 +100,6 @@ class TargetRig:
         return sum(1 for _ in self.ancestors(bone))
 
 
-
 PRESETS = ("SMPL", "RIGIFY", "MIXAMO")
 _SIDED = ("hip", "knee", "ankle", "foot", "collar", "shoulder", "elbow", "wrist")
 # Base names (lower case, separators removed, side taken off) -> HumanML3D joint (sided joints by stem).

@@ -561,8 +561,8 @@ def plan(armature, direction: Direction, *, generator, prompt: str, seconds: Opt
             out.notes.append("foot lock is off: the legs are the action's")
 
     # The motion's length where a constraint needs it before generating.
-    needs_length = d.end_pose != "NONE" or (d.path_object is not None and (d.path_speed == "CONSTANT"
-                                                                            or d.path_facing != "PROMPT"))
+    needs_length = d.end_pose != "NONE" or (d.path_object is not None
+                                            and (d.path_speed == "CONSTANT" or d.path_facing != "PROMPT"))
     if frames is None and needs_length and not d.keep_parts:
         if timeline:
             frames = sum(_frames_of(s) for _, s in out.timeline)

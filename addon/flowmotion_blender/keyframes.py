@@ -11,7 +11,7 @@ import dataclasses
 import bpy
 import numpy as np
 
-from . import bone_mapping, retarget, rotations
+from . import bone_mapping, retarget
 
 RESULT_TARGETS = (
     ("NEW", "New action", "Make a new action and make it the armature's active action"),
@@ -47,7 +47,7 @@ def rig_of(armature: bpy.types.Object) -> bone_mapping.TargetRig:
     # foreach_get flattens matrices column by column.
     matrices = matrices.reshape(count, 4, 4).transpose(0, 2, 1)
     return bone_mapping.TargetRig.create(names, parents, heads.reshape(count, 3), tails.reshape(count, 3),
-                                     matrices)
+                                         matrices)
 
 
 def _new_curve(action, path, index, group, frames, values):
