@@ -1,0 +1,309 @@
+#include "flowmotion/corpus/actions_body.hpp"
+
+#include <algorithm>
+
+namespace flowmotion::corpus::families {
+
+namespace {
+
+// Squat: pelvis down (metres) and back, pelvis tipped forward so the trunk stays over the feet,
+// knees out, head up; the arms reach forward for balance in most squats.
+constexpr Range kSquatTempo = {0.9, 1.2};  // multiplies the durations
+constexpr Range kSquatDepth = {0.3, 0.42};
+constexpr double kSquatPeriod = 2.0;
+constexpr double kSquatRootBack = -0.12, kSquatPelvisPitch = 0.6, kSquatSpinePitch = 0.1,
+                 kSquatNeckPitch = -0.35, kSquatKneesOut = 0.15;
+constexpr double kArmsForwardChance = 0.6;
+constexpr Vec3 kSquatHandsForward = {0.02, -0.06, 0.48};
+
+BuiltAction squat(Context& c) {
+  ActionLabel label;
+  label.family = "squat";
+  label.count = uniform_int(c.rng, 1, 3);
+  const double s = c.slow() * uniform(c.rng, kSquatTempo);
+  const double depth = uniform(c.rng, kSquatDepth) * std::min(kMostPoseAmplitude, c.amp());
+  const bool arms_forward = chance(c.rng, kArmsForwardChance);
+  Keyframer k(c.style);
+  double r = uniform(c.rng, kStillBefore);
+  const double period = kSquatPeriod * s;
+  for (int i = 0; i < label.count; ++i, r += period) {
+    const double down = r + 0.8 * s, hold = r + 1.1 * s, up = r + period;
+    for (double t : {down, hold}) {
+      k.offset(kRootY, t, -depth);
+      k.offset(kRootZ, t, kSquatRootBack);
+      k.offset(kPelvisPitch, t, kSquatPelvisPitch);
+      k.offset(kSpinePitch, t, kSquatSpinePitch);
+      k.offset(kNeckPitch, t, kSquatNeckPitch);
+      for (int side : {kLeft, kRight}) {
+        k.offset(leg_channel(side, kKneeOut), t, kSquatKneesOut);
+        if (arms_forward) k.hand(side, t, kSquatHandsForward);
+      }
+    }
+    k.offset(kRootY, up, 0.0);
+    k.offset(kRootZ, up, 0.0);
+    k.offset(kPelvisPitch, up, 0.0);
+    k.offset(kSpinePitch, up, 0.0);
+    k.offset(kNeckPitch, up, 0.0);
+    for (int side : {kLeft, kRight}) {
+      k.offset(leg_channel(side, kKneeOut), up, 0.0);
+      if (arms_forward) k.hand_rest(side, up);
+    }
+  }
+  return keyframed(c, label, k, r + uniform(c.rng, kStillAfter));
+}
+
+// Lunge: the front foot steps out `length` metres and back; the back heel rises while the pelvis
+// drops and travels forward. The front foot's path as (lift, share of the length, pitch) keys.
+constexpr Range kLungeLength = {0.5, 0.68}, kLungeDepth = {0.25, 0.35};
+constexpr double kLungePeriod = 2.8;
+constexpr double kLungeStepHigh = 0.1, kLungeStepLow = 0.07;   // front foot lift on its way, metres
+constexpr double kLungeStepStart = 0.2, kLungeStepEnd = 0.9;   // shares of the length at those lifts
+constexpr double kLungeStepPitch = -0.1;                       // toes up while stepping out
+constexpr double kLungeBackHeel = 0.7;                         // back foot pitch, heel up
+// The pelvis at six keys: times at tempo 1, forward as a share of the length, down in metres
+// (the lowest two are the drawn depth), and a slight shift over the front foot until the last.
+constexpr double kLungeRootAt[6] = {0.45, 0.8, 1.3, 1.6, 2.1, 2.65};
+constexpr double kLungeRootForward[6] = {0.15, 0.35, 0.45, 0.45, 0.35, 0.0};
+constexpr double kLungeRootDownEarly = -0.02, kLungeRootDownLate = -0.05;
+constexpr double kLungeRootOverFront = 0.02;
+
+BuiltAction lunge(Context& c) {
+  ActionLabel label;
+  label.family = "lunge";
+  const int front = chance(c.rng, 0.5) ? kLeft : kRight;
+  const int back = 1 - front;
+  label.side = side_name(front);
+  label.direction = "forward";
+  label.count = uniform_int(c.rng, 1, 2);
+  const double s = c.slow();
+  const double length = uniform(c.rng, kLungeLength);
+  const double depth = uniform(c.rng, kLungeDepth);
+  Keyframer k(c.style);
+  double r = uniform(c.rng, kStillBefore);
+  const double period = kLungePeriod * s;
+  for (int i = 0; i < label.count; ++i, r += period) {
+    k.foot(front, r, {0, 0, 0}, 0.0);
+    k.foot(front, r + 0.3 * s, {0, kLungeStepHigh, kLungeStepStart * length}, kLungeStepPitch);
+    k.foot(front, r + 0.6 * s, {0, kLungeStepLow, kLungeStepEnd * length}, kLungeStepPitch);
+    k.foot(front, r + 0.8 * s, {0, 0, length}, 0.0);
+    k.foot(front, r + 1.95 * s, {0, 0, length}, 0.0);
+    k.foot(front, r + 2.15 * s, {0, kLungeStepLow, kLungeStepEnd * length}, 0.0);
+    k.foot(front, r + 2.45 * s, {0, kLungeStepHigh, kLungeStepStart * length}, 0.0);
+    k.foot(front, r + 2.65 * s, {0, 0, 0}, 0.0);
+    k.foot_pitch(back, r + 0.5 * s, 0.0);
+    k.foot_pitch(back, r + 1.0 * s, kLungeBackHeel);
+    k.foot_pitch(back, r + 1.7 * s, kLungeBackHeel);
+    k.foot_pitch(back, r + 2.3 * s, 0.0);
+    const double down[6] = {kLungeRootDownEarly, kLungeRootDownLate, -depth, -depth, kLungeRootDownLate, 0.0};
+    for (int j = 0; j < 6; ++j) {
+      k.offset(kRootZ, r + kLungeRootAt[j] * s, kLungeRootForward[j] * length);
+      k.offset(kRootY, r + kLungeRootAt[j] * s, down[j]);
+      k.offset(kRootX, r + kLungeRootAt[j] * s, j < 5 ? side_sign(front) * kLungeRootOverFront : 0.0);
+    }
+    // The trunk straightens up (cancels the style's slouch) at the bottom.
+    k.offset(kSpinePitch, r + 1.3 * s, -c.style.spine_pitch);
+    k.offset(kSpinePitch, r + 1.6 * s, -c.style.spine_pitch);
+    k.offset(kSpinePitch, r + 2.65 * s, 0.0);
+  }
+  return keyframed(c, label, k, r + uniform(c.rng, kStillAfter));
+}
+
+// Kick: the weight shifts over the standing foot, the kicking foot chambers (knee up), extends
+// forward to `height` and `reach`, retracts and comes down; the pelvis tips back as the leg rises.
+constexpr Range kKickHeight = {0.4, 0.7}, kKickReach = {0.5, 0.7};  // metres
+constexpr double kKickShiftShare = 0.6;  // of the stance half-width, towards the standing foot
+constexpr double kKickPeriod = 1.0;
+constexpr Vec3 kChamberedFoot = {0, 0.3, 0.08}, kRetractedFoot = {0, 0.3, 0.05}, kKickFootDown = {0, 0.02, 0};
+constexpr double kChamberFootPitch = 0.6, kExtendFootPitch = 0.3, kRetractFootPitch = 0.5;
+constexpr double kChamberPelvisPitch = -0.05, kExtendPelvisPitch = -0.2, kExtendSpinePitch = 0.08;
+constexpr Vec3 kKickGuardHands = {0.2, -0.3, 0.12}, kKickRetractHands = {0.2, -0.32, 0.1},
+               kKickDownHands = {0.15, -0.4, 0.08};
+// At full extension the arms counter the leg: the kicking side's hand goes back, the other forward.
+constexpr double kKickHandsOut = 0.25, kKickHandsUp = -0.3, kKickingSideHand = -0.1, kOtherSideHand = 0.2;
+
+BuiltAction kick(Context& c) {
+  ActionLabel label;
+  label.family = "kick";
+  const int kicker = chance(c.rng, 0.5) ? kLeft : kRight;
+  label.side = side_name(kicker);
+  label.direction = "forward";
+  label.count = uniform_int(c.rng, 1, 3);
+  const double s = c.slow();
+  const double height = uniform(c.rng, kKickHeight) * std::min(kMostPoseAmplitude, c.amp());
+  const double reach = uniform(c.rng, kKickReach);
+  Keyframer k(c.style);
+  double r = uniform(c.rng, kStillBefore);
+  const double shift = -side_sign(kicker) * c.style.stance_half_width * kKickShiftShare;
+  k.offset(kRootX, r + 0.3 * s, shift);
+  const double period = kKickPeriod * s;
+  for (int i = 0; i < label.count; ++i, r += period) {
+    const double chamber = r + 0.5 * s, extend = r + 0.68 * s, retract = r + 0.88 * s;
+    k.foot(kicker, r + 0.3 * s, {0, 0, 0}, 0.0);
+    k.foot(kicker, chamber, kChamberedFoot, kChamberFootPitch);
+    k.foot(kicker, extend, {0, height, reach}, kExtendFootPitch);
+    k.foot(kicker, retract, kRetractedFoot, kRetractFootPitch);
+    k.foot(kicker, r + 1.05 * s, kKickFootDown, 0.0);
+    k.offset(kPelvisPitch, chamber, kChamberPelvisPitch);
+    k.offset(kPelvisPitch, extend, kExtendPelvisPitch);
+    k.offset(kPelvisPitch, retract, kChamberPelvisPitch);
+    k.offset(kSpinePitch, extend, kExtendSpinePitch);
+    for (int side : {kLeft, kRight}) {
+      k.hand(side, chamber, kKickGuardHands);
+      k.hand(side, extend, {kKickHandsOut, kKickHandsUp, side == kicker ? kKickingSideHand : kOtherSideHand});
+      k.hand(side, retract, kKickRetractHands);
+    }
+  }
+  const double down = r + 0.1 * s;
+  k.foot(kicker, down, {0, 0, 0}, 0.0);
+  k.offset(kRootX, down, shift);
+  for (int side : {kLeft, kRight}) k.hand(side, down, kKickDownHands);
+  const double end = down + 0.5 * s;
+  k.offset(kRootX, end, 0.0);
+  return keyframed(c, label, k, end);
+}
+
+// Sitting down on the floor: through a squat (pelvis down and back, trunk tipped forward, hands
+// forward) to sitting, leaning back on the hands behind; and up the same way.
+constexpr double kSeatedPelvisHeight = 0.17;  // metres above the floor
+constexpr double kSitSquatRoot = -0.45, kSitSquatBack = -0.14, kSitSquatPelvisPitch = 0.65,
+                 kSitSquatSpinePitch = 0.2, kSitSquatNeckPitch = -0.3;
+constexpr Vec3 kSitSquatHands = {0.1, -0.25, 0.35};
+constexpr double kSeatedBack = -0.45, kSeatedPelvisPitch = -0.35, kSeatedSpinePitch = 0.3,
+                 kSeatedKneesOut = 0.2;
+constexpr Vec3 kSeatedHands = {0.12, -0.48, -0.12};
+constexpr Range kSeatedSeconds = {1.0, 2.0};
+
+BuiltAction sit_down(Context& c) {
+  ActionLabel label;
+  label.family = "sit_down";
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double seat = kSeatedPelvisHeight - c.style.pelvis_height;
+  const double lead = uniform(c.rng, kStillBefore);
+  const double squat = lead + 0.9 * s, sit = squat + 0.8 * s;
+  const double hold = sit + uniform(c.rng, kSeatedSeconds);
+  const double rise = hold + 0.9 * s, up = rise + 0.9 * s;
+  for (double t : {squat, rise}) {
+    k.offset(kRootY, t, kSitSquatRoot);
+    k.offset(kRootZ, t, kSitSquatBack);
+    k.offset(kPelvisPitch, t, kSitSquatPelvisPitch);
+    k.offset(kSpinePitch, t, kSitSquatSpinePitch);
+    k.offset(kNeckPitch, t, kSitSquatNeckPitch);
+    for (int side : {kLeft, kRight}) k.hand(side, t, kSitSquatHands);
+  }
+  for (double t : {sit, hold}) {
+    k.offset(kRootY, t, seat);
+    k.offset(kRootZ, t, kSeatedBack);
+    k.offset(kPelvisPitch, t, kSeatedPelvisPitch);
+    k.offset(kSpinePitch, t, kSeatedSpinePitch);
+    k.offset(kNeckPitch, t, 0.0);
+    for (int side : {kLeft, kRight}) {
+      k.hand(side, t, kSeatedHands);
+      k.offset(leg_channel(side, kKneeOut), t, kSeatedKneesOut);
+    }
+  }
+  k.offset(kRootY, up, 0.0);
+  return keyframed(c, label, k, up + uniform(c.rng, kStillAfter));
+}
+
+// Kneeling on one knee: the kneeling foot lifts, travels back and sets down, tipping onto its toes
+// as the knee reaches the floor, while the pelvis lowers; the way up mirrors the way down.
+constexpr double kKneelingPelvisHeight = 0.5;  // metres above the floor
+constexpr Range kKneelingSeconds = {0.8, 1.6};
+constexpr Vec3 kKneelFootLifting = {0, 0.05, -0.02}, kKneelFootHigh = {0, 0.1, -0.25},
+               kKneelFootBack = {0, 0.04, -0.41}, kKneelFootDown = {0, 0, -0.42};
+constexpr double kLiftingPitch = 0.15, kHighPitch = 0.3, kBackPitch = 0.7, kLoweringPitch = 0.9,
+                 kKneelingPitch = 1.1;
+constexpr double kKneelHalfwayRoot = -0.12, kKneelHalfwayBack = -0.1, kKneelingBack = -0.18,
+                 kKneelingSpinePitch = 0.15;
+constexpr Range kStillAfterKneeling = {0.1, 0.3};
+
+BuiltAction kneel(Context& c) {
+  ActionLabel label;
+  label.family = "kneel";
+  const int knee = chance(c.rng, 0.5) ? kLeft : kRight;
+  label.side = side_name(knee);
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double lead = uniform(c.rng, kStillBefore);
+  const double step = lead + 0.5 * s, lower = step + 0.5 * s, down = lower + 0.7 * s;
+  const double hold = down + uniform(c.rng, kKneelingSeconds);
+  const double raise = hold + 0.7 * s, back = raise + 0.5 * s, end = back + 0.5 * s;
+  const double kneeling_root = kKneelingPelvisHeight - c.style.pelvis_height;
+  // The kneeling foot lifts before it travels back, and comes down after it has come forward.
+  k.foot(knee, step - 0.25 * s, kKneelFootLifting, kLiftingPitch);
+  k.foot(knee, step, kKneelFootHigh, kHighPitch);
+  k.foot(knee, step + 0.3 * s, kKneelFootBack, kBackPitch);
+  k.foot(knee, lower, kKneelFootDown, kLoweringPitch);
+  k.foot(knee, down, kKneelFootDown, kKneelingPitch);
+  k.foot(knee, hold, kKneelFootDown, kKneelingPitch);
+  k.foot(knee, raise, kKneelFootDown, kLoweringPitch);
+  k.foot(knee, raise + 0.2 * s, kKneelFootBack, kBackPitch);
+  k.foot(knee, back, kKneelFootHigh, kHighPitch);
+  k.foot(knee, back + 0.25 * s, kKneelFootLifting, kLiftingPitch);
+  k.foot(knee, end, {0, 0, 0}, 0.0);
+  k.offset(kRootY, lower, kKneelHalfwayRoot);
+  k.offset(kRootZ, lower, kKneelHalfwayBack);
+  k.offset(kRootY, down, kneeling_root);
+  k.offset(kRootZ, down, kKneelingBack);
+  k.offset(kRootY, hold, kneeling_root);
+  k.offset(kRootZ, hold, kKneelingBack);
+  k.offset(kRootY, raise, kKneelHalfwayRoot);
+  k.offset(kRootZ, raise, kKneelHalfwayBack);
+  k.offset(kRootY, end, 0.0);
+  k.offset(kRootZ, end, 0.0);
+  k.offset(kSpinePitch, down, kKneelingSpinePitch);
+  k.offset(kSpinePitch, hold, kKneelingSpinePitch);
+  return keyframed(c, label, k, end + uniform(c.rng, kStillAfterKneeling));
+}
+
+// Picking up: bending at the hips more the less the knees bend, the hand (or both, closer
+// together) reaching to the floor in front, then lifting the object to the chest.
+constexpr Range kPickUpKneeBend = {0.12, 0.3};  // pelvis drop, metres
+constexpr Range kHoldingSeconds = {0.3, 0.8};
+constexpr double kPickUpBack = -0.1, kPickUpPelvisPitch = 0.85, kPickUpSpinePitch = 0.5,
+                 kPickUpNeckPitch = -0.1;
+constexpr double kFloorReachUp = -0.49, kFloorReachForward = 0.18;  // the hand at the floor
+constexpr double kBothHandsInAtReach = -0.02, kBothHandsInAtGrasp = -0.04;  // both hands close in
+constexpr Vec3 kCarriedHand = {-0.04, -0.3, 0.3};
+constexpr double kBothHandsInCarrying = -0.12;
+
+BuiltAction pick_up(Context& c) {
+  ActionLabel label;
+  label.family = "pick_up";
+  const int which = uniform_int(c.rng, 0, 2);
+  label.side = which == 0 ? "left" : which == 1 ? "right" : "both";
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double lead = uniform(c.rng, kStillBefore);
+  const double down = lead + 1.0 * s, grasp = down + 0.3 * s, up = grasp + 0.9 * s,
+               hold = up + uniform(c.rng, kHoldingSeconds), end = hold + 0.7 * s;
+  const double knees = uniform(c.rng, kPickUpKneeBend);
+  for (double t : {down, grasp}) {
+    k.offset(kRootY, t, -knees);
+    k.offset(kRootZ, t, kPickUpBack);
+    k.offset(kPelvisPitch, t, kPickUpPelvisPitch - knees);
+    k.offset(kSpinePitch, t, kPickUpSpinePitch);
+    k.offset(kNeckPitch, t, kPickUpNeckPitch);
+  }
+  const double carried_out = which == 2 ? kBothHandsInCarrying : kCarriedHand.x;
+  for (int side : {kLeft, kRight}) {
+    if (which != 2 && side != which) continue;
+    k.hand(side, down, {which == 2 ? kBothHandsInAtReach : 0.0, kFloorReachUp, kFloorReachForward});
+    k.hand(side, grasp, {which == 2 ? kBothHandsInAtGrasp : 0.0, kFloorReachUp, kFloorReachForward});
+    k.hand(side, up, {carried_out, kCarriedHand.y, kCarriedHand.z});
+    k.hand(side, hold, {carried_out, kCarriedHand.y, kCarriedHand.z});
+  }
+  return keyframed(c, label, k, end);
+}
+
+}  // namespace
+
+const std::vector<Family>& body_families() {
+  static const std::vector<Family> group = {
+      {"squat", squat}, {"lunge", lunge}, {"kick", kick}, {"sit_down", sit_down}, {"kneel", kneel},
+      {"pick_up", pick_up}};
+  return group;
+}
+
+}  // namespace flowmotion::corpus::families
