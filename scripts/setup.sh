@@ -5,6 +5,7 @@ set -euo pipefail
 PACKAGES=(
   cmake g++ make
   libtorch-dev             # LibTorch 1.13 (CPU)
+  libgloo-dev              # Gloo headers, for LibTorch's ProcessGroupGloo (data-parallel training)
   libopenblas0-openmp      # without it LibTorch runs on the reference BLAS, ~35x slower
   libtcmalloc-minimal4     # preloaded for training: glibc malloc page-faults on large batches
   pybind11-dev python3-dev python3-numpy python3-pytest

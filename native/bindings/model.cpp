@@ -67,6 +67,12 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "log_every") o.log_every = value.cast<int64_t>();
     else if (name == "seed") o.seed = value.cast<uint64_t>();
     else if (name == "threads") o.threads = value.cast<int>();
+    else if (name == "world_size") o.distributed.world_size = value.cast<int>();
+    else if (name == "rank") o.distributed.rank = value.cast<int>();
+    else if (name == "master_addr") o.distributed.master_addr = value.cast<std::string>();
+    else if (name == "master_port") o.distributed.master_port = value.cast<int>();
+    else if (name == "interface") o.distributed.interface = value.cast<std::string>();
+    else if (name == "timeout") o.distributed.timeout_seconds = value.cast<double>();
     else throw std::invalid_argument("unknown training option '" + name + "'");
   }
   return o;

@@ -3,7 +3,12 @@
 from __future__ import annotations
 
 import os
-from typing import Callable, Optional
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from typing import Callable, Mapping, Optional, Sequence
 
 from . import _checks
 from ._native_loader import load_native
@@ -24,6 +29,77 @@ _FLOAT_OPTIONS = ("sigma_min", "dropout", "learning_rate", "weight_decay", "clip
                   "condition_dropout", "still_padding")
 
 
+@dataclass(frozen=True)
+class Distributed:
+    """This process's place in a data-parallel run (native/include/flowmotion/model/distributed.hpp):
+    rank `rank` of `world_size`, joined through the store rank 0 hosts at `master` ("ADDR:PORT");
+    `interface` is the network interface Gloo binds to (GLOO_SOCKET_IFNAME; None: loopback for a
+    loopback master, else this host's address); a dead, hung or unreachable rank ends every rank
+    within `timeout` seconds plus the step in progress."""
+
+    world_size: int = 1
+    rank: int = 0
+    master: str = "127.0.0.1:29500"
+    interface: Optional[str] = None
+    timeout: float = 60.0
+
+    @staticmethod
+    def from_environment(environ: Mapping[str, str] = os.environ) -> Optional["Distributed"]:
+        """torchrun's variables (WORLD_SIZE, RANK, MASTER_ADDR, MASTER_PORT; GLOO_SOCKET_IFNAME), or
+        None where WORLD_SIZE is not set. LOCAL_RANK is not needed: every rank runs on the CPU."""
+        if "WORLD_SIZE" not in environ:
+            return None
+        missing = [name for name in ("RANK", "MASTER_ADDR", "MASTER_PORT") if name not in environ]
+        if missing:
+            raise ValueError(f"WORLD_SIZE is set but {', '.join(missing)} not: set all of WORLD_SIZE, RANK, "
+                             "MASTER_ADDR and MASTER_PORT (as torchrun does)")
+        return Distributed(world_size=int(environ["WORLD_SIZE"]), rank=int(environ["RANK"]),
+                           master=f"{environ['MASTER_ADDR']}:{environ['MASTER_PORT']}",
+                           interface=environ.get("GLOO_SOCKET_IFNAME"))
+
+    def options(self) -> dict:
+        """The core's option names (TrainOptions.distributed) and values."""
+        address, separator, port = self.master.rpartition(":")
+        if not separator or not address or not port.isdigit():
+            raise ValueError(f"master must be ADDR:PORT, got {self.master!r}")
+        options = {"world_size": self.world_size, "rank": self.rank, "master_addr": address.strip("[]"),
+                   "master_port": int(port), "timeout": float(self.timeout)}
+        if self.interface:
+            options["interface"] = self.interface
+        return options
+
+
+def free_port(address: str = "127.0.0.1") -> int:
+    """A TCP port nothing listens on at `address` now (for a local run's master)."""
+    with socket.socket() as probe:
+        probe.bind((address, 0))
+        return probe.getsockname()[1]
+
+
+def run_local_ranks(processes: int, arguments: Sequence[str], timeout: float = 60.0) -> int:
+    """Runs `python -m flowmotion train ARGUMENTS` as ranks 0..processes-1 of one run on this
+    machine, joined on a free loopback port; returns 0 when every rank succeeded, else the first
+    failing rank's exit status (after naming it on stderr). Each rank ends by itself within the
+    timeout when another fails, so this only waits."""
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes must be a positive int, got {processes!r}")
+    master = f"127.0.0.1:{free_port()}"
+    ranks = [subprocess.Popen([sys.executable, "-m", "flowmotion", "train", *arguments, "--world-size",
+                               str(processes), "--rank", str(rank), "--master", master, "--timeout", str(timeout)])
+             for rank in range(processes)]
+    failed = None
+    while any(rank.poll() is None for rank in ranks):
+        time.sleep(0.2)
+        if failed is None:
+            failed = next((r for r, rank in enumerate(ranks) if rank.returncode not in (None, 0)), None)
+    failed = next((r for r, rank in enumerate(ranks) if rank.returncode != 0), None) if failed is None else failed
+    if failed is None:
+        return 0
+    print(f"flowmotion train: rank {failed} of {processes} failed first (exit status {ranks[failed].returncode})",
+          file=sys.stderr)
+    return ranks[failed].returncode or 1
+
+
 def train(
     data_dir: str | os.PathLike,
     out: str | os.PathLike,
@@ -37,6 +113,7 @@ def train(
     text_encoder_from: str | os.PathLike | None = None,
     init_from: str | os.PathLike | None = None,
     word_tokens: bool = False,
+    distributed: Optional[Distributed] = None,
     progress: Optional[Callable[[dict], None]] = None,
     cancel: Optional[CancelToken] = None,
     **options,
@@ -59,7 +136,9 @@ def train(
     pose, velocities 0, feet in contact), so that a clip's length stops telling how many times its action
     repeats; bfloat16 batches are then masked rather than cut to their shortest sample. Further keyword
     options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder sizes, optimiser,
-    EMA, still padding, checkpoint interval, seed, threads).
+    EMA, still padding, checkpoint interval, seed, threads). `distributed` makes this process one
+    rank of a data-parallel run (Distributed; docs/training.md): `batch_size` is then the global batch,
+    split over the ranks, and rank 0 writes `out` and the log.
     Returns a dict with step, cancelled, last_loss and checkpoint.
     """
     if preset not in PRESETS:
@@ -90,6 +169,8 @@ def train(
     if not isinstance(word_tokens, bool):
         raise TypeError(f"word_tokens must be a bool, got {type(word_tokens).__name__}")
     given["word_tokens"] = word_tokens
+    if distributed is not None:
+        given.update(distributed.options())
     given.update(_checks.typed_options(options, _INT_OPTIONS, _FLOAT_OPTIONS, "train"))
     return dict(_native.model.train(given, progress, cancel))
 

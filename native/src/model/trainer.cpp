@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <unordered_map>
 
 #include "flowmotion/model/dataset.hpp"
@@ -169,6 +171,89 @@ BatchCondition batch_condition(const std::vector<const EncodedCaption*>& caption
   return out;
 }
 
+// What a step trains on: all of the global batch, or one rank's rows of it.
+struct StepInputs {
+  torch::Tensor x_t;                  // [B, F, D]
+  torch::Tensor time;                 // [B]
+  torch::Tensor target;               // [B, F, D]
+  torch::Tensor valid;                // [B, F]
+  torch::Tensor keep;                 // [B] 1: the caption, 0: the empty condition
+  std::vector<std::string> captions;  // B
+};
+
+// Rows [rows.first, rows.second) of the global step, cut to their longest sample's frames (the
+// rest is padding that the masks would ignore).
+StepInputs rows_of(const StepInputs& global, const std::vector<int64_t>& lengths, std::pair<int64_t, int64_t> rows) {
+  const auto [first, last] = rows;
+  const int64_t frames = *std::max_element(lengths.begin() + first, lengths.begin() + last);
+  auto cut = [&](const torch::Tensor& t) { return t.slice(0, first, last).slice(1, 0, frames); };
+  return {cut(global.x_t), global.time.slice(0, first, last), cut(global.target), cut(global.valid),
+          global.keep.slice(0, first, last),
+          std::vector<std::string>(global.captions.begin() + first, global.captions.begin() + last)};
+}
+
+template <typename T>
+std::string text_of(const T& value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
+// The items (id, segment, captions) and statistics the dataset trains on, as "N items, fingerprint".
+std::string data_fingerprint(const MotionDataset& dataset) {
+  uint64_t hash = fingerprint(nullptr, 0);
+  auto add = [&](const std::string& text) { hash = fingerprint(text.data(), text.size() + 1, hash); };
+  for (size_t i = 0; i < dataset.size(); ++i) {
+    const DatasetItem& item = dataset.item(i);
+    add(item.id + "@" + std::to_string(item.start) + "+" + std::to_string(item.frames));
+    for (const auto& caption : item.captions) add(caption.text);
+  }
+  for (const FloatArray* statistics : {&dataset.mean(), &dataset.std_dev()})
+    hash = fingerprint(statistics->data.data(), statistics->data.size() * sizeof(float), hash);
+  return std::to_string(dataset.size()) + " items, " + text_of(hash);
+}
+
+// Everything the ranks of one run must share; the paths of the output, log and data are each
+// rank's own, and so is its thread count.
+RunDescription run_description(const TrainOptions& o, const MotionDataset& dataset) {
+  auto file = [](const std::string& path) { return path.empty() ? std::string("none") : file_fingerprint(path); };
+  const NetworkConfig& n = o.network;
+  const TextEncoderConfig& t = o.text;
+  return {{"world_size", text_of(o.distributed.world_size)},
+          {"data", data_fingerprint(dataset)},
+          {"resume (file fingerprint)", file(o.resume)},
+          {"text_encoder_from (file fingerprint)", file(o.text_encoder_from)},
+          {"init_from (file fingerprint)", file(o.init_from)},
+          {"network (width, layers, heads, feedforward, dropout, max_frames)",
+           text_of(n.width) + " " + text_of(n.layers) + " " + text_of(n.heads) + " " + text_of(n.feedforward) + " " +
+               text_of(n.dropout) + " " + text_of(n.max_frames)},
+          {"text encoder (width, layers, heads, feedforward, embedding, max_tokens, dropout)",
+           text_of(t.width) + " " + text_of(t.layers) + " " + text_of(t.heads) + " " + text_of(t.feedforward) + " " +
+               text_of(t.embedding) + " " + text_of(t.max_tokens) + " " + text_of(t.dropout)},
+          {"text pre-training (steps, batch_size, learning_rate, temperature)",
+           text_of(o.text_pretrain.steps) + " " + text_of(o.text_pretrain.batch_size) + " " +
+               text_of(o.text_pretrain.learning_rate) + " " + text_of(o.text_pretrain.temperature)},
+          {"word_tokens", text_of(o.word_tokens)},
+          {"objective", objective_name(o.objective)},
+          {"sigma_min", text_of(o.sigma_min)},
+          {"precision", o.precision == Precision::bfloat16 ? "bfloat16" : "float32"},
+          {"steps", text_of(o.steps)},
+          {"batch_size", text_of(o.batch_size)},
+          {"learning_rate", text_of(o.learning_rate)},
+          {"decay_steps", text_of(o.decay_steps)},
+          {"weight_decay", text_of(o.weight_decay)},
+          {"clip_norm", text_of(o.clip_norm)},
+          {"ema_decay", text_of(o.ema_decay)},
+          {"condition_dropout", text_of(o.condition_dropout)},
+          {"still_padding", text_of(o.still_padding)},
+          {"checkpoint_every", text_of(o.checkpoint_every)},
+          {"seed", text_of(o.seed)}};
+}
+
+TrainResult train_on(const TrainOptions& options, const TrainControl& control, const MotionDataset& dataset,
+                     DataParallel* group);
+
 }  // namespace
 
 double learning_rate_at(const TrainOptions& options, int64_t step) {
@@ -197,6 +282,10 @@ void TrainOptions::validate() const {
                                                "continues a run: give one of them");
   require(init_from.empty() || text_encoder_from.empty(),
           "init_from already reuses its checkpoint's text encoder: do not give text_encoder_from as well");
+  distributed.validate();
+  require(batch_size >= distributed.world_size, "batch_size (" + std::to_string(batch_size) +
+                                                    ", the global batch) must be at least the number of ranks (" +
+                                                    std::to_string(distributed.world_size) + ")");
   network.validate();
   text.validate();
 }
@@ -206,10 +295,26 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
   set_threads(options.threads);
   const MotionDataset dataset = MotionDataset::load(options.data_dir);
   if (dataset.size() == 0) throw std::invalid_argument("no usable training clip in " + options.data_dir);
+  if (!options.distributed.enabled()) return train_on(options, control, dataset, nullptr);
+  DataParallel group(options.distributed, run_description(options, dataset));
+  try {
+    return train_on(options, control, dataset, &group);
+  } catch (const std::exception& e) {
+    group.report_failure(e.what());
+    throw;
+  }
+}
+
+namespace {
+
+TrainResult train_on(const TrainOptions& options, const TrainControl& control, const MotionDataset& dataset,
+                     DataParallel* group) {
   const DatasetFormat& format = dataset.format();
   const bool resuming = !options.resume.empty();
+  const bool writes = !group || group->is_master();  // the log and the checkpoints
   const std::string log_path = options.log.empty() ? options.out + ".log.jsonl" : options.log;
-  JsonLinesLog log(log_path, resuming);
+  std::optional<JsonLinesLog> log;
+  if (writes) log.emplace(log_path, resuming);
   auto cancelled = [&] { return control.cancel && control.cancel->load(); };
 
   FlowModel model;
@@ -245,13 +350,18 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
       PretrainOptions pretrain = options.text_pretrain;
       pretrain.seed = options.seed;
       Throughput text_speed(pretrain.batch_size);
-      pretrain_text_encoder(*model.text_encoder, dataset, pretrain, [&](const PretrainProgress& p) {
-        TrainProgress report{"text", p.step, p.steps, p.loss, 0, 0};
-        text_speed.fill(report, p.step);
-        if (p.step % options.log_every == 0 || p.step == p.steps) log.write(report);
-        if (control.progress) control.progress(report);
-        return !cancelled();
-      });
+      if (writes)
+        pretrain_text_encoder(*model.text_encoder, dataset, pretrain, [&](const PretrainProgress& p) {
+          TrainProgress report{"text", p.step, p.steps, p.loss, 0, 0};
+          text_speed.fill(report, p.step);
+          if (p.step % options.log_every == 0 || p.step == p.steps) log->write(report);
+          if (control.progress) control.progress(report);
+          return !cancelled();
+        });
+      if (group) {
+        group->wait_for_master("text encoder");
+        group->broadcast_from_master(model.text_encoder->module()->parameters());
+      }
     } else {
       const FlowModel donor = warm_start ? *warm_start : load_checkpoint(text_donor);
       model.text_encoder = donor.text_encoder;
@@ -283,8 +393,13 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
                                                 .betas({0.9, 0.999})
                                                 .weight_decay(options.weight_decay));
   if (resuming && !state.adam_first.empty()) restore_adam(optimizer, parameters, state);
+  if (group) {  // rank 0's draws went to the text encoder's pre-training: start from its weights
+    group->broadcast_from_master(parameters);
+    if (keep_ema) group->broadcast_from_master(ema);
+  }
 
   auto save = [&](int64_t completed) {
+    if (!writes) return;
     state.step = completed;
     capture_adam(optimizer, parameters, state);
     state.raw_weights = keep_ema ? detached_copies(parameters) : std::vector<torch::Tensor>{};
@@ -316,14 +431,21 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     if (options.precision == Precision::bfloat16 && options.still_padding == 0) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
-    const BatchCondition text = condition(batch.captions, keep);  // dropped rows: the empty condition
     const flow::TrainingExample example = training_example(config, batch.motion);
+    StepInputs inputs{example.x_t, example.time, example.target, batch.valid, keep, batch.captions};
+    if (group) {
+      inputs = rows_of(inputs, batch.lengths, shard_rows(B, group->world_size(), group->rank()));
+      torch::manual_seed(step_seed(step_seed(state.seed, step), group->rank() + 1));  // this rank's dropout
+    }
+    const BatchCondition text = condition(inputs.captions, inputs.keep);  // dropped rows: the empty condition
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction =
-        (with_words ? compute->forward(example.x_t, example.time, text.text, batch.valid, text.words, text.word_valid)
-                    : compute->forward(example.x_t, example.time, text.text, batch.valid))
+        (with_words ? compute->forward(inputs.x_t, inputs.time, text.text, inputs.valid, text.words, text.word_valid)
+                    : compute->forward(inputs.x_t, inputs.time, text.text, inputs.valid))
             .to(torch::kFloat32);
-    const torch::Tensor loss = flow::masked_squared_error(prediction, example.target, batch.valid);
+    torch::Tensor loss = flow::masked_squared_error(prediction, inputs.target, inputs.valid);
+    // Over the global batch's valid frames: the ranks' losses add up to the single-process loss.
+    if (group) loss = loss * (inputs.valid.sum().item<double>() / batch.valid.sum().item<double>());
 
     optimizer.zero_grad();
     compute->zero_grad();
@@ -331,6 +453,18 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     if (compute.get() != trained.get())
       for (size_t i = 0; i < parameters.size(); ++i)
         parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
+    double step_loss = loss.item<double>();
+    bool stop = false;  // with a group: whether any rank was cancelled before this step's sum
+    if (group) {  // the gradients, the loss and the wish to stop, summed over the ranks
+      std::vector<torch::Tensor> summed;
+      for (const auto& parameter : parameters)
+        if (parameter.grad().defined()) summed.push_back(parameter.mutable_grad());
+      const torch::Tensor loss_and_stop = torch::tensor({step_loss, cancelled() ? 1.0 : 0.0}, torch::kFloat32);
+      summed.push_back(loss_and_stop);
+      group->sum(summed);
+      step_loss = loss_and_stop[0].item<double>();
+      stop = loss_and_stop[1].item<double>() > 0;
+    }
     if (options.clip_norm > 0) torch::nn::utils::clip_grad_norm_(parameters, options.clip_norm);
     for (auto& group : optimizer.param_groups())
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(learning_rate_at(options, step));
@@ -341,21 +475,24 @@ TrainResult train(const TrainOptions& options, const TrainControl& control) {
     }
     ++step;
 
-    TrainProgress report{"generator", step, options.steps, loss.item<double>(), 0, 0};
+    TrainProgress report{"generator", step, options.steps, step_loss, 0, 0};
     speed.fill(report, step - first_step);
     result.last_loss = report.loss;
-    if (step % options.log_every == 0 || step == options.steps) log.write(report);
+    if (log && (step % options.log_every == 0 || step == options.steps)) log->write(report);
     if (control.progress) control.progress(report);
-    if (cancelled()) {
+    if (group ? stop : cancelled()) {
       result.cancelled = true;
       break;
     }
     if (step % options.checkpoint_every == 0 && step < options.steps) save(step);
   }
   save(step);
+  if (group) group->finish();
   result.step = step;
   result.checkpoint = options.out;
   return result;
 }
+
+}  // namespace
 
 }  // namespace flowmotion

@@ -38,21 +38,63 @@ def add_train(subparsers) -> Runner:
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0 = all cores)")
     p.add_argument("--resume", help="checkpoint to continue from")
     p.add_argument("--json", action="store_true", help="print the result as JSON, no progress bar")
+    ranks = p.add_argument_group("data-parallel training (docs/training.md; default: torchrun's WORLD_SIZE, RANK, "
+                                 "MASTER_ADDR, MASTER_PORT where set)")
+    ranks.add_argument("--processes", type=int, help="run N ranks on this machine (each with cores/N threads)")
+    ranks.add_argument("--world-size", type=int, help="number of ranks of the run")
+    ranks.add_argument("--rank", type=int, default=0, help="this process's rank (0 writes the checkpoint and log)")
+    ranks.add_argument("--master", default="127.0.0.1:29500", metavar="ADDR:PORT", help="where rank 0 hosts the store")
+    ranks.add_argument("--interface", default=os.environ.get("GLOO_SOCKET_IFNAME"),
+                       help="network interface for Gloo (default: $GLOO_SOCKET_IFNAME)")
+    ranks.add_argument("--timeout", type=float, default=60.0,
+                       help="seconds after which a dead, hung or unreachable rank ends every rank (default 60)")
     return _run_train
 
 
+def _ranks_argv(argv: list[str]) -> list[str]:
+    """The train command's arguments without --processes, for the ranks it starts."""
+    start = argv.index("train") + 1
+    out, skip = [], False
+    for argument in argv[start:]:
+        if skip or argument.startswith("--processes="):
+            skip = False
+        elif argument == "--processes":
+            skip = True
+        else:
+            out.append(argument)
+    return out
+
+
 def _run_train(args: argparse.Namespace) -> int:
+    import dataclasses
     import json
+    import sys
 
-    from ..train import train
+    from ..train import Distributed, run_local_ranks, train
 
+    if args.processes is not None:
+        arguments = _ranks_argv(sys.argv)
+        if args.threads == 0:
+            arguments += ["--threads", str(max(1, (os.cpu_count() or 1) // args.processes))]
+        return run_local_ranks(args.processes, arguments, timeout=args.timeout)
+    if args.world_size is not None:
+        distributed = Distributed(args.world_size, args.rank, args.master, args.interface, args.timeout)
+    else:
+        distributed = Distributed.from_environment()
+        if distributed is not None:
+            distributed = dataclasses.replace(distributed, timeout=args.timeout,
+                                              interface=args.interface or distributed.interface)
+    quiet = args.json or (distributed is not None and distributed.rank != 0)
     result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
                    batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
                    init_from=args.init_from, word_tokens=args.word_tokens, still_padding=args.still_padding,
                    checkpoint_every=args.checkpoint_every,
-                   seed=args.seed, threads=args.threads, progress=None if args.json else training_progress)
+                   seed=args.seed, threads=args.threads, distributed=distributed,
+                   progress=None if quiet else training_progress)
+    if distributed is not None and distributed.rank != 0:
+        return EXIT_FAILURE if result["cancelled"] else EXIT_OK
     if args.json:
         print(json.dumps(result))
     else:

@@ -4,6 +4,15 @@
 // checkpoints every N steps and at the end (also on cancellation), bit-identical resume, a JSON-lines
 // loss log, and a progress callback. Deterministic for a seed and thread count: every step reseeds
 // LibTorch from (seed, step), and the data order is a pure function of (seed, step).
+//
+// Data-parallel over `distributed.world_size` processes (distributed.hpp): every rank draws the same
+// global batch of batch_size samples, its condition dropout and its noise (the draws of a
+// single-process run), and trains on its own rows of it (shard_rows); each rank's loss is its rows'
+// squared error over the global batch's valid frames, so the gradients summed over ranks are the
+// single-process run's, and N ranks follow it within float rounding. Network dropout is drawn per
+// rank from (seed, step, rank): with dropout 0 the runs agree, with dropout they are statistically
+// alike. Rank 0 pre-trains the text encoder (the others wait and receive it), writes the log and
+// the checkpoints; every rank resumes from the same checkpoint file.
 #pragma once
 
 #include <atomic>
@@ -11,6 +20,7 @@
 #include <functional>
 #include <string>
 
+#include "flowmotion/model/distributed.hpp"
 #include "flowmotion/model/flow_model.hpp"
 
 namespace flowmotion {
@@ -58,7 +68,8 @@ struct TrainOptions {
   int64_t checkpoint_every = 1000;
   int64_t log_every = 10;
   uint64_t seed = 0;
-  int threads = 0;             // 0: every core
+  int threads = 0;             // 0: every core (of each rank)
+  DistributedOptions distributed;  // world_size 1: this process alone
 
   // Throws std::invalid_argument naming the option that is out of range.
   void validate() const;

@@ -1,0 +1,108 @@
+"""Data-parallel training: ranks as separate processes on 127.0.0.1, tiny models."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import flowmotion
+from flowmotion.train import Distributed, free_port
+
+from test_model import TINY, write_dataset
+
+TIMEOUT = 3.0  # seconds after which a dead rank ends the others
+HANG_GUARD = 120  # a rank still running after this many seconds has hung
+
+# One rank, its arguments as JSON in argv[1]; it prints nothing and exits 1 with the error on stderr.
+RANK_SCRIPT = """
+import json, sys
+import flowmotion
+from flowmotion.train import Distributed
+a = json.loads(sys.argv[1])
+distributed = Distributed(**a.pop("distributed")) if "distributed" in a else None
+flowmotion.train(a.pop("data"), a.pop("out"), distributed=distributed, **a)
+"""
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    return write_dataset(tmp_path_factory.mktemp("distributed") / "data")
+
+
+def start_rank(data, out, rank=None, world_size=2, port=None, **options):
+    arguments = dict(TINY, data=str(data), out=str(out), dropout=0.0, **options)
+    if rank is not None:
+        arguments["distributed"] = dict(world_size=world_size, rank=rank, master=f"127.0.0.1:{port}", timeout=TIMEOUT)
+    return subprocess.Popen([sys.executable, "-c", RANK_SCRIPT, json.dumps(arguments)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def finish(process):
+    _, stderr = process.communicate(timeout=HANG_GUARD)
+    return process.returncode, stderr
+
+
+def run_ranks(data, out, world_size, ranks_options=None, **options):
+    port = free_port()
+    ranks_options = ranks_options or [{}] * world_size
+    processes = [start_rank(data, out, rank, world_size, port, **options, **ranks_options[rank])
+                 for rank in range(world_size)]
+    return [finish(p) for p in processes]
+
+
+def features(checkpoint):
+    (motion,) = flowmotion.Generator.load(checkpoint).generate("a person walks forward", seconds=2.0, seed=3, steps=4)
+    return motion.features
+
+
+def losses(log):
+    return [json.loads(line)["loss"] for line in open(log) if '"generator"' in line]
+
+
+def test_two_ranks_train_the_weights_one_process_trains(data, tmp_path):
+    steps = dict(steps=4, batch_size=4, seed=5, log_every=1)
+    assert finish(start_rank(data, tmp_path / "one.pt", **steps))[0] == 0
+    results = run_ranks(data, tmp_path / "two.pt", 2, ranks_options=[{}, {"log": str(tmp_path / "rank1.log")}], **steps)
+    assert [code for code, _ in results] == [0, 0], results
+    assert not os.path.exists(tmp_path / "rank1.log")  # rank 0 alone writes the log and the checkpoint
+    np.testing.assert_allclose(features(tmp_path / "two.pt"), features(tmp_path / "one.pt"), rtol=0, atol=1e-4)
+    np.testing.assert_allclose(losses(str(tmp_path / "two.pt") + ".log.jsonl"),
+                               losses(str(tmp_path / "one.pt") + ".log.jsonl"), rtol=1e-5)
+    # The comparison can tell runs apart: another global batch size trains other weights.
+    assert finish(start_rank(data, tmp_path / "half.pt", **dict(steps, batch_size=2)))[0] == 0
+    assert not np.allclose(features(tmp_path / "half.pt"), features(tmp_path / "one.pt"), atol=1e-4)
+
+
+def test_ranks_with_different_seeds_refuse_to_start(data, tmp_path):
+    results = run_ranks(data, tmp_path / "m.pt", 2, ranks_options=[{"seed": 0}, {"seed": 1}], steps=2, batch_size=4)
+    for code, stderr in results:
+        assert code != 0
+        assert "seed: rank 1 has 1, rank 0 has 0" in stderr, stderr
+    assert not os.path.exists(tmp_path / "m.pt")
+
+
+@pytest.mark.parametrize("killed", [1, 0])
+def test_a_killed_rank_ends_the_others_naming_it(data, tmp_path, killed):
+    port = free_port()
+    out = tmp_path / "m.pt"
+    processes = [start_rank(data, out, rank, 2, port, steps=1000000, batch_size=4, log_every=1,
+                            checkpoint_every=1000000)
+                 for rank in range(2)]
+    log = str(out) + ".log.jsonl"
+    deadline = time.monotonic() + HANG_GUARD
+    while not (os.path.exists(log) and losses(log)):  # the generator's steps are under way
+        assert time.monotonic() < deadline and all(p.poll() is None for p in processes), "training did not start"
+        time.sleep(0.1)
+    processes[killed].send_signal(signal.SIGKILL)
+    processes[killed].wait()
+    code, stderr = finish(processes[1 - killed])
+    assert code != 0
+    named = "rank 1 stopped responding" if killed == 1 else "the master (rank 0 at 127.0.0.1"
+    assert named in stderr, stderr
