@@ -66,11 +66,14 @@ def losses(log):
     return [json.loads(line)["loss"] for line in open(log) if '"generator"' in line]
 
 
-def test_two_ranks_train_the_weights_one_process_trains(data, tmp_path):
+def test_two_ranks_resumed_train_the_weights_one_process_trains(data, tmp_path):
     steps = dict(steps=4, batch_size=4, seed=5, log_every=1)
     assert finish(start_rank(data, tmp_path / "one.pt", **steps))[0] == 0
-    results = run_ranks(data, tmp_path / "two.pt", 2, ranks_options=[{}, {"log": str(tmp_path / "rank1.log")}], **steps)
-    assert [code for code, _ in results] == [0, 0], results
+    # Two ranks stop half way and resume from rank 0's checkpoint.
+    results = run_ranks(data, tmp_path / "two.pt", 2, ranks_options=[{}, {"log": str(tmp_path / "rank1.log")}],
+                        **dict(steps, steps=2))
+    results += run_ranks(data, tmp_path / "two.pt", 2, resume=str(tmp_path / "two.pt"), **steps)
+    assert [code for code, _ in results] == [0] * 4, results
     assert not os.path.exists(tmp_path / "rank1.log")  # rank 0 alone writes the log and the checkpoint
     np.testing.assert_allclose(features(tmp_path / "two.pt"), features(tmp_path / "one.pt"), rtol=0, atol=1e-4)
     np.testing.assert_allclose(losses(str(tmp_path / "two.pt") + ".log.jsonl"),
