@@ -14,7 +14,8 @@ from addon_support import addon, addon_zip, installed, tiny_checkpoint  # noqa: 
 
 
 def test_zip_carries_the_addon_the_package_the_compiled_module_and_the_model(addon_zip, tiny_checkpoint):
-    assert os.path.basename(addon_zip) == "flowmotion_blender-0.1.0.zip"
+    with open(os.path.join(addon_support.REPOSITORY, "VERSION"), encoding="utf-8") as handle:
+        assert os.path.basename(addon_zip) == f"flowmotion_blender-{handle.read().strip()}.zip"
     archive = zipfile.ZipFile(addon_zip)
     names = archive.namelist()
     for name in ("flowmotion_blender/__init__.py", "flowmotion_blender/retarget.py",

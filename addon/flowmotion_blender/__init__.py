@@ -3,6 +3,7 @@
 bl_info = {
     "name": "FlowMotion",
     "author": "FlowMotion contributors",
+    # Restated from VERSION: Blender reads bl_info with ast, without importing (test_version.py checks it).
     "version": (0, 1, 0),
     "blender": (3, 4, 0),
     "location": "3D Viewport > Sidebar > FlowMotion",

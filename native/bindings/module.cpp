@@ -2,6 +2,7 @@
 
 PYBIND11_MODULE(_native, m) {
   m.doc() = "FlowMotion's C++ core (use the flowmotion package rather than this module)";
+  m.attr("__version__") = FLOWMOTION_VERSION;  // the VERSION file, through CMake
   flowmotion::bindings::init_errors(m);
   flowmotion::bindings::init_runtime(m);
   flowmotion::bindings::init_features(m);

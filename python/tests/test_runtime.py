@@ -45,10 +45,6 @@ def test_reference_blas_warning(monkeypatch):
         runtime.warn_if_reference_blas()
 
 
-def test_version_is_exposed():
-    assert flowmotion.__version__.count(".") == 2
-
-
 def _run_python(code: str, **environment) -> str:
     import os
     import subprocess
