@@ -11,8 +11,7 @@ from __future__ import annotations
 from . import runtime
 from ._native_loader import load_native
 
-__version__ = "0.1.0"
-
+__version__ = load_native().__version__
 FormatError = load_native().FormatError
 
 runtime.configure_from_environment()
