@@ -2,14 +2,95 @@
 
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
 
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/model/sha256.hpp"
 
 namespace flowmotion::archive {
+namespace {
+
+constexpr const char* kDigestAlgorithm = "sha256:";
+
+// Feeds `value` to `hash` as the tagged encoding the header describes. `where` names the entry for
+// the error an unsupported type raises.
+void feed(Sha256& hash, const c10::IValue& value, const std::string& where);
+
+void feed_tag(Sha256& hash, char tag) { hash.update(&tag, 1); }
+void feed_count(Sha256& hash, uint64_t count) { hash.update(&count, sizeof count); }
+void feed_text(Sha256& hash, const std::string& text) {
+  feed_count(hash, text.size());
+  hash.update(text.data(), text.size());
+}
+
+void feed_dict(Sha256& hash, const Dict& dict, const std::string& where, bool skip_digest) {
+  std::vector<std::pair<std::string, const c10::IValue*>> entries;
+  for (const auto& entry : dict) {
+    if (!entry.key().isString()) throw FormatError(where + " has a key that is not a string");
+    if (skip_digest && entry.key().toStringRef() == kDigestKey) continue;
+    entries.emplace_back(entry.key().toStringRef(), &entry.value());
+  }
+  std::sort(entries.begin(), entries.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  feed_tag(hash, 'm');
+  feed_count(hash, entries.size());
+  for (const auto& [key, value] : entries) {
+    feed_text(hash, key);
+    feed(hash, *value, where + key + "/");
+  }
+}
+
+void feed(Sha256& hash, const c10::IValue& value, const std::string& where) {
+  if (value.isNone()) {
+    feed_tag(hash, 'n');
+  } else if (value.isBool()) {
+    feed_tag(hash, 'b');
+    const uint8_t flag = value.toBool();
+    hash.update(&flag, 1);
+  } else if (value.isInt()) {
+    feed_tag(hash, 'i');
+    const int64_t integer = value.toInt();
+    hash.update(&integer, sizeof integer);
+  } else if (value.isDouble()) {
+    feed_tag(hash, 'd');
+    const double real = value.toDouble();
+    hash.update(&real, sizeof real);
+  } else if (value.isString()) {
+    feed_tag(hash, 's');
+    feed_text(hash, value.toStringRef());
+  } else if (value.isTensor()) {
+    const torch::Tensor tensor = value.toTensor().cpu().contiguous();
+    feed_tag(hash, 't');
+    feed_text(hash, std::string(c10::toString(tensor.scalar_type())));
+    feed_count(hash, static_cast<uint64_t>(tensor.dim()));
+    for (const int64_t size : tensor.sizes()) hash.update(&size, sizeof size);
+    hash.update(tensor.data_ptr(), tensor.nbytes());
+  } else if (value.isList()) {
+    const auto items = value.toListRef();
+    feed_tag(hash, 'l');
+    feed_count(hash, items.size());
+    for (const auto& item : items) feed(hash, item, where);
+  } else if (value.isGenericDict()) {
+    feed_dict(hash, value.toGenericDict(), where, false);
+  } else {
+    throw FormatError("checkpoint entry '" + where + "' holds a " + value.tagKind() + ", which checkpoints do not store");
+  }
+}
+
+// "sha256:HEX" of every entry of `root` but the digest.
+std::string contents_digest(const Dict& root) {
+  Sha256 hash;
+  feed_dict(hash, root, "", true);
+  return kDigestAlgorithm + hash.hex_digest();
+}
+
+std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
+
+}  // namespace
 
 Dict new_dict() { return Dict(c10::StringType::get(), c10::AnyType::get()); }
 
@@ -38,7 +119,9 @@ std::string shape_of(const torch::Tensor& t) {
 }
 
 void write(const std::string& path, const Dict& root) {
-  const std::vector<char> bytes = torch::pickle_save(root);
+  Dict stored = root.copy();
+  stored.insert_or_assign(kDigestKey, contents_digest(root));
+  const std::vector<char> bytes = torch::pickle_save(stored);
   const std::string temporary = path + ".tmp";
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
@@ -58,18 +141,33 @@ Dict read(const std::string& path, const std::string& format, int64_t version, c
   c10::IValue loaded;
   try {
     loaded = torch::pickle_load(bytes);
-  } catch (const std::exception&) {
-    throw FormatError(path + ": not a " + description + " (unreadable archive)");
+  } catch (const std::exception& error) {
+    throw FormatError(path + ": not a " + description + " (unreadable archive of " + std::to_string(bytes.size()) +
+                      " bytes, truncated or damaged: " + first_line(error.what()) + ")");
   }
   if (!loaded.isGenericDict()) throw FormatError(path + ": not a " + description + " (no dictionary)");
-  const Reader root(path, "", loaded.toGenericDict());
+  Dict contents = loaded.toGenericDict();
+  const Reader root(path, "", contents);
   if (!root.has("format") || !root.at("format").isString() || root.text("format") != format)
     throw FormatError(path + ": not a " + description);
+  if (root.has(kDigestKey)) {
+    const std::string stored = root.text(kDigestKey);
+    std::string computed;
+    try {
+      computed = contents_digest(contents);
+    } catch (const FormatError& error) {
+      throw FormatError(path + ": " + description + " is corrupted: " + error.what());
+    }
+    if (stored != computed)
+      throw FormatError(path + ": " + description + " is corrupted: its contents give digest " + computed +
+                        ", the file stores " + stored + " (damaged since it was written: copy it again)");
+    contents.erase(contents.find(kDigestKey));
+  }
   const int64_t stored = root.integer("version");
   if (stored != version)
     throw FormatError(path + ": " + description + " format version " + std::to_string(stored) +
                       ", this build reads version " + std::to_string(version));
-  return root.raw();
+  return contents;
 }
 
 Reader::Reader(std::string path, std::string where, Dict dict)

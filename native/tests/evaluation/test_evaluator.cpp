@@ -13,6 +13,7 @@
 #include "flowmotion/evaluation/evaluator.hpp"
 #include "flowmotion/model/flow_model.hpp"
 #include "flowmotion/evaluation/metrics.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
@@ -72,8 +73,7 @@ fs::path rewrite(const fs::path& source, const fs::path& target,
   const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto root = torch::pickle_load(bytes).toGenericDict();
   change(root);
-  const auto out = torch::pickle_save(root);
-  std::ofstream(target, std::ios::binary).write(out.data(), std::streamsize(out.size()));
+  flowmotion::archive::write(target.string(), root);  // with the changed contents' digest
   return target;
 }
 

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
 #include "flowmotion/model/sampler.hpp"
 #include "flowmotion/model/trainer.hpp"
 #include "test_support.hpp"
@@ -453,9 +454,8 @@ TEST(Generator, CorruptOrForeignCheckpointsAreRejectedPrecisely) {
   auto rewrite = [&](const std::string& name, const std::function<void(c10::impl::GenericDict&)>& edit) {
     auto root = torch::pickle_load(bytes).toGenericDict();
     edit(root);
-    const auto out = torch::pickle_save(root);
     const fs::path path = dir / name;
-    std::ofstream(path, std::ios::binary).write(out.data(), std::streamsize(out.size()));
+    flowmotion::archive::write(path.string(), root);  // with the edited contents' digest
     return path.string();
   };
   auto message_of = [](const std::string& path) {

@@ -107,7 +107,8 @@ class Evaluator {
   Evaluator(EvaluatorConfig config, EvaluatorVocabulary vocabulary, torch::Tensor mean, torch::Tensor std_dev);
 
   // Throws IoError when the file cannot be read, FormatError naming the path when it is not an
-  // evaluator checkpoint, has another version, or a tensor whose name or shape differs from what
+  // evaluator checkpoint (a truncated file included), was damaged since it was written (its digest,
+  // checkpoint_archive.hpp), has another version, or a tensor whose name or shape differs from what
   // its configuration implies.
   static Evaluator load(const std::string& path);
   void save(const std::string& path) const;  // atomic; IoError naming the path

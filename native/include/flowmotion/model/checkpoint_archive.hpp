@@ -19,13 +19,21 @@ c10::List<at::Tensor> tensor_list(const std::vector<torch::Tensor>& tensors);
 c10::List<std::string> string_list(const std::vector<std::string>& strings);
 std::string shape_of(const torch::Tensor& tensor);  // "[2, 3]"
 
-// Writes atomically (a temporary file, then a rename), so an interrupted save leaves the previous
-// file intact. Throws IoError naming the path.
+// The root's "digest" entry: "sha256:" and the SHA-256 of every other entry, encoded in key order as
+// tagged values (integers and reals as 8 bytes, strings and lists with their length, tensors as
+// dtype, shape and contiguous bytes), so it covers the tensors and the configuration but not how the
+// pickle lays them out. Files written before it existed have none and are read unchecked.
+constexpr const char* kDigestKey = "digest";
+
+// Writes `root` and its digest atomically (a temporary file, then a rename), so an interrupted save
+// leaves the previous file intact. Throws IoError naming the path.
 void write(const std::string& path, const Dict& root);
 
-// Reads the archive at `path` and checks its "format" entry is `format` and its "version" entry is
-// `version`. Throws IoError when the file cannot be opened, FormatError "PATH: not a DESCRIPTION"
-// when it is not such an archive, and a FormatError naming both versions when they differ.
+// Reads the archive at `path`, checks its "format" entry is `format`, its digest (when it has one)
+// and its "version" entry is `version`. Throws IoError when the file cannot be opened, FormatError
+// "PATH: not a DESCRIPTION (WHY)" when it is not such an archive (truncated files included),
+// "PATH: DESCRIPTION is corrupted ..." when the contents do not match the digest, and a FormatError
+// naming both versions when they differ. The returned dictionary holds no digest entry.
 Dict read(const std::string& path, const std::string& format, int64_t version, const std::string& description);
 
 // Reads fields of a stored dictionary, naming the file and the field in every error (FormatError).

@@ -61,8 +61,9 @@ struct TrainingState {
 void save_checkpoint(const std::string& path, const FlowModel& model, const TrainingState* state = nullptr);
 
 // Throws IoError when the file cannot be read, FormatError naming the path when it is not a FlowMotion
-// checkpoint, has another version, or a tensor whose name or shape differs from what its configuration
-// implies (each mismatch named with both shapes). `state` receives the training state when present.
+// checkpoint (a truncated file included), was damaged since it was written (its digest,
+// checkpoint_archive.hpp), has another version, or a tensor whose name or shape differs from what its
+// configuration implies (each mismatch named with both shapes). `state` receives the training state when present.
 FlowModel load_checkpoint(const std::string& path, TrainingState* state = nullptr);
 
 }  // namespace flowmotion
