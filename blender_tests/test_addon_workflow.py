@@ -125,13 +125,13 @@ def test_prompt_warnings_are_shown_in_the_panel_and_the_report(addon, settings, 
 
     add_rig("preview", skeleton)
     stdout_of(capfd)
-    assert bpy.ops.flowmotion.generate(prompt="una persona camina") == {"FINISHED"}
+    assert bpy.ops.flowmotion.generate(prompt="una persn camina") == {"FINISHED"}
     lines = bpy.context.window_manager.flowmotion_job.warnings.splitlines()
     assert lines[0] == "ignored: una, camina"
-    assert "read as: persona as person" in lines
+    assert "read as: persn as person" in lines
     printed = stdout_of(capfd)
     assert "Warning: FlowMotion: ignored: una, camina" in printed
-    assert "unknown word 'una' ignored" in printed  # the generator's own words, in the Info log
+    assert "'una' unknown: not in the repertoire" in printed  # the generator's own words, in the Info log
     labels = [leaf.text for leaf in test_addon_panel.draw_panels(addon) if leaf.kind == "label"]
     assert "ignored: una, camina" in labels
     # A prompt without unknown words clears them (the tiny model knows few words).
@@ -143,8 +143,8 @@ def test_warning_lines_summarise_the_generators_warnings(addon):
     from flowmotion_blender import jobs
 
     lines = jobs.warning_lines([
-        "unknown word 'una' ignored", "unknown word 'persona' read as 'person'", "unknown word 'camina' ignored",
-        "unknown word 'una' ignored",
+        "'una' unknown: not in the repertoire", "'persona' read as 'person' (spelling)",
+        "'camina' unknown: not in the repertoire", "'una' unknown: not in the repertoire",
         "text of 20 words truncated to the encoder's 16: 'a person walks and walks ...'",
         "'a person walks, then jumps, then waves' names 3 actions in a row, too many for 2 s (each needs 1 s): "
         "generated as one",

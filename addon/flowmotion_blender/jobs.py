@@ -193,8 +193,8 @@ class ModelLoad:
 
 
 # The generator's warnings (native/src/model/tokenizer.cpp, sampler.cpp), read for the panel's summary.
-_IGNORED = re.compile(r"^unknown word '(?P<word>.+)' ignored$")
-_READ_AS = re.compile(r"^unknown word '(?P<word>.+)' read as '(?P<known>.+)'$")
+_IGNORED = re.compile(r"^'(?P<word>.+)' unknown: ")
+_READ_AS = re.compile(r"^'(?P<word>.+)' read as '(?P<known>.+)' \([^)]*\)$")
 _TRUNCATED = re.compile(r"^text of (?P<words>\d+) words truncated to the encoder's (?P<kept>\d+)\b")
 _TOO_MANY = re.compile(r" names (?P<count>\d+) actions in a row, too many for (?P<seconds>[0-9.]+) s\b"
                        r".*: generated as one$")

@@ -119,7 +119,7 @@ def test_long_and_unknown_prompts_warn(checkpoint):
     with pytest.warns(flowmotion.PromptWarning, match="truncated"):
         generator.generate("a person walks forward and then jumps high and waves", seconds=1.0, steps=1,
                            compose=False)
-    with pytest.warns(flowmotion.PromptWarning, match="'zebra' ignored"):
+    with pytest.warns(flowmotion.PromptWarning, match="'zebra' unknown"):
         generator.generate("a zebra walks", seconds=1.0, steps=1)
 
 

@@ -45,7 +45,7 @@ TEST(Tokenizer, VocabularyIsOrderedByFrequencyAfterTheSpecials) {
   EXPECT_THROW(Vocabulary::from_words({"<pad>", "<unk>", "a", "a"}), std::invalid_argument);
 }
 
-TEST(Tokenizer, UnknownWordsAreApproximatedOrFlaggedNeverSilent) {
+TEST(Tokenizer, UnknownWordsAreCorrectedOrFlaggedNeverSilent) {
   const auto vocabulary = Vocabulary::build({"a person walks forward", "a person jumps"});
   const auto ids = [&](const std::string& w) {
     const auto& words = vocabulary.words();
@@ -54,12 +54,12 @@ TEST(Tokenizer, UnknownWordsAreApproximatedOrFlaggedNeverSilent) {
   const auto known = vocabulary.encode("A person walks", 10);
   EXPECT_EQ(known.ids, (std::vector<int64_t>{ids("a"), ids("person"), ids("walks")}));
   EXPECT_TRUE(known.warnings.empty());
-  // "walksy" is read as its known prefix "walks"; "xylophone" has none.
+  // "walksy" is one edit from "walks", a typo; "xylophone" is near no known word.
   const auto unknown = vocabulary.encode("a person walksy xylophone", 10);
   EXPECT_EQ(unknown.ids, (std::vector<int64_t>{ids("a"), ids("person"), ids("walks"), flowmotion::kUnknownToken}));
-  EXPECT_TRUE(mentions(unknown.warnings, "'walksy' read as 'walks'"));
-  EXPECT_TRUE(mentions(unknown.warnings, "'xylophone' ignored"));
-  // A prefix covering less than half the word does not count: "a" for "abcdef".
+  EXPECT_TRUE(mentions(unknown.warnings, "'walksy' read as 'walks' (spelling)"));
+  EXPECT_TRUE(mentions(unknown.warnings, "'xylophone' unknown: not in the repertoire"));
+  // A known word inside a longer one is no reading of it: "personification" is not "person".
   EXPECT_EQ(vocabulary.encode("personification", 10).ids, (std::vector<int64_t>{flowmotion::kUnknownToken}));
   const auto truncated = vocabulary.encode("a a a a a", 3);
   EXPECT_EQ(truncated.ids.size(), 3u);
@@ -80,7 +80,7 @@ TEST(Tokenizer, NumbersInDigitsAreReadAsTheWordsTheCaptionsUse) {
   for (const std::string text : {"claps 5 times", "claps 12 times"}) {
     const auto flagged = vocabulary.encode(text, 10);
     EXPECT_EQ(flagged.ids[1], flowmotion::kUnknownToken) << text;
-    EXPECT_TRUE(mentions(flagged.warnings, "ignored")) << text;
+    EXPECT_TRUE(mentions(flagged.warnings, "unknown")) << text;
   }
 }
 
