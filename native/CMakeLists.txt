@@ -28,6 +28,14 @@ target_compile_options(flowmotion_corpus PRIVATE -Wall -Wextra)
 file(GLOB FLOWMOTION_MODEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp)
 add_library(flowmotion_model STATIC ${FLOWMOTION_MODEL_SOURCES})
 target_link_libraries(flowmotion_model PUBLIC flowmotion_motion ${TORCH_LIBRARIES} dl)
+# Data-parallel training uses LibTorch's ProcessGroupGloo, whose header needs Gloo's (libgloo-dev)
+# and is compiled only with USE_C10D_GLOO; its code is in libtorch_cpu, which links libgloo.
+find_path(GLOO_INCLUDE_DIR gloo/context.h REQUIRED)
+find_library(GLOO_LIBRARY gloo REQUIRED)
+target_include_directories(flowmotion_model PRIVATE ${GLOO_INCLUDE_DIR})
+target_link_libraries(flowmotion_model PRIVATE ${GLOO_LIBRARY})
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/model/distributed.cpp PROPERTIES
+                            COMPILE_DEFINITIONS USE_C10D_GLOO)
 target_compile_options(flowmotion_model PRIVATE -Wall -Wextra)
 # The tokenizer's lexicon is compiled in, so that nothing reads a data file at run time.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/lexicon.tsv)
