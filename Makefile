@@ -8,7 +8,7 @@ CMAKE_FLAGS := -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(PYTHON)
 RUN_PYTHON := PYTHONPATH=$(CURDIR)/python $(PYTHON)
 REFERENCE_DATA ?= $(or $(FLOWMOTION_REFERENCE_DATA),$(abspath $(CURDIR)/../shared/data/humanml3d-ref))
 
-.PHONY: setup configure build test test-cpp test-python test-blender lint lint-python demo addon model model-quick clean
+.PHONY: setup configure build test test-cpp test-python test-blender lint lint-python demo addon model model-quick fuzz clean
 
 setup:
 	@bash scripts/setup.sh
@@ -55,6 +55,29 @@ model: build
 
 model-quick: build
 	bash scripts/train_default_model.sh build/quick-model quick
+
+# Each fuzzer (libFuzzer targets: clang; not part of `make test`) first on the inputs that once crashed it
+# (native/tests/fuzz/regressions/TARGET), then FUZZ_SECONDS long from the small files fuzz_seeds writes,
+# keeping what it finds in its corpus; then the Python input files' fuzzer in Blender (the add-on's prompts
+# files besides the CLI's). docs/hardening.md has the counts of longer runs. A large allocation alone is no
+# failure (LibTorch's unpickler reserves what a damaged pickle's lengths claim, and never touches it); more
+# than 2 GB resident still is.
+FUZZ_SECONDS ?= 60
+FUZZ_DIR := build/fuzz
+FUZZ_TARGETS := bvh npy exr checkpoint
+
+fuzz: setup
+	cmake -S . -B $(FUZZ_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=clang++ -DFLOWMOTION_BUILD_PYTHON=OFF
+	cmake --build $(FUZZ_DIR) -j$(JOBS) --target fuzz_seeds $(addprefix fuzz_,$(FUZZ_TARGETS))
+	$(FUZZ_DIR)/native/tests/fuzz/fuzz_seeds $(FUZZ_DIR)/corpus
+	for target in $(FUZZ_TARGETS); do \
+	  if [ -d native/tests/fuzz/regressions/$$target ]; then \
+	    $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target native/tests/fuzz/regressions/$$target/* || exit 1; \
+	  fi; \
+	  $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target -max_total_time=$(FUZZ_SECONDS) -malloc_limit_mb=8192 -print_final_stats=1 \
+	    -artifact_prefix=$(FUZZ_DIR)/crash-$$target- $(FUZZ_DIR)/corpus/$$target || exit 1; \
+	done
+	$(BLENDER_RUN) --python scripts/fuzz_input_files.py -- --seconds $(FUZZ_SECONDS)
 
 addon: build
 	$(PYTHON) addon/build_zip.py --out dist

@@ -1,5 +1,8 @@
 #include "flowmotion/model/checkpoint_archive.hpp"
 
+#include <caffe2/serialize/inline_container.h>
+#include <caffe2/serialize/read_adapter_interface.h>
+#include <torch/csrc/jit/serialization/import_read.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
 #include <algorithm>
@@ -88,6 +91,32 @@ std::string contents_digest(const Dict& root) {
   return kDigestAlgorithm + hash.hex_digest();
 }
 
+// The archive's bytes as the zip reader reads them. LibTorch's own in-memory reader (torch::pickle_load's)
+// copies whatever is asked for, past the end of the bytes when a damaged archive's directory points
+// there (found by the checkpoint fuzzer); this one gives only the bytes that exist, so the zip reader
+// reports a short read.
+class BoundedReader final : public caffe2::serialize::ReadAdapterInterface {
+ public:
+  explicit BoundedReader(const std::vector<char>& bytes) : bytes_(bytes) {}
+  size_t size() const override { return bytes_.size(); }
+  size_t read(uint64_t position, void* out, size_t count, const char* /*what*/) const override {
+    if (position >= bytes_.size()) return 0;
+    const size_t available = std::min<uint64_t>(count, bytes_.size() - position);
+    std::copy_n(bytes_.data() + position, available, static_cast<char*>(out));
+    return available;
+  }
+
+ private:
+  const std::vector<char>& bytes_;
+};
+
+// torch::pickle_load's reading, through the bounded reader.
+c10::IValue unpickle(const std::vector<char>& bytes) {
+  caffe2::serialize::PyTorchStreamReader reader(std::make_shared<BoundedReader>(bytes));
+  return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt,
+                                           c10::nullopt, c10::nullopt, reader);
+}
+
 std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
 
 }  // namespace
@@ -140,7 +169,7 @@ Dict read(const std::string& path, const std::string& format, int64_t version, c
   const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   c10::IValue loaded;
   try {
-    loaded = torch::pickle_load(bytes);
+    loaded = unpickle(bytes);
   } catch (const std::exception& error) {
     throw FormatError(path + ": not a " + description + " (unreadable archive of " + std::to_string(bytes.size()) +
                       " bytes, truncated or damaged: " + first_line(error.what()) + ")");

@@ -11,8 +11,11 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <map>
 #include <stdexcept>
 
 #include "flowmotion/common/error.hpp"
@@ -30,6 +33,76 @@ const char kLayoutAttribute[] = "flowmotionLayout";
 const char kLayoutDescription[] =
     "one row a frame (top = frame 0), one column a joint; R,G,B = position x,y,z (metres, Y up); "
     "rotW,rotX,rotY,rotZ = local rotation quaternion (optional)";
+// The most times OpenEXR's compressions expand data: deflate (ZIP, and after PXR24's 4:3 and DWA's
+// stages) at most 1032:1, RLE and PIZ less; a header claiming more pixels than that is refused
+// before anything is allocated, so that a small file cannot make the reader fill gigabytes.
+constexpr double kMaxDecodedBytesPerFileByte = 2048.0;
+
+// OpenEXR (3.1) sizes a header attribute's value by the size field the file gives before it reads
+// the value: a string attribute claiming 1.7 GB in a file of 1.9 KB made the reader fill 1.7 GB and
+// read it byte by byte for 30 s (found by the EXR fuzzer). So the headers are walked first, as the
+// OpenEXR file layout has them (name, type name, 32-bit size, value; a header ends with an empty name,
+// a multi-part file's list of headers with an empty header), refusing a value that reaches past the
+// end of the file. Types whose values OpenEXR reads at their own length, whatever the size field says,
+// must have that length, so that this walk and OpenEXR's read stay in step.
+const std::map<std::string, int64_t> kFixedAttributeSizes = {
+    {"box2i", 16}, {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1},
+    {"double", 8}, {"envmap", 1}, {"float", 4}, {"int", 4}, {"keycode", 28}, {"lineOrder", 1},
+    {"m33f", 36}, {"m33d", 72}, {"m44f", 64}, {"m44d", 128}, {"rational", 8}, {"tiledesc", 9},
+    {"timecode", 8}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}};
+
+uint32_t little_endian_u32(const unsigned char* bytes) {
+  return uint32_t{bytes[0]} | uint32_t{bytes[1]} << 8 | uint32_t{bytes[2]} << 16 | uint32_t{bytes[3]} << 24;
+}
+
+// What is wrong with the headers of the file `bytes`, or "" (what else is malformed OpenEXR reports).
+std::string header_problem(const std::string& bytes) {
+  size_t at = 8;
+  if (bytes.size() < at || little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data())) != 20000630u)
+    return "";
+  const bool multipart = little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data()) + 4) & 0x1000u;
+  auto text = [&](std::string& out) {
+    const size_t end = bytes.find('\0', at);
+    if (end == std::string::npos) return false;
+    out = bytes.substr(at, end - at);
+    at = end + 1;
+    return true;
+  };
+  for (std::string name, type;;) {
+    if (multipart && at < bytes.size() && bytes[at] == '\0') return "";
+    while (true) {
+      if (!text(name)) return "";
+      if (name.empty()) break;
+      if (!text(type) || bytes.size() - at < 4) return "";
+      const auto size = static_cast<int32_t>(little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data()) + at));
+      at += 4;
+      const size_t left = bytes.size() - at;
+      if (size < 0 || static_cast<size_t>(size) > left)
+        return "its header attribute '" + name + "' claims " + std::to_string(size) + " bytes, and " +
+               std::to_string(left) + " follow it";
+      const auto fixed = kFixedAttributeSizes.find(type);
+      int64_t expected = fixed == kFixedAttributeSizes.end() ? size : fixed->second;
+      if (type == "chlist") {  // channels (name, 16 bytes) up to an empty name
+        const size_t end = at + static_cast<size_t>(size);
+        size_t channel = at;
+        while (channel < end && bytes[channel] != '\0') {
+          const size_t name_end = bytes.find('\0', channel);
+          channel = name_end == std::string::npos || name_end >= end ? end : name_end + 17;
+        }
+        expected = static_cast<int64_t>(channel + 1 - at);
+      } else if (type == "preview" && size >= 8) {  // width, height, then 4 bytes a pixel
+        const auto* dims = reinterpret_cast<const unsigned char*>(bytes.data()) + at;
+        const uint64_t width = little_endian_u32(dims), height = little_endian_u32(dims + 4);
+        expected = width != 0 && height > uint64_t(size) / width ? -1 : int64_t(8 + 4 * width * height);
+      }
+      if (expected != size)
+        return "its header attribute '" + name + "' of type " + type + " holds " + std::to_string(size) +
+               " bytes where its value takes " + std::to_string(expected);
+      at += static_cast<size_t>(size);
+    }
+    if (!multipart) return "";
+  }
+}
 
 void check_finite(const FloatArray& array, const std::string& what) {
   for (float value : array.data)
@@ -118,12 +191,17 @@ ExrMotion read_exr(const std::string& path) {
   auto fail = [&](const std::string& problem) -> FormatError {
     return FormatError("'" + path + "' is not a FlowMotion motion EXR file: " + problem);
   };
+  {
+    std::ifstream in(path, std::ios::binary);
+    const std::string problem = header_problem(std::string(std::istreambuf_iterator<char>(in), {}));
+    if (!problem.empty()) throw fail(problem);
+  }
   try {
     Imf::InputFile file(path.c_str());
     const Imf::Header& header = file.header();
     const Imath::Box2i window = header.dataWindow();
-    const int64_t width = window.max.x - window.min.x + 1;
-    const int64_t height = window.max.y - window.min.y + 1;
+    const int64_t width = int64_t{window.max.x} - window.min.x + 1;
+    const int64_t height = int64_t{window.max.y} - window.min.y + 1;
 
     ExrMotion motion;
     const auto* fps = header.findTypedAttribute<Imf::FloatAttribute>(kFpsAttribute);
@@ -152,6 +230,11 @@ ExrMotion read_exr(const std::string& path) {
     if (rotation_channels != 0 && rotation_channels != 4)
       throw fail("it has " + std::to_string(rotation_channels) + " of the 4 rotation channels rotW/X/Y/Z");
 
+    const double decoded_bytes = double(width) * double(height) * double(3 + rotation_channels) * sizeof(float);
+    const auto file_bytes = std::filesystem::file_size(path);
+    if (decoded_bytes > double(file_bytes) * kMaxDecodedBytesPerFileByte)
+      throw fail("its data window of " + std::to_string(width) + " x " + std::to_string(height) +
+                 " pixels is more than a file of " + std::to_string(file_bytes) + " bytes can hold");
     const size_t pixels = static_cast<size_t>(width * height);
     std::vector<std::vector<float>> planes(3 + rotation_channels, std::vector<float>(pixels));
     Imf::FrameBuffer frame_buffer;

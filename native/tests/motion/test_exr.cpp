@@ -9,8 +9,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "flowmotion/common/error.hpp"
 #include "flowmotion/motion/exr.hpp"
@@ -121,6 +123,51 @@ TEST(Exr, RejectsBadMotions) {
   motion.fps = 0.0f;
   EXPECT_THROW(write_exr(path, motion), std::invalid_argument);
   EXPECT_THROW(write_exr(path, sample_motion(0, 22, false)), std::invalid_argument);
+}
+
+// `motion` written to `path`, then `size` bytes of `value` put `skip` bytes after each of `markers` in
+// the file -> what reading it raises (FormatError's message, or "no error").
+std::string error_reading_patched(const std::string& path, const ExrMotion& motion,
+                                  const std::vector<std::string>& markers, size_t skip, const void* value,
+                                  size_t size) {
+  write_exr(path, motion);
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const std::string& marker : markers) {
+    const size_t at = bytes.find(marker);
+    if (at == std::string::npos) return "no " + marker + " in the file";
+    bytes.replace(at + marker.size() + skip, size, static_cast<const char*>(value), size);
+  }
+  std::ofstream(path, std::ios::binary) << bytes;
+  try {
+    read_exr(path);
+  } catch (const FormatError& error) {
+    return error.what();
+  }
+  return "no error";
+}
+
+// A small file whose header claims an image millions of pixels wide is refused before the reader
+// allocates those pixels (it once filled 600 MB for a file of 900 bytes).
+TEST(Exr, AHeaderClaimingMorePixelsThanTheFileCanHoldIsRefused) {
+  ExrMotion motion = sample_motion(3, 22, false);
+  motion.joint_names.clear();
+  const int32_t window[4] = {0, 0, 4000000 - 1, 2};  // min x, min y, max x, max y (little-endian, as EXR)
+  const std::string message = error_reading_patched(
+      (testing::scratch_dir() / "wide.exr").string(), motion,
+      {std::string("dataWindow\0box2i\0", 17), std::string("displayWindow\0box2i\0", 20)}, 4, window,
+      sizeof window);
+  EXPECT_NE(message.find("data window of 4000000 x 3 pixels is more than a file of"), std::string::npos) << message;
+}
+
+// OpenEXR sizes an attribute's value by the file's size field: one claiming more than the file holds
+// is refused before OpenEXR reads it (it once filled 1.7 GB for a file of 1.9 KB).
+TEST(Exr, AHeaderAttributeLongerThanTheFileIsRefused) {
+  const int32_t claimed = 1684957454;
+  const std::string message =
+      error_reading_patched((testing::scratch_dir() / "long_attribute.exr").string(), sample_motion(3, 22, false),
+                            {std::string("prompt\0string\0", 14)}, 0, &claimed, sizeof claimed);
+  EXPECT_NE(message.find("its header attribute 'prompt' claims 1684957454 bytes"), std::string::npos) << message;
 }
 
 TEST(Exr, FileErrorsNameThePath) {
