@@ -73,6 +73,7 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "master_port") o.distributed.master_port = value.cast<int>();
     else if (name == "interface") o.distributed.interface = value.cast<std::string>();
     else if (name == "timeout") o.distributed.timeout_seconds = value.cast<double>();
+    else if (name == "agent_store_prefix") o.distributed.agent_store_prefix = value.cast<std::string>();
     else throw std::invalid_argument("unknown training option '" + name + "'");
   }
   return o;

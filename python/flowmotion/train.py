@@ -42,20 +42,26 @@ class Distributed:
     master: str = "127.0.0.1:29500"
     interface: Optional[str] = None
     timeout: float = 60.0
+    agent_store_prefix: str = ""  # under torchrun's agent store (see from_environment)
 
     @staticmethod
     def from_environment(environ: Mapping[str, str] = os.environ) -> Optional["Distributed"]:
         """torchrun's variables (WORLD_SIZE, RANK, MASTER_ADDR, MASTER_PORT; GLOO_SOCKET_IFNAME), or
-        None where WORLD_SIZE is not set. LOCAL_RANK is not needed: every rank runs on the CPU."""
+        None where WORLD_SIZE is not set. LOCAL_RANK is not needed: every rank runs on the CPU. Under
+        torchrun's static rendezvous its agent hosts the store (TORCHELASTIC_USE_AGENT_STORE), and the
+        ranks use it under torch's prefix for the attempt, as torch.distributed does."""
         if "WORLD_SIZE" not in environ:
             return None
         missing = [name for name in ("RANK", "MASTER_ADDR", "MASTER_PORT") if name not in environ]
         if missing:
             raise ValueError(f"WORLD_SIZE is set but {', '.join(missing)} not: set all of WORLD_SIZE, RANK, "
                              "MASTER_ADDR and MASTER_PORT (as torchrun does)")
+        agent_store = environ.get("TORCHELASTIC_USE_AGENT_STORE") == "True"
         return Distributed(world_size=int(environ["WORLD_SIZE"]), rank=int(environ["RANK"]),
                            master=f"{environ['MASTER_ADDR']}:{environ['MASTER_PORT']}",
-                           interface=environ.get("GLOO_SOCKET_IFNAME"))
+                           interface=environ.get("GLOO_SOCKET_IFNAME"),
+                           agent_store_prefix=(f"/worker/attempt_{environ.get('TORCHELASTIC_RESTART_COUNT', '0')}"
+                                               if agent_store else ""))
 
     def options(self) -> dict:
         """The core's option names (TrainOptions.distributed) and values."""
@@ -66,6 +72,8 @@ class Distributed:
                    "master_port": int(port), "timeout": float(self.timeout)}
         if self.interface:
             options["interface"] = self.interface
+        if self.agent_store_prefix:
+            options["agent_store_prefix"] = self.agent_store_prefix
         return options
 
 

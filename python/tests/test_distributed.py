@@ -17,7 +17,8 @@ from flowmotion.train import Distributed, free_port
 
 from test_model import TINY, write_dataset
 
-TIMEOUT = 3.0  # seconds after which a dead rank ends the others
+KILL_TIMEOUT = 3.0  # seconds after which a dead rank ends the others, in the test that kills one
+TIMEOUT = 30.0  # elsewhere: long enough that a starved rank on a loaded machine is not taken for dead
 HANG_GUARD = 120  # a rank still running after this many seconds has hung
 
 # One rank, its arguments as JSON in argv[1]; it prints nothing and exits 1 with the error on stderr.
@@ -36,10 +37,10 @@ def data(tmp_path_factory):
     return write_dataset(tmp_path_factory.mktemp("distributed") / "data")
 
 
-def start_rank(data, out, rank=None, world_size=2, port=None, **options):
+def start_rank(data, out, rank=None, world_size=2, port=None, timeout=TIMEOUT, **options):
     arguments = dict(TINY, data=str(data), out=str(out), dropout=0.0, **options)
     if rank is not None:
-        arguments["distributed"] = dict(world_size=world_size, rank=rank, master=f"127.0.0.1:{port}", timeout=TIMEOUT)
+        arguments["distributed"] = dict(world_size=world_size, rank=rank, master=f"127.0.0.1:{port}", timeout=timeout)
     return subprocess.Popen([sys.executable, "-c", RANK_SCRIPT, json.dumps(arguments)], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
@@ -95,7 +96,7 @@ def test_ranks_with_different_seeds_refuse_to_start(data, tmp_path):
 def test_a_killed_rank_ends_the_others_naming_it(data, tmp_path, killed):
     port = free_port()
     out = tmp_path / "m.pt"
-    processes = [start_rank(data, out, rank, 2, port, steps=1000000, batch_size=4, log_every=1,
+    processes = [start_rank(data, out, rank, 2, port, KILL_TIMEOUT, steps=1000000, batch_size=4, log_every=1,
                             checkpoint_every=1000000)
                  for rank in range(2)]
     log = str(out) + ".log.jsonl"
@@ -109,3 +110,18 @@ def test_a_killed_rank_ends_the_others_naming_it(data, tmp_path, killed):
     assert code != 0
     named = "rank 1 stopped responding" if killed == 1 else "the master (rank 0 at 127.0.0.1"
     assert named in stderr, stderr
+
+
+def test_torchrun_environment():
+    assert Distributed.from_environment({}) is None
+    plain = {"WORLD_SIZE": "4", "RANK": "2", "LOCAL_RANK": "0", "MASTER_ADDR": "10.0.0.1", "MASTER_PORT": "29400",
+             "GLOO_SOCKET_IFNAME": "eth1"}
+    assert Distributed.from_environment(plain).options() == dict(
+        world_size=4, rank=2, master_addr="10.0.0.1", master_port=29400, timeout=60.0, interface="eth1")
+    # Under torchrun's static rendezvous its agent hosts the store; the ranks use torch's prefix.
+    agent = dict(plain, TORCHELASTIC_USE_AGENT_STORE="True", TORCHELASTIC_RESTART_COUNT="1")
+    assert Distributed.from_environment(agent).options()["agent_store_prefix"] == "/worker/attempt_1"
+    with pytest.raises(ValueError, match="MASTER_PORT"):
+        Distributed.from_environment({"WORLD_SIZE": "2", "RANK": "0", "MASTER_ADDR": "h"})
+    with pytest.raises(ValueError, match="ADDR:PORT"):
+        Distributed(2, 0, "no-port").options()

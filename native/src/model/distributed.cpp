@@ -58,14 +58,18 @@ std::string heartbeat_key(int rank) { return "heartbeat/" + std::to_string(rank)
 std::string finished_key(int rank) { return "finished/" + std::to_string(rank); }
 const std::string kFaultKey = "fault";
 
-c10::intrusive_ptr<c10d::TCPStore> connect_store(const DistributedOptions& options, bool host) {
+// The run's store: hosted by rank 0's first connection (`host`), or by torchrun's agent.
+c10::intrusive_ptr<c10d::Store> connect_store(const DistributedOptions& options, bool host) {
+  host = host && options.agent_store_prefix.empty();
   c10d::TCPStoreOptions store_options;
   store_options.port = static_cast<uint16_t>(options.master_port);
   store_options.isServer = host;
   store_options.waitWorkers = false;  // the join below names the ranks that do not come
   store_options.timeout = std::chrono::milliseconds(static_cast<int64_t>(options.timeout_seconds * 1000));
   try {
-    return c10::make_intrusive<c10d::TCPStore>(options.master_addr, store_options);
+    auto store = c10::make_intrusive<c10d::TCPStore>(options.master_addr, store_options);
+    if (options.agent_store_prefix.empty()) return store;
+    return c10::make_intrusive<c10d::PrefixStore>(options.agent_store_prefix, store);
   } catch (const std::exception& e) {
     const std::string where = options.master_addr + ":" + std::to_string(options.master_port);
     throw std::runtime_error(host ? "rank 0 cannot host the store at " + where + " (is the port in use?): " + e.what()
@@ -247,10 +251,14 @@ class ProcessGroupConnection {
     }
     store_->set("checked/" + std::to_string(options_.rank), bytes_of("1"));
     wait_for_every_rank("checked/", "did not finish comparing the configurations");
-    if (!differences.empty())
-      throw std::invalid_argument("the ranks were started with different configurations or data, so they refuse to "
-                                  "train together; start every rank with the same options and files:\n  " +
-                                  joined(differences, "\n  "));
+    if (differences.empty()) return;
+    // Rank 0 hosts the store: it leaves last, once no rank is still waiting for an answer from it.
+    if (options_.rank != 0) store_->set("refused/" + std::to_string(options_.rank), bytes_of("1"));
+    else
+      for (int rank = 1; rank < W; ++rank) store_->wait({"refused/" + std::to_string(rank)}, timeout_);
+    throw std::invalid_argument("the ranks were started with different configurations or data, so they refuse to "
+                                "train together; start every rank with the same options and files:\n  " +
+                                joined(differences, "\n  "));
   }
 
   void wait_for_every_rank(const std::string& prefix, const std::string& otherwise) {
@@ -323,7 +331,7 @@ class ProcessGroupConnection {
 
   DistributedOptions options_;
   std::chrono::milliseconds timeout_;
-  c10::intrusive_ptr<c10d::TCPStore> store_;
+  c10::intrusive_ptr<c10d::Store> store_;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> group_;
   std::thread watchdog_;
   std::mutex mutex_;

@@ -37,6 +37,9 @@ struct DistributedOptions {
   // master is a loopback address, otherwise the address this machine's hostname resolves to.
   std::string interface;
   double timeout_seconds = 60;  // see the file comment; also bounds each collective
+  // Non-empty where torchrun's agent already hosts the store at the master's address
+  // (TORCHELASTIC_USE_AGENT_STORE): every rank is then its client, its keys under this prefix.
+  std::string agent_store_prefix;
 
   bool enabled() const { return world_size > 1; }
   // Throws std::invalid_argument naming the option out of range.
