@@ -38,6 +38,8 @@ FAR_OFF = 0.5  # metres: a controlled frame with a joint farther off than this c
 CHAIN = 6  # prompts in a chained timeline
 CHAIN_SECONDS = 7.0  # each, so that the chain lasts 42 s
 ARM_FAMILIES = {"wave", "clap", "punch", "throw", "raise_arms"}
+FID_ROWS = ("unconstrained", "keyframes", "inbetween", "path", "untimed path", "continuation", "loop")
+ROOT_HEIGHT, RIC = 3, slice(4, 67)  # the HumanML3D features' root height and rotation-invariant positions
 WALK_FAMILIES = {"walk_forward", "walk_backward", "walk_sideways", "run", "jog", "walk_circle", "zigzag"}
 
 
@@ -102,11 +104,14 @@ def _distance_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points[:, None] - nearest, axis=2).min(axis=1)
 
 
-def _without_travel(joints: np.ndarray) -> np.ndarray:
-    """Joints with the pelvis's ground track taken out: an arm action's checks (which hand reaches
-    fastest, counted in world speeds) read the arms, not the walk they are layered on."""
-    out = joints.copy()
-    out[:, :, [0, 2]] -= joints[:, :1, [0, 2]]
+def _on_own_body(features: np.ndarray) -> np.ndarray:
+    """The joints [F, 22, 3] on the body's own root frame: the pelvis's ground track and heading taken
+    out (the features' rotation-invariant positions). An arm action's checks (which hand reaches
+    fastest, how often) then read the arms, not the walk or the turn they are layered on."""
+    F = features.shape[0]
+    out = np.zeros((F, 22, 3), dtype=np.float32)
+    out[:, 0, 1] = features[:, ROOT_HEIGHT]
+    out[:, 1:] = features[:, RIC].reshape(F, 21, 3)
     return out
 
 
@@ -135,7 +140,7 @@ def main() -> None:
     evaluator = Evaluator.load(args.evaluator)
     corpus = Corpus(args.data)
     fps = generator.fps
-    clips = _clips(args.data, args.clips, lambda l: SHORTEST <= l["frames"] <= LONGEST)
+    clips = _clips(args.data, args.clips, lambda labels: SHORTEST <= labels["frames"] <= LONGEST)
     steps = args.steps
     rows = {}
 
@@ -181,7 +186,7 @@ def main() -> None:
         between.ratios.append(_near_over_elsewhere(m.joints, [0, F - 1], fps))
         labelled(between, m.joints, labels)
 
-        track = [(f / fps, real[f, 0, 0], real[f, 0, 2]) for f in range(0, F - 1, 10)] + [((F - 1) / fps, real[-1, 0, 0], real[-1, 0, 2])]
+        track = [(f / fps, real[f, 0, 0], real[f, 0, 2]) for f in list(range(0, F - 1, 10)) + [F - 1]]
         m = timed(path, prompt=caption, seconds=seconds, seed=n, path=track)
         line = np.array([(x, z) for _, x, z in track])
         path.errors.append(_distance_to_polyline(m.joints[:, 0][:, [0, 2]], line).mean())
@@ -206,15 +211,17 @@ def main() -> None:
             labelled(cont, flowmotion.features.recover_joints(m.features[K - 1:]), labels)
 
         m = timed(loop, prompt=caption, seconds=seconds, seed=n, loop=True)
-        ric = slice(4, 67)
-        loop.errors.append(float(np.abs(m.features[-1, ric] - m.features[0, ric]).reshape(-1, 3).max()))
+        loop.errors.append(float(np.abs(m.features[-1, RIC] - m.features[0, RIC]).reshape(-1, 3).max()))
         cycles = flowmotion.features.recover_joints(np.concatenate([m.features[:-1], m.features]))
         loop.ratios.append(_near_over_elsewhere(cycles, [F - 1], fps))
         labelled(loop, m.joints, labels)
 
     # Layers: a walk with an arm action on the arms, against each generated alone.
-    walks = _clips(args.data, args.clips, lambda l: len(l["actions"]) == 1 and l["actions"][0]["family"] in WALK_FAMILIES)
-    arms = _clips(args.data, args.clips, lambda l: len(l["actions"]) == 1 and l["actions"][0]["family"] in ARM_FAMILIES)
+    def one_of(families):
+        return lambda labels: len(labels["actions"]) == 1 and labels["actions"][0]["family"] in families
+
+    walks = _clips(args.data, args.clips, one_of(WALK_FAMILIES))
+    arms = _clips(args.data, args.clips, one_of(ARM_FAMILIES))
     layer_rows = {"walk alone": Row("walk alone"), "arm action alone": Row("arm action alone"),
                   "layered: walk": Row("layered, walk's checks"), "layered: arms": Row("layered, arm action's checks"),
                   "kept": Row("kept lower body, arm action")}
@@ -227,18 +234,18 @@ def main() -> None:
         alone_walk = timed(layer_rows["walk alone"], prompt=corpus.caption(walk_id), seconds=frames / fps, seed=n)
         labelled(layer_rows["walk alone"], alone_walk.joints, walk_labels)
         alone_arm = timed(layer_rows["arm action alone"], prompt=corpus.caption(arm_id), seconds=frames / fps, seed=n)
-        labelled(layer_rows["arm action alone"], _without_travel(alone_arm.joints), arm_labels_here)
+        labelled(layer_rows["arm action alone"], _on_own_body(alone_arm.features), arm_labels_here)
         layered = timed(layer_rows["layered: walk"], prompt=corpus.caption(walk_id), seconds=frames / fps, seed=n,
                         layers=[(corpus.caption(arm_id), "arms")])
         labelled(layer_rows["layered: walk"], layered.joints, walk_labels)
         layer_rows["layered: arms"].motions.append(layered)
-        labelled(layer_rows["layered: arms"], _without_travel(layered.joints), arm_labels_here)
+        labelled(layer_rows["layered: arms"], _on_own_body(layered.features), arm_labels_here)
         real_walk = corpus.features(walk_id)
         kept = timed(layer_rows["kept"], prompt=corpus.caption(arm_id), seed=n,
                      keep=(Motion(real_walk, fps, "humanml3d", "", 0), "lower_body"))
         legs = body_part_joints("lower_body")
         layer_rows["kept"].errors.append(np.abs(kept.joints[:, legs] - corpus.joints(walk_id)[:, legs]).max())
-        labelled(layer_rows["kept"], _without_travel(kept.joints), dict(arm_labels, frames=real_walk.shape[0]))
+        labelled(layer_rows["kept"], _on_own_body(kept.features), arm_labels_here)
     rows.update(layer_rows)
 
     # A chain of CHAIN prompts as one timeline, CHAIN_SECONDS each.
@@ -251,7 +258,16 @@ def main() -> None:
         chain.motions.append(motion)
         chain.motion_seconds += motion.seconds
         joins = [round(k * CHAIN_SECONDS * fps) for k in range(1, CHAIN)]
-        chain.ratios.append(_near_over_elsewhere(motion.joints, joins, fps))
+        chain.ratios += [_near_over_elsewhere(motion.joints, [join], fps) for join in joins]
+        # Each segment's own label checks, on its frames recovered from its own start.
+        for begin, end, clip_id in zip([0] + joins, joins + [motion.features.shape[0]], members):
+            labels = corpus.labels(clip_id)
+            stretch = (end - begin) / labels["frames"]  # the segment's actions take its time, in their order
+            labels["frames"] = end - begin
+            for action in labels["actions"]:
+                action["start_seconds"] *= stretch
+                action["end_seconds"] *= stretch
+            labelled(chain, flowmotion.features.recover_joints(motion.features[begin:end]), labels)
     rows["timeline"] = chain
 
     real_embeddings = evaluator.embed_motions([corpus.features(i) for i in clips])
@@ -269,8 +285,9 @@ def main() -> None:
             entry["foot_skating"] = float(np.mean(row.skating))
         if row.labels:
             entry["label_accuracy"] = _label_share(row.joints_for_labels, row.labels)
-        if row.motions and key in ("unconstrained", "keyframes", "inbetween", "path", "untimed path", "continuation", "loop"):
-            entry["fid"] = metrics.frechet_distance(evaluator.embed_motions([m.features for m in row.motions]), real_embeddings)
+        if row.motions and key in FID_ROWS:
+            generated = evaluator.embed_motions([m.features for m in row.motions])
+            entry["fid"] = metrics.frechet_distance(generated, real_embeddings)
         if row.motions and row.seconds:
             entry["seconds_per_motion"] = row.seconds / len(row.motions)
             entry["seconds_per_second"] = row.seconds / row.motion_seconds

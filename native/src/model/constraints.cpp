@@ -436,6 +436,7 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     const torch::Tensor m = torch::tensor(std::vector<float>(mask.begin(), mask.end())).unsqueeze(0).expand({F, D});
     fixed_values_ = fixed_values_ + m * torch::from_blob(const_cast<float*>(k.data.data()), {F, D}).clone();
     fixed_mask_ = torch::maximum(fixed_mask_, m);
+    if (root_kept_) kept_mask_ = m.contiguous();
   }
 }
 
@@ -605,7 +606,8 @@ torch::Tensor ConstraintProjection::meet_fixed(const torch::Tensor& x) const {
 }
 
 torch::Tensor ConstraintProjection::shown(const torch::Tensor& projected, const torch::Tensor& predicted) const {
-  return root_kept_ && rebase_spread_.defined() ? on_root_of(projected, predicted, *skeleton_) : projected;
+  if (!root_kept_) return projected;
+  return on_root_of(projected, predicted, *skeleton_) * (1 - kept_mask_) + predicted * kept_mask_;
 }
 
 torch::Tensor ConstraintProjection::project(const torch::Tensor& features, double time) const {

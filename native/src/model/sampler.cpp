@@ -577,10 +577,10 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
       const torch::Tensor together = meet(mixed(own, mix));
       std::vector<torch::Tensor> sources(own.size(), together);
       sources[mix.root_layer] = own[mix.root_layer];
-      // The other layers see the motion on their own root: their prompts stand, and a body that
-      // travels under arms they move would be one they never saw.
+      // The other layers see their own prediction, with their parts as the motion has them on their
+      // own root: their prompts stand, and arms shown on a walking body came out worse.
       for (size_t l = 0; l < own.size(); ++l)
-        if (l != mix.root_layer) sources[l] = on_root_of(together, own[l], skeleton);
+        if (l != mix.root_layer) sources[l] = own[l] * (1 - mix.masks[l]) + on_root_of(together, own[l], skeleton) * mix.masks[l];
       out.push_back(std::move(sources));
     }
     return out;

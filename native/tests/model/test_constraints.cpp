@@ -236,6 +236,23 @@ TEST(Constraints, KeptPartsStayExactlyAndTheRestMovesWithTheKeptRoot) {
   }
 }
 
+TEST(Constraints, UnderAKeptRootTheNetworkIsShownItsOwnPredictionOfTheKeptParts) {
+  const int64_t F = 40;
+  Constraints c;
+  c.keep_features = walking_features(F);
+  c.keep_parts = {"lower_body"};
+  const ConstraintProjection p = projection(c, F);
+  const torch::Tensor predicted = tensor_of(walking_features(F, 0.02)) * 0.4;
+  const torch::Tensor projected = p.project(predicted);
+  const torch::Tensor shown = p.shown(projected, predicted);
+  const std::vector<bool> mask = joint_feature_mask(body_part_joints("lower_body", kSkeleton), kSkeleton);
+  const torch::Tensor generated = on_root_of(projected, predicted, kSkeleton);  // the rest, on the prediction's root
+  for (int64_t d = 0; d < 263; ++d)
+    EXPECT_TRUE(torch::allclose(shown.select(1, d), (mask[static_cast<size_t>(d)] ? predicted : generated).select(1, d), 1e-5, 1e-6)) << d;
+  // The kept parts are the output's all the same.
+  EXPECT_FALSE(torch::allclose(shown, projected, 1e-3, 1e-3));
+}
+
 TEST(Constraints, AMotionOnAnothersRootTakesItsRootAndMovesEveryJointWithIt) {
   const torch::Tensor walk = tensor_of(walking_features(30)), other = tensor_of(walking_features(30, 0.03)) * 0.5;
   const torch::Tensor moved = on_root_of(walk, other, kSkeleton);

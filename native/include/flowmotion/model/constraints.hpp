@@ -86,10 +86,11 @@ class ConstraintProjection {
   Placement placement() const { return {placement_.x, placement_.z, placement_.yaw - path_turn_}; }
   bool empty() const { return empty_; }
 
-  // What the network is shown of a projected motion: the projection itself, except that a kept root
-  // under generated parts is shown as the prediction's own (its root velocities, every joint's
-  // velocity re-based on it), so that the prompt of the generated parts is not told to travel as the
-  // kept motion does. The output keeps the kept root: project() puts it back. [F, D] denormalised.
+  // What the network is shown of a projected motion: the projection itself, except that when the
+  // kept parts hold the root the network is shown its own prediction of them, and the generated parts
+  // on its own root (every joint's velocity re-based on it): the prompt of the generated parts is not
+  // told to travel as the kept motion does, and arms made on a body seen walking came out worse. The
+  // output keeps the kept parts: project() puts them back. [F, D] denormalised.
   torch::Tensor shown(const torch::Tensor& projected, const torch::Tensor& predicted) const;
 
   // x: [F, D] denormalised features, predicted at flow time `time` (1: the motion made) -> [F, D]
@@ -130,6 +131,7 @@ class ConstraintProjection {
   bool start_from_features_ = false;
   bool root_kept_ = false;
   torch::Tensor rebase_spread_;  // [3, D]: kept parts on another root, their velocities re-based
+  torch::Tensor kept_mask_;      // [F, D]: 1 at the kept parts' features, where they hold the root
   std::vector<Anchor> headings_;  // value: {a} in the format's half-angle
   std::vector<Anchor> roots_;       // value: {x, z} canonical
   std::vector<Anchor> path_roots_;  // a timed path's, frame by frame, before path_turn_
