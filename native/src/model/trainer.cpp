@@ -184,7 +184,7 @@ struct StepInputs {
 // Rows [rows.first, rows.second) of the global step, cut to their longest sample's frames (the
 // rest is padding that the masks would ignore).
 StepInputs rows_of(const StepInputs& global, const std::vector<int64_t>& lengths, std::pair<int64_t, int64_t> rows) {
-  const auto [first, last] = rows;
+  const int64_t first = rows.first, last = rows.second;  // named, not bound: clang 14 cannot capture structured bindings
   const int64_t frames = *std::max_element(lengths.begin() + first, lengths.begin() + last);
   auto cut = [&](const torch::Tensor& t) { return t.slice(0, first, last).slice(1, 0, frames); };
   return {cut(global.x_t), global.time.slice(0, first, last), cut(global.target), cut(global.valid),
