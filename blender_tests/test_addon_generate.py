@@ -191,7 +191,7 @@ def test_the_generators_warnings_are_kept_for_the_report(addon, tiny_checkpoint)
                                            guidance=2.5, steps=2, solver="euler")
     job = addon.jobs.GenerationJob(flowmotion.Generator.load(tiny_checkpoint), request).run()
     assert len(job.result()) == 1
-    assert any("'zorbles' ignored" in w for w in job.warnings), job.warnings
+    assert any("'zorbles' unknown" in w for w in job.warnings), job.warnings
 
 
 def test_the_duration_comes_from_the_prompt_unless_set(addon, settings, skeleton, tiny_checkpoint):
