@@ -10,7 +10,7 @@ Measures, for a preset:
 and models M machines of the measured 1-process speed joined by a ring all-reduce (each machine
 sends and receives 2 (M - 1) / M of the gradient bytes per step) at 1 and 10 Gbit/s.
 
-    PYTHONPATH=python python3 benchmarks/distributed.py --data /tmp/corpus --preset cpu --steps 12
+    PYTHONPATH=python python3 benchmarks/distributed.py --data CORPUS --preset cpu --steps 12
 """
 
 from __future__ import annotations
@@ -77,9 +77,9 @@ def ring_seconds(gradient_bytes, machines, gbit_per_second):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--data", default="/tmp/corpus")
-    parser.add_argument("--text-encoder-from", default=os.path.join(os.path.dirname(__file__), "..", "models",
-                                                                     "flowmotion-default.pt"))
+    parser.add_argument("--data", required=True, help="a corpus (flowmotion synth --out CORPUS)")
+    default_model = os.path.join(os.path.dirname(__file__), "..", "models", "flowmotion-default.pt")
+    parser.add_argument("--text-encoder-from", default=default_model)
     parser.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
     parser.add_argument("--steps", type=int, default=12)
     parser.add_argument("--batch-size", type=int, default=16, help="global batch")
