@@ -183,7 +183,6 @@ def train(
     return dict(_native.model.train(given, progress, cancel))
 
 
-
 def fit_lengths(checkpoint: str | os.PathLike, data_dir: str | os.PathLike, out: str | os.PathLike | None = None,
                 ridge: float = _native.model.default_length_ridge) -> dict:
     """Adds a length estimator to a generator checkpoint, so that it can give a prompt without a set

@@ -86,7 +86,8 @@ def _run_train(args: argparse.Namespace) -> int:
                                               interface=args.interface or distributed.interface)
     quiet = args.json or (distributed is not None and distributed.rank != 0)
     result = train(args.data_dir, args.out, preset=args.preset, objective=args.objective, steps=args.steps,
-                   batch_size=args.batch_size, precision=args.precision, resume=args.resume, learning_rate=args.learning_rate,
+                   batch_size=args.batch_size, precision=args.precision, resume=args.resume,
+                   learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
                    init_from=args.init_from, word_tokens=args.word_tokens, still_padding=args.still_padding,
