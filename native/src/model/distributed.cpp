@@ -184,10 +184,16 @@ class ProcessGroupConnection {
       try {
         work->wait(kHeartbeatPeriod);
         return;
-      } catch (const std::exception& e) {
-        if (!work->isCompleted()) continue;  // only this slice of the wait ran out
-        throw std::runtime_error(named_failure(what + " failed on rank " + std::to_string(options_.rank) + ": " + e.what()));
+      } catch (const std::exception&) {
+        if (work->isCompleted()) break;  // else only this slice of the wait ran out
       }
+    }
+    // The work may have completed just as the slice ran out: waiting on completed work returns at
+    // once, with the work's own outcome rather than the slice's.
+    try {
+      work->wait(kHeartbeatPeriod);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(named_failure(what + " failed on rank " + std::to_string(options_.rank) + ": " + e.what()));
     }
   }
 
