@@ -8,7 +8,7 @@ CMAKE_FLAGS := -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(PYTHON)
 RUN_PYTHON := PYTHONPATH=$(CURDIR)/python $(PYTHON)
 REFERENCE_DATA ?= $(or $(FLOWMOTION_REFERENCE_DATA),$(abspath $(CURDIR)/../shared/data/humanml3d-ref))
 
-.PHONY: setup configure build test test-cpp test-python test-blender lint lint-python demo addon model model-quick fuzz clean
+.PHONY: setup configure build test test-cpp test-python test-blender lint lint-python lint-cpp format demo addon model model-quick fuzz clean
 
 setup:
 	@bash scripts/setup.sh
@@ -33,11 +33,20 @@ test-python: build
 test-blender: build
 	$(BLENDER_RUN) --python blender_tests/run.py -- -q
 
-lint: lint-python
+lint: lint-python lint-cpp
 
 # Style of every Python file (configuration: .flake8).
 lint-python: setup
 	$(PYTHON) -m flake8 python addon benchmarks scripts blender_tests setup.py
+
+# Layout of every C++ file (configuration: .clang-format); `make format` rewrites them so.
+CPP_SOURCES = $(shell find native \( -name '*.cpp' -o -name '*.hpp' -o -name '*.cpp.in' \) -not -path '*/regressions/*')
+
+lint-cpp: setup
+	@clang-format --dry-run --Werror $(CPP_SOURCES) && echo "lint-cpp: $(words $(CPP_SOURCES)) files formatted as .clang-format says"
+
+format: setup
+	clang-format -i $(CPP_SOURCES)
 
 # Blender links libgomp itself, so OpenMP's wait policy must be in the environment when it starts:
 # busy-waiting threads made generation 15 times slower on a loaded 2-core machine.

@@ -13,6 +13,7 @@ PACKAGES=(
   python3-torch            # benchmarks compare against a PyTorch-eager loop
   python3-matplotlib python3-tqdm
   python3-flake8           # make lint-python
+  clang-format             # make lint-cpp
   libopenexr-dev openexr   # OpenEXR library and exrheader
   libgtest-dev
   blender

@@ -97,10 +97,9 @@ void init_corpus(py::module_& m) {
           const BvhMotion motion = read_bvh(path);
           const auto presets = corpus::mapping_preset_names();
           if (used.empty()) used = corpus::detect_mapping_preset(motion, path);
-          const corpus::JointMapping map =
-              std::find(presets.begin(), presets.end(), used) != presets.end()
-                  ? corpus::mapping_preset(used)
-                  : corpus::read_mapping(used);
+          const corpus::JointMapping map = std::find(presets.begin(), presets.end(), used) != presets.end()
+                                               ? corpus::mapping_preset(used)
+                                               : corpus::read_mapping(used);
           joints = corpus::import_bvh_joints(motion, map, fps, path);
         }
         py::dict d;

@@ -78,8 +78,8 @@ py::dict gathered(const MotionDataset& dataset, const Batch& batch) {
   for (size_t b = 0; b < batch.items.size(); ++b) {
     const int64_t length = batch.lengths[b];
     const torch::Tensor motion = (batch.motion[static_cast<int64_t>(b)].slice(0, 0, length) * std_dev + mean).contiguous();
-    features.append(to_numpy(FloatArray({length, D}, std::vector<float>(motion.data_ptr<float>(),
-                                                                          motion.data_ptr<float>() + motion.numel()))));
+    features.append(to_numpy(
+        FloatArray({length, D}, std::vector<float>(motion.data_ptr<float>(), motion.data_ptr<float>() + motion.numel()))));
     const Caption& caption = dataset.item(batch.items[b]).captions.at(batch.caption_indices[b]);
     texts.append(caption.text);
     words.append(caption.words);

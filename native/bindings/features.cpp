@@ -110,8 +110,7 @@ void init_features(py::module_& m) {
   features.def(
       "denormalize",
       [](const py::handle& values, const py::handle& mean, const py::handle& std) {
-        return to_numpy(
-            denormalize(from_numpy(values, "normalized features"), from_numpy(mean, "mean"), from_numpy(std, "std")));
+        return to_numpy(denormalize(from_numpy(values, "normalized features"), from_numpy(mean, "mean"), from_numpy(std, "std")));
       },
       py::arg("features"), py::arg("mean"), py::arg("std"));
   features.def(

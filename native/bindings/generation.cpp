@@ -3,9 +3,9 @@
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
-#include "flowmotion/motion/body_parts.hpp"
 #include "flowmotion/model/constraints.hpp"
 #include "flowmotion/model/sampler.hpp"
+#include "flowmotion/motion/body_parts.hpp"
 #include "numpy.hpp"
 
 namespace py = pybind11;
@@ -34,9 +34,12 @@ void optional_array(py::class_<Class>& c, const char* name, std::optional<FloatA
 void init_generation(py::module_& m) {
   auto model = m.def_submodule("model");
 
-  py::class_<Placement>(model, "Placement", "Where a motion's canonical coordinates lie in the world: x, z (metres), yaw (radians)")
-      .def(py::init([](double x, double z, double yaw) { return Placement{x, z, yaw}; }), py::arg("x") = 0.0, py::arg("z") = 0.0,
-           py::arg("yaw") = 0.0)
+  py::class_<Placement>(model, "Placement",
+                        "Where a motion's canonical coordinates lie in the world: x, z (metres), yaw (radians)")
+      .def(py::init([](double x, double z, double yaw) {
+             return Placement{x, z, yaw};
+           }),
+           py::arg("x") = 0.0, py::arg("z") = 0.0, py::arg("yaw") = 0.0)
       .def_readwrite("x", &Placement::x)
       .def_readwrite("z", &Placement::z)
       .def_readwrite("yaw", &Placement::yaw)
@@ -79,13 +82,17 @@ void init_generation(py::module_& m) {
   optional_array(constraints, "keep_features", &Constraints::keep_features, "[F, D] the motion whose keep_parts stay");
 
   py::class_<TimelineSegment>(model, "TimelineSegment")
-      .def(py::init([](std::string prompt, double seconds) { return TimelineSegment{std::move(prompt), seconds}; }),
+      .def(py::init([](std::string prompt, double seconds) {
+             return TimelineSegment{std::move(prompt), seconds};
+           }),
            py::arg("prompt"), py::arg("seconds"))
       .def_readwrite("prompt", &TimelineSegment::prompt)
       .def_readwrite("seconds", &TimelineSegment::seconds);
 
   py::class_<Layer>(model, "Layer", "A prompt for some body parts of the same motion")
-      .def(py::init([](std::string prompt, std::vector<std::string> parts) { return Layer{std::move(prompt), std::move(parts)}; }),
+      .def(py::init([](std::string prompt, std::vector<std::string> parts) {
+             return Layer{std::move(prompt), std::move(parts)};
+           }),
            py::arg("prompt"), py::arg("parts"))
       .def_readwrite("prompt", &Layer::prompt)
       .def_readwrite("parts", &Layer::parts);
@@ -118,7 +125,8 @@ void init_generation(py::module_& m) {
   model.attr("constraint_fade_frames") = kConstraintFadeFrames;
   model.def("body_part_names", &body_part_names);
   model.def(
-      "body_part_joints", [](const std::string& part, const std::string& skeleton) { return body_part_joints(part, skeleton_by_name(skeleton)); },
+      "body_part_joints",
+      [](const std::string& part, const std::string& skeleton) { return body_part_joints(part, skeleton_by_name(skeleton)); },
       py::arg("part"), py::arg("skeleton") = "humanml3d");
   model.def(
       "placement_at",
@@ -133,7 +141,8 @@ void init_generation(py::module_& m) {
         const Skeleton& s = skeleton_by_name(skeleton);
         const FloatArray pose = from_numpy(joints, "joints");
         if (pose.ndim() != 2 || pose.dim(0) != s.joint_count() || pose.dim(1) != 3)
-          throw std::invalid_argument("joints must have shape (" + std::to_string(s.joint_count()) + ", 3), got " + pose.shape_string());
+          throw std::invalid_argument("joints must have shape (" + std::to_string(s.joint_count()) + ", 3), got " +
+                                      pose.shape_string());
         return facing_yaw(pose.data.data(), s);
       },
       py::arg("joints"), py::arg("skeleton") = "humanml3d", "A pose's facing (radians about +Y, 0 facing +Z)");

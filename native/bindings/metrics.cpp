@@ -1,7 +1,7 @@
 #include "flowmotion/evaluation/metrics.hpp"
 
-#include "flowmotion/evaluation/measures/ground_metrics.hpp"
 #include "flowmotion/evaluation/label_accuracy.hpp"
+#include "flowmotion/evaluation/measures/ground_metrics.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 
 #include <pybind11/stl.h>
@@ -20,8 +20,7 @@ namespace mx = flowmotion::metrics;
 torch::Tensor double_tensor(const py::handle& value, int64_t dims, const std::string& what) {
   const FloatArray array = from_numpy(value, what);
   if (array.ndim() != dims)
-    throw std::invalid_argument(what + " must have " + std::to_string(dims) + " dimensions, got shape " +
-                                array.shape_string());
+    throw std::invalid_argument(what + " must have " + std::to_string(dims) + " dimensions, got shape " + array.shape_string());
   return torch::tensor(array.data, torch::kFloat32).view(array.shape).to(torch::kFloat64);
 }
 
@@ -57,8 +56,7 @@ corpus::ClipLabels clip_labels_from_dict(const py::handle& value, size_t index) 
   for (const py::handle& item : d["actions"].cast<py::list>()) {
     const py::dict a = item.cast<py::dict>();
     corpus::ActionLabel action;
-    if (!a.contains("family"))
-      throw std::invalid_argument("labels[" + std::to_string(index) + "]: an action has no family");
+    if (!a.contains("family")) throw std::invalid_argument("labels[" + std::to_string(index) + "]: an action has no family");
     action.family = a["family"].cast<std::string>();
     action.side = field<std::string>(a, "side", action.side);
     action.direction = field<std::string>(a, "direction", action.direction);
@@ -72,9 +70,7 @@ corpus::ClipLabels clip_labels_from_dict(const py::handle& value, size_t index) 
   return labels;
 }
 
-const char* rule_name(mx::OutlierRule rule) {
-  return rule == mx::OutlierRule::mahalanobis ? "mahalanobis" : "robust_z";
-}
+const char* rule_name(mx::OutlierRule rule) { return rule == mx::OutlierRule::mahalanobis ? "mahalanobis" : "robust_z"; }
 
 }  // namespace
 
@@ -95,8 +91,7 @@ void init_metrics(py::module_& m) {
       py::arg("a"), py::arg("b"));
   metrics.def(
       "frechet_distance_from_statistics",
-      [](const py::handle& mean_a, const py::handle& cov_a, const py::handle& mean_b,
-         const py::handle& cov_b) {
+      [](const py::handle& mean_a, const py::handle& cov_a, const py::handle& mean_b, const py::handle& cov_b) {
         const mx::GaussianStatistics a{double_tensor(mean_a, 1, "mean_a"), double_tensor(cov_a, 2, "cov_a")};
         const mx::GaussianStatistics b{double_tensor(mean_b, 1, "mean_b"), double_tensor(cov_b, 2, "cov_b")};
         py::gil_scoped_release release;

@@ -84,8 +84,7 @@ TrainOptions train_options(const py::dict& given) {
 void init_model(py::module_& m) {
   auto model = m.def_submodule("model", "Training and sampling of the FlowMotion generator");
 
-  py::class_<CancelToken, std::shared_ptr<CancelToken>>(model, "CancelToken",
-                                                        "Set from any thread to stop a running call")
+  py::class_<CancelToken, std::shared_ptr<CancelToken>>(model, "CancelToken", "Set from any thread to stop a running call")
       .def(py::init<>())
       .def("cancel", [](CancelToken& t) { t.flag = true; })
       .def_property_readonly("cancelled", [](const CancelToken& t) { return t.flag.load(); });
@@ -170,8 +169,7 @@ void init_model(py::module_& m) {
       .def_property_readonly("skeleton", [](const Sampler& s) { return s.model().config.skeleton; })
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
       .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
-      .def_property_readonly("has_length_estimator",
-                             [](const Sampler& s) { return s.model().length_estimator.fitted(); })
+      .def_property_readonly("has_length_estimator", [](const Sampler& s) { return s.model().length_estimator.fitted(); })
       .def(
           "estimated_frames",
           [](Sampler& sampler, const std::vector<std::string>& prompts, bool compose) {
@@ -193,7 +191,8 @@ void init_model(py::module_& m) {
           },
           py::arg("prompts"), "The frozen text encoder's sentence embeddings of the prompts: [N, E], unit length")
       .def_property_readonly("fastest_speed", &Sampler::fastest_speed)
-      .def_property_readonly("joint_names", [](const Sampler& s) { return skeleton_by_name(s.model().config.skeleton).joint_names; })
+      .def_property_readonly("joint_names",
+                             [](const Sampler& s) { return skeleton_by_name(s.model().config.skeleton).joint_names; })
       .def(
           "generate",
           [](Sampler& sampler, const GenerationRequest& request, py::object progress, std::shared_ptr<CancelToken> cancel) {

@@ -19,8 +19,7 @@ inline FloatArray from_numpy(const pybind11::handle& value, const std::string& w
   if (!any) throw std::invalid_argument(what + " must be an array of numbers");
   const char kind = any.dtype().kind();
   if (kind != 'f' && kind != 'i' && kind != 'u')
-    throw std::invalid_argument(what + " must hold real numbers, got dtype " +
-                                std::string(py::str(any.dtype())));
+    throw std::invalid_argument(what + " must hold real numbers, got dtype " + std::string(py::str(any.dtype())));
   auto as_float = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(any);
   FloatArray out;
   out.shape.assign(as_float.shape(), as_float.shape() + as_float.ndim());
@@ -31,8 +30,7 @@ inline FloatArray from_numpy(const pybind11::handle& value, const std::string& w
 
 inline pybind11::array_t<float> to_numpy(const FloatArray& array) {
   pybind11::array_t<float> out(array.shape);
-  if (!array.data.empty())
-    std::memcpy(out.mutable_data(), array.data.data(), array.data.size() * sizeof(float));
+  if (!array.data.empty()) std::memcpy(out.mutable_data(), array.data.data(), array.data.size() * sizeof(float));
   return out;
 }
 

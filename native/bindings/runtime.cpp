@@ -18,8 +18,7 @@ void init_runtime(py::module_& m) {
         return out;
       },
       "The BLAS shared object LibTorch runs on: {'library': path, 'kind': name}");
-  runtime.def("set_threads", &set_threads, py::arg("threads"),
-              "Sets the number of CPU threads (0 = all cores)");
+  runtime.def("set_threads", &set_threads, py::arg("threads"), "Sets the number of CPU threads (0 = all cores)");
   runtime.def("threads", &threads, "The number of CPU threads in use");
   runtime.def("torch_version", &torch_version);
 }

@@ -7,24 +7,23 @@
 #include <cmath>
 #include <functional>
 
+#include "flowmotion/common/numbers.hpp"
 #include "flowmotion/motion/array.hpp"
 #include "flowmotion/motion/quaternion.hpp"
-#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion::testing {
 
 // HumanML3D joint indices (the spec's skeleton table).
-constexpr int kPelvis = 0, kLeftKnee = 4, kRightKnee = 5, kLeftAnkle = 7, kRightAnkle = 8,
-              kLeftToe = 10, kRightToe = 11, kHead = 15, kLeftWrist = 20, kRightWrist = 21;
+constexpr int kPelvis = 0, kLeftKnee = 4, kRightKnee = 5, kLeftAnkle = 7, kRightAnkle = 8, kLeftToe = 10, kRightToe = 11,
+              kHead = 15, kLeftWrist = 20, kRightWrist = 21;
 
 // A standing body in its own frame (x to its left, y up, z forward), HumanML3D joint order.
 using Pose = std::array<Vec3, 22>;
 inline Pose standing() {
-  return {{{0, .95, 0},     {.1, .9, 0},     {-.1, .9, 0},    {0, 1.05, 0},   {.1, .5, 0},
-           {-.1, .5, 0},    {0, 1.2, 0},     {.1, .08, 0},    {-.1, .08, 0},  {0, 1.3, 0},
-           {.1, .02, .12},  {-.1, .02, .12}, {0, 1.5, 0},     {.08, 1.42, 0}, {-.08, 1.42, 0},
-           {0, 1.65, .02},  {.18, 1.4, 0},   {-.18, 1.4, 0},  {.2, 1.1, 0},   {-.2, 1.1, 0},
-           {.2, .85, 0},    {-.2, .85, 0}}};
+  return {{{0, .95, 0},  {.1, .9, 0},    {-.1, .9, 0},    {0, 1.05, 0},   {.1, .5, 0},    {-.1, .5, 0},
+           {0, 1.2, 0},  {.1, .08, 0},   {-.1, .08, 0},   {0, 1.3, 0},    {.1, .02, .12}, {-.1, .02, .12},
+           {0, 1.5, 0},  {.08, 1.42, 0}, {-.08, 1.42, 0}, {0, 1.65, .02}, {.18, 1.4, 0},  {-.18, 1.4, 0},
+           {.2, 1.1, 0}, {-.2, 1.1, 0},  {.2, .85, 0},    {-.2, .85, 0}}};
 }
 
 struct Placement {

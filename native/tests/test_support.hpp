@@ -19,8 +19,8 @@ inline std::string reference_data_dir() {
 // A fresh empty directory under the system temp dir, unique per test.
 inline std::filesystem::path scratch_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  auto dir = std::filesystem::temp_directory_path() / "flowmotion_tests" /
-             (std::string(info->test_suite_name()) + "." + info->name());
+  auto dir =
+      std::filesystem::temp_directory_path() / "flowmotion_tests" / (std::string(info->test_suite_name()) + "." + info->name());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -29,8 +29,8 @@ inline std::filesystem::path scratch_dir() {
 }  // namespace flowmotion::testing
 
 // Skips the current test, saying what is missing, when the reference data is absent.
-#define FLOWMOTION_REQUIRE_REFERENCE_DATA(dir_var)                                            \
-  const std::string dir_var = ::flowmotion::testing::reference_data_dir();                    \
-  if (dir_var.empty())                                                                        \
-  GTEST_SKIP() << "HumanML3D reference data not found: set FLOWMOTION_REFERENCE_DATA or "     \
+#define FLOWMOTION_REQUIRE_REFERENCE_DATA(dir_var)                                        \
+  const std::string dir_var = ::flowmotion::testing::reference_data_dir();                \
+  if (dir_var.empty())                                                                    \
+  GTEST_SKIP() << "HumanML3D reference data not found: set FLOWMOTION_REFERENCE_DATA or " \
                   "place it at " FLOWMOTION_DEFAULT_REFERENCE_DATA

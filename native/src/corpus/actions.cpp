@@ -16,9 +16,8 @@ namespace {
 const std::vector<families::Family>& registry() {
   static const std::vector<families::Family> all = [] {
     std::vector<families::Family> out;
-    for (const auto* group : {&families::locomotion_families(), &families::jump_families(),
-                              &families::body_families(), &families::arm_families(),
-                              &families::standing_families()})
+    for (const auto* group : {&families::locomotion_families(), &families::jump_families(), &families::body_families(),
+                              &families::arm_families(), &families::standing_families()})
       out.insert(out.end(), group->begin(), group->end());
     return out;
   }();
@@ -42,8 +41,8 @@ bool family_is_solo(const std::string& family) {
   return false;
 }
 
-BuiltAction build_action(const std::string& family, const BodyModel& body, const Style& style,
-                         const BodyState& start, double max_seconds, std::mt19937_64& rng) {
+BuiltAction build_action(const std::string& family, const BodyModel& body, const Style& style, const BodyState& start,
+                         double max_seconds, std::mt19937_64& rng) {
   for (const auto& entry : registry()) {
     if (entry.name != family) continue;
     families::Context context{body, style, start, max_seconds, rng};

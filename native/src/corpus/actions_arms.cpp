@@ -69,8 +69,7 @@ BuiltAction raise_arms(Context& c) {
                down = hold + uniform(c.rng, kRaiseSeconds) * s;
   for (int side : {kLeft, kRight}) {
     if (which != kBothArms && side != which) continue;
-    const Vec3 top = {uniform(c.rng, kRaisedHandOut), uniform(c.rng, kRaisedHandUp),
-                      uniform(c.rng, kRaisedHandForward)};
+    const Vec3 top = {uniform(c.rng, kRaisedHandOut), uniform(c.rng, kRaisedHandUp), uniform(c.rng, kRaisedHandForward)};
     k.hand(side, up, top);
     k.hand(side, hold, top);
     k.hand_rest(side, down);
@@ -153,8 +152,7 @@ BuiltAction punch(Context& c) {
 // Throwing overarm: wind up (throwing hand up and behind, the other arm pointing forward, trunk
 // turned away and leaning back), release above the shoulder in front, follow through down across
 // the body with the trunk turned and bent forward and the throwing side's heel up.
-constexpr Vec3 kWindUpHand = {0.2, 0.2, -0.22}, kReleaseHand = {0.05, 0.15, 0.45},
-               kFollowThroughHand = {-0.1, -0.35, 0.3};
+constexpr Vec3 kWindUpHand = {0.2, 0.2, -0.22}, kReleaseHand = {0.05, 0.15, 0.45}, kFollowThroughHand = {-0.1, -0.35, 0.3};
 constexpr Vec3 kWindUpOtherHand = {0.1, -0.2, 0.3}, kFollowThroughOtherHand = {0.15, -0.42, -0.05};
 // Spine yaw (radians, towards the throwing side positive) at wind-up, release and follow-through.
 constexpr double kWindUpSpineYaw = 0.5, kReleaseSpineYaw = -0.35, kFollowThroughSpineYaw = -0.4;
@@ -175,8 +173,7 @@ BuiltAction throw_ball(Context& c) {
   const double hs = side_sign(hand);
   Keyframer k(c.style);
   const double lead = uniform(c.rng, kStillBefore);
-  const double wind = lead + 0.6 * s, release = wind + 0.25 * s, follow = release + 0.25 * s,
-               end = follow + 0.7 * s;
+  const double wind = lead + 0.6 * s, release = wind + 0.25 * s, follow = release + 0.25 * s, end = follow + 0.7 * s;
   k.hand(hand, wind, kWindUpHand);
   k.hand(hand, release, kReleaseHand);
   k.hand(hand, follow, kFollowThroughHand);
@@ -232,9 +229,8 @@ BuiltAction stretch(Context& c) {
 }  // namespace
 
 const std::vector<Family>& arm_families() {
-  static const std::vector<Family> group = {
-      {"wave", wave}, {"raise_arms", raise_arms}, {"clap", clap}, {"punch", punch}, {"throw", throw_ball},
-      {"stretch", stretch}};
+  static const std::vector<Family> group = {{"wave", wave},   {"raise_arms", raise_arms}, {"clap", clap},
+                                            {"punch", punch}, {"throw", throw_ball},      {"stretch", stretch}};
   return group;
 }
 

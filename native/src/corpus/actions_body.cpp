@@ -11,8 +11,8 @@ namespace {
 constexpr Range kSquatTempo = {0.9, 1.2};  // multiplies the durations
 constexpr Range kSquatDepth = {0.3, 0.42};
 constexpr double kSquatPeriod = 2.0;
-constexpr double kSquatRootBack = -0.12, kSquatPelvisPitch = 0.6, kSquatSpinePitch = 0.1,
-                 kSquatNeckPitch = -0.35, kSquatKneesOut = 0.15;
+constexpr double kSquatRootBack = -0.12, kSquatPelvisPitch = 0.6, kSquatSpinePitch = 0.1, kSquatNeckPitch = -0.35,
+                 kSquatKneesOut = 0.15;
 constexpr double kArmsForwardChance = 0.6;
 constexpr Vec3 kSquatHandsForward = {0.02, -0.06, 0.48};
 
@@ -56,10 +56,10 @@ BuiltAction squat(Context& c) {
 // drops and travels forward. The front foot's path as (lift, share of the length, pitch) keys.
 constexpr Range kLungeLength = {0.5, 0.68}, kLungeDepth = {0.25, 0.35};
 constexpr double kLungePeriod = 2.8;
-constexpr double kLungeStepHigh = 0.1, kLungeStepLow = 0.07;   // front foot lift on its way, metres
-constexpr double kLungeStepStart = 0.2, kLungeStepEnd = 0.9;   // shares of the length at those lifts
-constexpr double kLungeStepPitch = -0.1;                       // toes up while stepping out
-constexpr double kLungeBackHeel = 0.7;                         // back foot pitch, heel up
+constexpr double kLungeStepHigh = 0.1, kLungeStepLow = 0.07;  // front foot lift on its way, metres
+constexpr double kLungeStepStart = 0.2, kLungeStepEnd = 0.9;  // shares of the length at those lifts
+constexpr double kLungeStepPitch = -0.1;                      // toes up while stepping out
+constexpr double kLungeBackHeel = 0.7;                        // back foot pitch, heel up
 // The pelvis at six keys: times at tempo 1, forward as a share of the length, down in metres
 // (the lowest two are the drawn depth), and a slight shift over the front foot until the last.
 constexpr double kLungeRootAt[6] = {0.45, 0.8, 1.3, 1.6, 2.1, 2.65};
@@ -111,13 +111,12 @@ BuiltAction lunge(Context& c) {
 // Kick: the weight shifts over the standing foot, the kicking foot chambers (knee up), extends
 // forward to `height` and `reach`, retracts and comes down; the pelvis tips back as the leg rises.
 constexpr Range kKickHeight = {0.4, 0.7}, kKickReach = {0.5, 0.7};  // metres
-constexpr double kKickShiftShare = 0.6;  // of the stance half-width, towards the standing foot
+constexpr double kKickShiftShare = 0.6;                             // of the stance half-width, towards the standing foot
 constexpr double kKickPeriod = 1.0;
 constexpr Vec3 kChamberedFoot = {0, 0.3, 0.08}, kRetractedFoot = {0, 0.3, 0.05}, kKickFootDown = {0, 0.02, 0};
 constexpr double kChamberFootPitch = 0.6, kExtendFootPitch = 0.3, kRetractFootPitch = 0.5;
 constexpr double kChamberPelvisPitch = -0.05, kExtendPelvisPitch = -0.2, kExtendSpinePitch = 0.08;
-constexpr Vec3 kKickGuardHands = {0.2, -0.3, 0.12}, kKickRetractHands = {0.2, -0.32, 0.1},
-               kKickDownHands = {0.15, -0.4, 0.08};
+constexpr Vec3 kKickGuardHands = {0.2, -0.3, 0.12}, kKickRetractHands = {0.2, -0.32, 0.1}, kKickDownHands = {0.15, -0.4, 0.08};
 // At full extension the arms counter the leg: the kicking side's hand goes back, the other forward.
 constexpr double kKickHandsOut = 0.25, kKickHandsUp = -0.3, kKickingSideHand = -0.1, kOtherSideHand = 0.2;
 
@@ -165,11 +164,10 @@ BuiltAction kick(Context& c) {
 // Sitting down on the floor: through a squat (pelvis down and back, trunk tipped forward, hands
 // forward) to sitting, leaning back on the hands behind; and up the same way.
 constexpr double kSeatedPelvisHeight = 0.17;  // metres above the floor
-constexpr double kSitSquatRoot = -0.45, kSitSquatBack = -0.14, kSitSquatPelvisPitch = 0.65,
-                 kSitSquatSpinePitch = 0.2, kSitSquatNeckPitch = -0.3;
+constexpr double kSitSquatRoot = -0.45, kSitSquatBack = -0.14, kSitSquatPelvisPitch = 0.65, kSitSquatSpinePitch = 0.2,
+                 kSitSquatNeckPitch = -0.3;
 constexpr Vec3 kSitSquatHands = {0.1, -0.25, 0.35};
-constexpr double kSeatedBack = -0.45, kSeatedPelvisPitch = -0.35, kSeatedSpinePitch = 0.3,
-                 kSeatedKneesOut = 0.2;
+constexpr double kSeatedBack = -0.45, kSeatedPelvisPitch = -0.35, kSeatedSpinePitch = 0.3, kSeatedKneesOut = 0.2;
 constexpr Vec3 kSeatedHands = {0.12, -0.48, -0.12};
 constexpr Range kSeatedSeconds = {1.0, 2.0};
 
@@ -210,12 +208,10 @@ BuiltAction sit_down(Context& c) {
 // as the knee reaches the floor, while the pelvis lowers; the way up mirrors the way down.
 constexpr double kKneelingPelvisHeight = 0.5;  // metres above the floor
 constexpr Range kKneelingSeconds = {0.8, 1.6};
-constexpr Vec3 kKneelFootLifting = {0, 0.05, -0.02}, kKneelFootHigh = {0, 0.1, -0.25},
-               kKneelFootBack = {0, 0.04, -0.41}, kKneelFootDown = {0, 0, -0.42};
-constexpr double kLiftingPitch = 0.15, kHighPitch = 0.3, kBackPitch = 0.7, kLoweringPitch = 0.9,
-                 kKneelingPitch = 1.1;
-constexpr double kKneelHalfwayRoot = -0.12, kKneelHalfwayBack = -0.1, kKneelingBack = -0.18,
-                 kKneelingSpinePitch = 0.15;
+constexpr Vec3 kKneelFootLifting = {0, 0.05, -0.02}, kKneelFootHigh = {0, 0.1, -0.25}, kKneelFootBack = {0, 0.04, -0.41},
+               kKneelFootDown = {0, 0, -0.42};
+constexpr double kLiftingPitch = 0.15, kHighPitch = 0.3, kBackPitch = 0.7, kLoweringPitch = 0.9, kKneelingPitch = 1.1;
+constexpr double kKneelHalfwayRoot = -0.12, kKneelHalfwayBack = -0.1, kKneelingBack = -0.18, kKneelingSpinePitch = 0.15;
 constexpr Range kStillAfterKneeling = {0.1, 0.3};
 
 BuiltAction kneel(Context& c) {
@@ -261,9 +257,8 @@ BuiltAction kneel(Context& c) {
 // together) reaching to the floor in front, then lifting the object to the chest.
 constexpr Range kPickUpKneeBend = {0.12, 0.3};  // pelvis drop, metres
 constexpr Range kHoldingSeconds = {0.3, 0.8};
-constexpr double kPickUpBack = -0.1, kPickUpPelvisPitch = 0.85, kPickUpSpinePitch = 0.5,
-                 kPickUpNeckPitch = -0.1;
-constexpr double kFloorReachUp = -0.49, kFloorReachForward = 0.18;  // the hand at the floor
+constexpr double kPickUpBack = -0.1, kPickUpPelvisPitch = 0.85, kPickUpSpinePitch = 0.5, kPickUpNeckPitch = -0.1;
+constexpr double kFloorReachUp = -0.49, kFloorReachForward = 0.18;          // the hand at the floor
 constexpr double kBothHandsInAtReach = -0.02, kBothHandsInAtGrasp = -0.04;  // both hands close in
 constexpr Vec3 kCarriedHand = {-0.04, -0.3, 0.3};
 constexpr double kBothHandsInCarrying = -0.12;
@@ -276,8 +271,8 @@ BuiltAction pick_up(Context& c) {
   const double s = c.slow();
   Keyframer k(c.style);
   const double lead = uniform(c.rng, kStillBefore);
-  const double down = lead + 1.0 * s, grasp = down + 0.3 * s, up = grasp + 0.9 * s,
-               hold = up + uniform(c.rng, kHoldingSeconds), end = hold + 0.7 * s;
+  const double down = lead + 1.0 * s, grasp = down + 0.3 * s, up = grasp + 0.9 * s, hold = up + uniform(c.rng, kHoldingSeconds),
+               end = hold + 0.7 * s;
   const double knees = uniform(c.rng, kPickUpKneeBend);
   for (double t : {down, grasp}) {
     k.offset(kRootY, t, -knees);
@@ -300,9 +295,8 @@ BuiltAction pick_up(Context& c) {
 }  // namespace
 
 const std::vector<Family>& body_families() {
-  static const std::vector<Family> group = {
-      {"squat", squat}, {"lunge", lunge}, {"kick", kick}, {"sit_down", sit_down}, {"kneel", kneel},
-      {"pick_up", pick_up}};
+  static const std::vector<Family> group = {{"squat", squat},       {"lunge", lunge}, {"kick", kick},
+                                            {"sit_down", sit_down}, {"kneel", kneel}, {"pick_up", pick_up}};
   return group;
 }
 

@@ -5,8 +5,7 @@ namespace flowmotion::corpus::families {
 namespace {
 
 // A two-footed jump, its phases in seconds after its start at tempo 1.
-constexpr double kJumpCrouchAt = 0.3, kJumpPushAt = 0.45, kJumpApexAt = 0.62, kJumpTouchAt = 0.79,
-                 kJumpLandAt = 0.92;
+constexpr double kJumpCrouchAt = 0.3, kJumpPushAt = 0.45, kJumpApexAt = 0.62, kJumpTouchAt = 0.79, kJumpLandAt = 0.92;
 constexpr double kJumpCrouchRoot = -0.14;   // pelvis drop before take-off, times the amplitude
 constexpr double kJumpLandRoot = -0.12;     // pelvis drop absorbing the landing, times the amplitude
 constexpr double kJumpLegsStraight = 0.03;  // pelvis rise while the feet push off and touch down
@@ -24,12 +23,10 @@ constexpr double kFootClearSeconds = 0.05;  // the foot rises this long before i
 constexpr double kFootClearHeight = 0.05;
 // Arm swing: back (up and behind the rest) at the crouch, forward through push-off and apex.
 constexpr double kCrouchHandsUp = 0.06, kCrouchHandsBack = 0.22;
-constexpr Vec3 kPushHands = {0.1, -0.15, 0.35}, kApexHands = {0.15, 0.05, 0.3},
-               kLandHands = {0.1, -0.3, 0.25};
+constexpr Vec3 kPushHands = {0.1, -0.15, 0.35}, kApexHands = {0.15, 0.05, 0.3}, kLandHands = {0.1, -0.3, 0.25};
 
 // One jump starting at time r, landing `forward` ahead of `base` (metres along the start heading).
-void jump_keys(Keyframer& k, const Context& c, double r, double height, double base, double forward,
-               bool swing_arms) {
+void jump_keys(Keyframer& k, const Context& c, double r, double height, double base, double forward, bool swing_arms) {
   const double s = c.slow();
   const double a = c.amp();
   const double crouch = r + kJumpCrouchAt * s, push = r + kJumpPushAt * s, apex = r + kJumpApexAt * s,
@@ -56,11 +53,9 @@ void jump_keys(Keyframer& k, const Context& c, double r, double height, double b
     k.foot(side, crouch, {0, 0, base}, 0.0);
     // Feet leave the floor straight up and come down straight, travelling while in the air.
     k.foot(side, push, {0, 0, base}, kPushFootPitch);
-    k.foot(side, push + kFootClearSeconds * s, {0, kFootClearHeight, base + kFootLiftShare * forward},
-           kLiftFootPitch);
+    k.foot(side, push + kFootClearSeconds * s, {0, kFootClearHeight, base + kFootLiftShare * forward}, kLiftFootPitch);
     k.foot(side, apex, {0, height, base + kApexShare * forward}, kApexFootPitch);
-    k.foot(side, touch - kFootClearSeconds * s, {0, kFootClearHeight, base + kFootDescentShare * forward},
-           kTouchFootPitch);
+    k.foot(side, touch - kFootClearSeconds * s, {0, kFootClearHeight, base + kFootDescentShare * forward}, kTouchFootPitch);
     k.foot(side, touch, {0, 0, base + forward}, kTouchFootPitch);
     k.foot(side, land, {0, 0, base + forward}, 0.0);
     if (swing_arms) {
@@ -73,9 +68,9 @@ void jump_keys(Keyframer& k, const Context& c, double r, double height, double b
   }
 }
 
-constexpr double kJumpPeriod = 1.2;               // seconds per jump at tempo 1
-constexpr Range kJumpDistance = {0.4, 0.8};       // metres, jumping forward
-constexpr Range kJumpHeight = {0.1, 0.2};         // metres, times the amplitude
+constexpr double kJumpPeriod = 1.2;          // seconds per jump at tempo 1
+constexpr Range kJumpDistance = {0.4, 0.8};  // metres, jumping forward
+constexpr Range kJumpHeight = {0.1, 0.2};    // metres, times the amplitude
 constexpr double kSwingArmsChance = 0.85;
 constexpr Range kStillAfterLanding = {0.3, 0.5};  // seconds
 
@@ -114,7 +109,7 @@ constexpr double kFreeFootClearingPitch = 0.2, kTuckedFootPitch = 0.5;
 constexpr Range kHopHeight = {0.05, 0.1};
 constexpr double kHopCrouchRoot = -0.07, kHopLegStraightRoot = 0.02, kHopLandRoot = -0.05;
 constexpr double kHopPushFootPitch = 0.5, kHopApexFootPitch = 0.3, kHopTouchFootPitch = 0.4;
-constexpr double kHopFootBelowPelvis = 0.02;  // the standing foot rises a little less than the pelvis
+constexpr double kHopFootBelowPelvis = 0.02;     // the standing foot rises a little less than the pelvis
 constexpr Vec3 kHopHands = {0.22, -0.38, 0.08};  // out to the sides, for balance
 
 BuiltAction hop(Context& c) {
@@ -173,8 +168,8 @@ constexpr double kJackRoot[8] = {-0.06, 0.0, 0.08, -0.05, -0.02, 0.02, 0.08, -0.
 constexpr double kJackSpread[8] = {0.0, 0.08, 0.92, 1.0, 1.0, 0.92, 0.08, 0.0};
 constexpr double kJackFootLift[8] = {0.0, 0.04, 0.06, 0.0, 0.0, 0.04, 0.06, 0.0};
 constexpr double kJackFootPitch[8] = {0.4, 0.4, 0.3, 0.0, 0.4, 0.4, 0.3, 0.0};
-constexpr Vec3 kJackHandsOut = {0.4, 0.15, 0.05};   // passing shoulder height
-constexpr Vec3 kJackHandsUp = {0.12, 0.47, 0.05};   // overhead
+constexpr Vec3 kJackHandsOut = {0.4, 0.15, 0.05};  // passing shoulder height
+constexpr Vec3 kJackHandsUp = {0.12, 0.47, 0.05};  // overhead
 
 BuiltAction jumping_jacks(Context& c) {
   ActionLabel label;
@@ -189,8 +184,7 @@ BuiltAction jumping_jacks(Context& c) {
     for (int j = 0; j < 8; ++j) {
       k.offset(kRootY, r + kJackAt[j] * s, kJackRoot[j]);
       for (int side : {kLeft, kRight})
-        k.foot(side, r + kJackAt[j] * s, {side_sign(side) * open * kJackSpread[j], kJackFootLift[j], 0},
-               kJackFootPitch[j]);
+        k.foot(side, r + kJackAt[j] * s, {side_sign(side) * open * kJackSpread[j], kJackFootLift[j], 0}, kJackFootPitch[j]);
     }
     for (int side : {kLeft, kRight}) {
       k.hand(side, r + kJackAt[2] * s, kJackHandsOut);
@@ -206,8 +200,7 @@ BuiltAction jumping_jacks(Context& c) {
 
 const std::vector<Family>& jump_families() {
   static const std::vector<Family> group = {
-      {"jump_in_place", jump_in_place}, {"jump_forward", jump_forward}, {"hop", hop},
-      {"jumping_jacks", jumping_jacks}};
+      {"jump_in_place", jump_in_place}, {"jump_forward", jump_forward}, {"hop", hop}, {"jumping_jacks", jumping_jacks}};
   return group;
 }
 

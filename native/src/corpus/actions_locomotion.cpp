@@ -89,9 +89,7 @@ GaitSpec gait_for(Context& c, Gait gait, double speed) {
 }
 
 double first_lift(const GaitSpec& g) { return g.start_delay; }
-double last_land(const GaitSpec& g) {
-  return g.start_delay + (g.steps - 1 + g.swing_steps) / g.step_frequency;
-}
+double last_land(const GaitSpec& g) { return g.start_delay + (g.steps - 1 + g.swing_steps) / g.step_frequency; }
 
 // Cruise at `speed` between a ramp up over the first steps and a ramp down to rest at the last
 // landing.
@@ -109,8 +107,7 @@ KeyCurve cruise_profile(const GaitSpec& g, double speed) {
 
 // The most steps that fit in `seconds` (at least `fewest`, else 0).
 int steps_that_fit(const GaitSpec& g, double seconds, int fewest, int most) {
-  const int fit = static_cast<int>(std::floor((seconds - g.start_delay - g.settle) * g.step_frequency +
-                                              1.0 - g.swing_steps));
+  const int fit = static_cast<int>(std::floor((seconds - g.start_delay - g.settle) * g.step_frequency + 1.0 - g.swing_steps));
   const int steps = std::min(most, fit);
   return steps >= fewest ? steps : 0;
 }
@@ -133,12 +130,11 @@ constexpr Range kQuarterTurnDegrees = {80, 100}, kHalfTurnDegrees = {170, 190};
 constexpr double kDegreesPerTurnStep = 50.0;  // the most a foot turns in one step on the spot
 constexpr Range kWalkTurnDegrees = {75, 105}, kWalkAndTurnSpeed = {0.95, 1.3};
 constexpr Range kStepsBeforeTurn = {2.5, 3.5};
-constexpr double kStepsTurning = 2.2;        // a walking turn takes a little over two steps
-constexpr Range kStopSettle = {1.0, 1.8};    // seconds standing after the walk, so the stop shows
+constexpr double kStepsTurning = 2.2;      // a walking turn takes a little over two steps
+constexpr Range kStopSettle = {1.0, 1.8};  // seconds standing after the walk, so the stop shows
 constexpr Range kZigzagSpeed = {0.9, 1.3}, kZigzagDegrees = {30, 45}, kStepsPerZigzagLeg = {2.0, 3.0};
 
-BuiltAction build_walk(Context& c, double travel_angle, const char* direction,
-                       const std::vector<SpeedClass>& speeds, Gait gait) {
+BuiltAction build_walk(Context& c, double travel_angle, const char* direction, const std::vector<SpeedClass>& speeds, Gait gait) {
   const SpeedClass& speed = pick(c.rng, speeds);
   const double v = uniform(c.rng, speed.low, speed.high);
   ActionLabel label;
@@ -166,12 +162,9 @@ BuiltAction build_walk(Context& c, double travel_angle, const char* direction,
   return {label, make_locomotion(c.body, c.style, c.start, g)};
 }
 
-const std::vector<SpeedClass> kForwardSpeeds = {{"slow", 0.65, 0.9}, {"normal", 1.05, 1.35},
-                                                {"fast", 1.5, 1.75}};
-const std::vector<SpeedClass> kBackwardSpeeds = {{"slow", 0.35, 0.55}, {"normal", 0.6, 0.85},
-                                                 {"fast", 0.95, 1.2}};
-const std::vector<SpeedClass> kSideSpeeds = {{"slow", 0.18, 0.26}, {"normal", 0.28, 0.36},
-                                             {"fast", 0.38, 0.45}};
+const std::vector<SpeedClass> kForwardSpeeds = {{"slow", 0.65, 0.9}, {"normal", 1.05, 1.35}, {"fast", 1.5, 1.75}};
+const std::vector<SpeedClass> kBackwardSpeeds = {{"slow", 0.35, 0.55}, {"normal", 0.6, 0.85}, {"fast", 0.95, 1.2}};
+const std::vector<SpeedClass> kSideSpeeds = {{"slow", 0.18, 0.26}, {"normal", 0.28, 0.36}, {"fast", 0.38, 0.45}};
 
 BuiltAction walk_forward(Context& c) { return build_walk(c, 0.0, "forward", kForwardSpeeds, Gait::kWalk); }
 BuiltAction walk_backward(Context& c) { return build_walk(c, kPi, "backward", kBackwardSpeeds, Gait::kWalk); }
@@ -312,8 +305,7 @@ BuiltAction zigzag(Context& c) {
   double t = first_lift(g);
   int sign = 1, legs = 0;
   g.heading_offset.add(0.0, 0.0).add(t, 0.0);
-  for (t += leg; t < last_land(g) - leg; t += leg, sign = -sign, ++legs)
-    g.heading_offset.add(t, sign * angle);
+  for (t += leg; t < last_land(g) - leg; t += leg, sign = -sign, ++legs) g.heading_offset.add(t, sign * angle);
   g.heading_offset.add(last_land(g), 0.0);
   label.count = legs;
   return {label, make_locomotion(c.body, c.style, c.start, g)};
@@ -322,11 +314,16 @@ BuiltAction zigzag(Context& c) {
 }  // namespace
 
 const std::vector<Family>& locomotion_families() {
-  static const std::vector<Family> group = {
-      {"walk_forward", walk_forward}, {"walk_backward", walk_backward}, {"walk_sideways", walk_sideways},
-      {"jog", jog, true}, {"run", run, true}, {"walk_circle", walk_circle, true},
-      {"turn_in_place", turn_in_place}, {"walk_and_turn", walk_and_turn}, {"walk_and_stop", walk_and_stop},
-      {"zigzag", zigzag, true}};
+  static const std::vector<Family> group = {{"walk_forward", walk_forward},
+                                            {"walk_backward", walk_backward},
+                                            {"walk_sideways", walk_sideways},
+                                            {"jog", jog, true},
+                                            {"run", run, true},
+                                            {"walk_circle", walk_circle, true},
+                                            {"turn_in_place", turn_in_place},
+                                            {"walk_and_turn", walk_and_turn},
+                                            {"walk_and_stop", walk_and_stop},
+                                            {"zigzag", zigzag, true}};
   return group;
 }
 

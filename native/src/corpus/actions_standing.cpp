@@ -9,7 +9,7 @@ namespace {
 // Bowing: the spine bends `depth` radians, the pelvis a share of it, the head stays a little
 // down, the pelvis moves back to keep the weight over the feet; held, then up.
 constexpr Range kBowDepth = {0.5, 0.85};
-constexpr double kBowPeriod = 2.1;         // seconds at tempo 1
+constexpr double kBowPeriod = 2.1;  // seconds at tempo 1
 constexpr double kBowPelvisShare = 0.3, kBowNeckPitch = 0.2, kBowRootBack = -0.05;
 
 BuiltAction bow(Context& c) {

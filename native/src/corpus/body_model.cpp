@@ -10,28 +10,28 @@ namespace {
 // Rest directions of each bone in a relaxed standing posture (body frame, before scaling to the
 // skeleton's bone lengths). Proportions follow the SMPL template's standing pose.
 const std::array<Vec3, kJointCount> kRestDirections = {{
-    {0, 0, 0},          // 0 pelvis
+    {0, 0, 0},              // 0 pelvis
     {0.55, -0.83, -0.05},   // 1 left hip
     {-0.55, -0.83, -0.05},  // 2 right hip
-    {0, 0.98, -0.15},   // 3 spine1
-    {0.02, -1, 0.01},   // 4 left knee
-    {-0.02, -1, 0.01},  // 5 right knee
-    {0, 1, 0.04},       // 6 spine2
-    {0, -1, -0.04},     // 7 left ankle
-    {0, -1, -0.04},     // 8 right ankle
-    {0, 1, 0.05},       // 9 spine3
-    {0.08, -0.36, 0.93},   // 10 left foot
-    {-0.08, -0.36, 0.93},  // 11 right foot
-    {0, 1, 0.12},       // 12 neck
-    {0.6, 0.78, -0.1},  // 13 left collar
-    {-0.6, 0.78, -0.1}, // 14 right collar
-    {0, 0.9, 0.45},     // 15 head
-    {1, -0.2, -0.05},   // 16 left shoulder
-    {-1, -0.2, -0.05},  // 17 right shoulder
-    {0, -1, 0},         // 18 left elbow
-    {0, -1, 0},         // 19 right elbow
-    {0, -1, 0},         // 20 left wrist
-    {0, -1, 0},         // 21 right wrist
+    {0, 0.98, -0.15},       // 3 spine1
+    {0.02, -1, 0.01},       // 4 left knee
+    {-0.02, -1, 0.01},      // 5 right knee
+    {0, 1, 0.04},           // 6 spine2
+    {0, -1, -0.04},         // 7 left ankle
+    {0, -1, -0.04},         // 8 right ankle
+    {0, 1, 0.05},           // 9 spine3
+    {0.08, -0.36, 0.93},    // 10 left foot
+    {-0.08, -0.36, 0.93},   // 11 right foot
+    {0, 1, 0.12},           // 12 neck
+    {0.6, 0.78, -0.1},      // 13 left collar
+    {-0.6, 0.78, -0.1},     // 14 right collar
+    {0, 0.9, 0.45},         // 15 head
+    {1, -0.2, -0.05},       // 16 left shoulder
+    {-1, -0.2, -0.05},      // 17 right shoulder
+    {0, -1, 0},             // 18 left elbow
+    {0, -1, 0},             // 19 right elbow
+    {0, -1, 0},             // 20 left wrist
+    {0, -1, 0},             // 21 right wrist
 }};
 
 // Where the heel touches the floor, from the ankle, in the foot's frame (metres).
@@ -45,12 +45,9 @@ constexpr double kKneePoleLift = 0.6;
 constexpr double kShrugPerMetre = 0.35;
 
 constexpr int kHip[2] = {1, 2}, kKnee[2] = {4, 5}, kAnkle[2] = {7, 8}, kToe[2] = {10, 11};
-constexpr int kCollar[2] = {13, 14}, kShoulder[2] = {16, 17}, kElbow[2] = {18, 19},
-              kWrist[2] = {20, 21};
+constexpr int kCollar[2] = {13, 14}, kShoulder[2] = {16, 17}, kElbow[2] = {18, 19}, kWrist[2] = {20, 21};
 
-Quat euler_yxz(double yaw, double pitch, double roll) {
-  return yaw_rotation(yaw) * pitch_rotation(pitch) * roll_rotation(roll);
-}
+Quat euler_yxz(double yaw, double pitch, double roll) { return yaw_rotation(yaw) * pitch_rotation(pitch) * roll_rotation(roll); }
 
 }  // namespace
 
@@ -59,12 +56,10 @@ Quat pitch_rotation(double angle) { return {std::cos(angle / 2), std::sin(angle 
 Quat roll_rotation(double angle) { return {std::cos(angle / 2), 0, 0, std::sin(angle / 2)}; }
 
 BodyModel::BodyModel(const Skeleton& skeleton) {
-  for (int j = 0; j < kJointCount; ++j)
-    bone_[j] = normalized(kRestDirections[j]) * norm(skeleton.target_offsets.at(j));
+  for (int j = 0; j < kJointCount; ++j) bone_[j] = normalized(kRestDirections[j]) * norm(skeleton.target_offsets.at(j));
 }
 
-Vec3 two_bone_ik(const Vec3& root, const Vec3& target, const Vec3& pole, double upper,
-                 double lower, Vec3* end) {
+Vec3 two_bone_ik(const Vec3& root, const Vec3& target, const Vec3& pole, double upper, double lower, Vec3* end) {
   const Vec3 to_target = target - root;
   const double distance = norm(to_target);
   const Vec3 dir = distance > 1e-9 ? to_target / distance : Vec3{0, -1, 0};
@@ -92,12 +87,8 @@ Vec3 BodyModel::heel_vector(double yaw, double pitch) const {
 
 double BodyModel::flat_ankle_height(int side) const { return -bone_[kToe[side]].y; }
 Vec3 BodyModel::hip_offset(int side) const { return bone_[kHip[side]]; }
-double BodyModel::leg_length(int side) const {
-  return norm(bone_[kKnee[side]]) + norm(bone_[kAnkle[side]]);
-}
-double BodyModel::arm_length(int side) const {
-  return norm(bone_[kElbow[side]]) + norm(bone_[kWrist[side]]);
-}
+double BodyModel::leg_length(int side) const { return norm(bone_[kKnee[side]]) + norm(bone_[kAnkle[side]]); }
+double BodyModel::arm_length(int side) const { return norm(bone_[kElbow[side]]) + norm(bone_[kWrist[side]]); }
 
 double BodyModel::standing_pelvis_height(double half_width) const {
   double sum = 0.0;
@@ -110,8 +101,7 @@ double BodyModel::standing_pelvis_height(double half_width) const {
 }
 
 Quat BodyModel::pelvis_rotation(const Pose& pose) {
-  return yaw_rotation(pose[kHeading]) *
-         euler_yxz(pose[kPelvisYaw], pose[kPelvisPitch], pose[kPelvisRoll]);
+  return yaw_rotation(pose[kHeading]) * euler_yxz(pose[kPelvisYaw], pose[kPelvisPitch], pose[kPelvisRoll]);
 }
 
 double BodyModel::reachable_root_height(const Pose& pose, int side, double extension) const {
@@ -134,8 +124,8 @@ JointPositions BodyModel::joints(const Pose& pose) const {
   int parent = 0;
   for (int k = 0; k < 3; ++k) {
     p[spine[k]] = p[parent] + rotate(trunk, bone_[spine[k]]);
-    trunk = trunk * euler_yxz(pose[kSpineYaw] * kSpineShare[k], pose[kSpinePitch] * kSpineShare[k],
-                              pose[kSpineRoll] * kSpineShare[k]);
+    trunk = trunk *
+            euler_yxz(pose[kSpineYaw] * kSpineShare[k], pose[kSpinePitch] * kSpineShare[k], pose[kSpineRoll] * kSpineShare[k]);
     parent = spine[k];
   }
   const Quat chest = trunk;
@@ -153,23 +143,21 @@ JointPositions BodyModel::joints(const Pose& pose) const {
     p[kShoulder[side]] = p[kCollar[side]] + rotate(collar, bone_[kShoulder[side]]);
     const double elbow_out = pose[arm_channel(side, kElbowOut)];
     const Vec3 pole_local = {s * std::sin(elbow_out), -0.4, -std::cos(elbow_out)};
-    p[kElbow[side]] = two_bone_ik(p[kShoulder[side]], p[kShoulder[side]] + rotate(chest, hand),
-                                  rotate(chest, pole_local), norm(bone_[kElbow[side]]),
-                                  norm(bone_[kWrist[side]]), &p[kWrist[side]]);
+    p[kElbow[side]] = two_bone_ik(p[kShoulder[side]], p[kShoulder[side]] + rotate(chest, hand), rotate(chest, pole_local),
+                                  norm(bone_[kElbow[side]]), norm(bone_[kWrist[side]]), &p[kWrist[side]]);
   }
 
   for (int side : {kLeft, kRight}) {
     const double s = side_sign(side);
     p[kHip[side]] = p[0] + rotate(pelvis, bone_[kHip[side]]);
-    const Vec3 ankle = {pose[leg_channel(side, kAnkleX)], pose[leg_channel(side, kAnkleY)],
-                        pose[leg_channel(side, kAnkleZ)]};
+    const Vec3 ankle = {pose[leg_channel(side, kAnkleX)], pose[leg_channel(side, kAnkleY)], pose[leg_channel(side, kAnkleZ)]};
     const double foot_yaw = pose[leg_channel(side, kFootYaw)];
     const double knee_yaw = foot_yaw + s * pose[leg_channel(side, kKneeOut)];
     // Knees point forward, and up when the ankle is in front of the hip (sitting, kicking), where
     // a purely forward pole would be parallel to the leg and leave the bend undefined.
     const Vec3 pole = {std::sin(knee_yaw), kKneePoleLift, std::cos(knee_yaw)};
-    p[kKnee[side]] = two_bone_ik(p[kHip[side]], ankle, pole, norm(bone_[kKnee[side]]),
-                                 norm(bone_[kAnkle[side]]), &p[kAnkle[side]]);
+    p[kKnee[side]] =
+        two_bone_ik(p[kHip[side]], ankle, pole, norm(bone_[kKnee[side]]), norm(bone_[kAnkle[side]]), &p[kAnkle[side]]);
     p[kToe[side]] = p[kAnkle[side]] + foot_vector(side, foot_yaw, pose[leg_channel(side, kFootPitch)]);
   }
   return p;

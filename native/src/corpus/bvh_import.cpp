@@ -24,25 +24,56 @@ MappedPoint between(const std::string& from, const std::string& to, double t) { 
 const std::map<std::string, JointMapping>& presets() {
   static const std::map<std::string, JointMapping> table = {
       {"cmu",
-       {at("Hips"), at("LeftUpLeg"), at("RightUpLeg"), at("Spine"), at("LeftLeg"), at("RightLeg"),
-        at("Spine1"), at("LeftFoot"), at("RightFoot"), between("Spine1", "Neck1", 0.5),
-        at("LeftToeBase"), at("RightToeBase"), between("Neck1", "Head", 0.6),
-        between("LeftShoulder", "LeftArm", 0.45), between("RightShoulder", "RightArm", 0.45),
-        at("Head"), at("LeftArm"), at("RightArm"), at("LeftForeArm"), at("RightForeArm"),
-        at("LeftHand"), at("RightHand")}},
-      {"mixamo",
-       {at("Hips"), at("LeftUpLeg"), at("RightUpLeg"), at("Spine"), at("LeftLeg"), at("RightLeg"),
-        at("Spine1"), at("LeftFoot"), at("RightFoot"), at("Spine2"), at("LeftToeBase"),
-        at("RightToeBase"), at("Neck"), at("LeftShoulder"), at("RightShoulder"), at("Head"),
-        at("LeftArm"), at("RightArm"), at("LeftForeArm"), at("RightForeArm"), at("LeftHand"),
+       {at("Hips"),
+        at("LeftUpLeg"),
+        at("RightUpLeg"),
+        at("Spine"),
+        at("LeftLeg"),
+        at("RightLeg"),
+        at("Spine1"),
+        at("LeftFoot"),
+        at("RightFoot"),
+        between("Spine1", "Neck1", 0.5),
+        at("LeftToeBase"),
+        at("RightToeBase"),
+        between("Neck1", "Head", 0.6),
+        between("LeftShoulder", "LeftArm", 0.45),
+        between("RightShoulder", "RightArm", 0.45),
+        at("Head"),
+        at("LeftArm"),
+        at("RightArm"),
+        at("LeftForeArm"),
+        at("RightForeArm"),
+        at("LeftHand"),
         at("RightHand")}},
+      {"mixamo",
+       {at("Hips"),        at("LeftUpLeg"),    at("RightUpLeg"),    at("Spine"),    at("LeftLeg"),     at("RightLeg"),
+        at("Spine1"),      at("LeftFoot"),     at("RightFoot"),     at("Spine2"),   at("LeftToeBase"), at("RightToeBase"),
+        at("Neck"),        at("LeftShoulder"), at("RightShoulder"), at("Head"),     at("LeftArm"),     at("RightArm"),
+        at("LeftForeArm"), at("RightForeArm"), at("LeftHand"),      at("RightHand")}},
       {"biovision",
-       {at("Hips"), at("LeftHip"), at("RightHip"), between("Ab", "Chest", 0.2), at("LeftKnee"),
-        at("RightKnee"), between("Ab", "Chest", 0.8), at("LeftAnkle"), at("RightAnkle"),
-        at("Chest"), at("LeftToes"), at("RightToes"), at("Neck"),
-        between("LeftCollar", "LeftShoulder", 0.5), between("RightCollar", "RightShoulder", 0.5),
-        at("Head"), at("LeftShoulder"), at("RightShoulder"), at("LeftElbow"), at("RightElbow"),
-        at("LeftWrist"), at("RightWrist")}},
+       {at("Hips"),
+        at("LeftHip"),
+        at("RightHip"),
+        between("Ab", "Chest", 0.2),
+        at("LeftKnee"),
+        at("RightKnee"),
+        between("Ab", "Chest", 0.8),
+        at("LeftAnkle"),
+        at("RightAnkle"),
+        at("Chest"),
+        at("LeftToes"),
+        at("RightToes"),
+        at("Neck"),
+        between("LeftCollar", "LeftShoulder", 0.5),
+        between("RightCollar", "RightShoulder", 0.5),
+        at("Head"),
+        at("LeftShoulder"),
+        at("RightShoulder"),
+        at("LeftElbow"),
+        at("RightElbow"),
+        at("LeftWrist"),
+        at("RightWrist")}},
   };
   return table;
 }
@@ -63,8 +94,7 @@ std::vector<std::string> missing_joints(const BvhMotion& motion, const JointMapp
   std::vector<std::string> missing;
   for (const MappedPoint& p : mapping)
     for (const std::string* name : {&p.from, &p.to})
-      if (!name->empty() && find_loose(motion, *name) < 0 &&
-          std::find(missing.begin(), missing.end(), *name) == missing.end())
+      if (!name->empty() && find_loose(motion, *name) < 0 && std::find(missing.begin(), missing.end(), *name) == missing.end())
         missing.push_back(*name);
   return missing;
 }
@@ -93,8 +123,7 @@ std::string detect_mapping_preset(const BvhMotion& motion, const std::string& so
     report += "; " + name + " lacks";
     for (const std::string& m : missing) report += " " + m;
   }
-  throw FormatError(source + ": no joint mapping preset fits this skeleton" + report +
-                    " (give a mapping file)");
+  throw FormatError(source + ": no joint mapping preset fits this skeleton" + report + " (give a mapping file)");
 }
 
 JointMapping parse_mapping(const std::string& text, const std::string& source) {
@@ -114,8 +143,7 @@ JointMapping parse_mapping(const std::string& text, const std::string& source) {
     left >> target;
     right >> from >> to >> share >> extra;
     const auto name = std::find(skeleton.joint_names.begin(), skeleton.joint_names.end(), target);
-    if (name == skeleton.joint_names.end())
-      throw FormatError(where + "'" + target + "' is not a HumanML3D joint name");
+    if (name == skeleton.joint_names.end()) throw FormatError(where + "'" + target + "' is not a HumanML3D joint name");
     const size_t index = static_cast<size_t>(name - skeleton.joint_names.begin());
     if (given[index]) throw FormatError(where + "'" + target + "' is mapped twice");
     if (from.empty() || !extra.empty() || (!to.empty() && share.empty()))
@@ -124,8 +152,7 @@ JointMapping parse_mapping(const std::string& text, const std::string& source) {
     if (!to.empty()) {
       char* end = nullptr;
       const double t = std::strtod(share.c_str(), &end);
-      if (*end != '\0' || !(t >= 0.0 && t <= 1.0))
-        throw FormatError(where + "share '" + share + "' must be a number in [0, 1]");
+      if (*end != '\0' || !(t >= 0.0 && t <= 1.0)) throw FormatError(where + "share '" + share + "' must be a number in [0, 1]");
       point = between(from, to, t);
     }
     mapping[index] = point;
@@ -144,8 +171,7 @@ JointMapping read_mapping(const std::string& path) {
   return parse_mapping(text.str(), path);
 }
 
-FloatArray import_bvh_joints(const BvhMotion& motion, const JointMapping& mapping, double fps,
-                             const std::string& source) {
+FloatArray import_bvh_joints(const BvhMotion& motion, const JointMapping& mapping, double fps, const std::string& source) {
   if (!(fps > 0.0)) throw std::invalid_argument("import_bvh_joints: fps must be > 0");
   const auto missing = missing_joints(motion, mapping);
   if (!missing.empty()) throw FormatError(source + ": the mapping names joint '" + missing.front() + "', which the file lacks");
@@ -182,8 +208,8 @@ FloatArray import_bvh_joints(const BvhMotion& motion, const JointMapping& mappin
     for (int j : skeleton.leg_joints) sum += norm(p[j] - p[skeleton.parents[j]]);
     return sum;
   };
-  const double target_leg = norm(skeleton.target_offsets[skeleton.leg_joints[0]]) +
-                            norm(skeleton.target_offsets[skeleton.leg_joints[1]]);
+  const double target_leg =
+      norm(skeleton.target_offsets[skeleton.leg_joints[0]]) + norm(skeleton.target_offsets[skeleton.leg_joints[1]]);
   const double source_leg = leg(0);
   if (!(source_leg > 0.0)) throw FormatError(source + ": the mapped legs have zero length");
   const double scale = target_leg / source_leg;

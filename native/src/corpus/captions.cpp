@@ -35,39 +35,64 @@ using Phrase = std::vector<Part>;
 enum class Form { kPresent, kProgressive, kGerund };
 
 Word word(const std::string& text, const std::string& pos) { return {text, text, pos}; }
-Word word(const std::string& text, const std::string& lemma, const std::string& pos) {
-  return {text, lemma, pos};
-}
+Word word(const std::string& text, const std::string& lemma, const std::string& pos) { return {text, lemma, pos}; }
 
 Verb verb(const std::string& lemma) {
   static const std::map<std::string, std::pair<std::string, std::string>> irregular = {
-      {"run", {"runs", "running"}},       {"jog", {"jogs", "jogging"}},
-      {"hop", {"hops", "hopping"}},       {"stop", {"stops", "stopping"}},
-      {"step", {"steps", "stepping"}},    {"sit", {"sits", "sitting"}},
-      {"get", {"gets", "getting"}},       {"put", {"puts", "putting"}},
-      {"do", {"does", "doing"}},          {"go", {"goes", "going"}},
-      {"lunge", {"lunges", "lunging"}},   {"squat", {"squats", "squatting"}},
-      {"take", {"takes", "taking"}},      {"make", {"makes", "making"}},
-      {"wave", {"waves", "waving"}},      {"rise", {"rises", "rising"}},
-      {"come", {"comes", "coming"}},      {"perform", {"performs", "performing"}},
-      {"stroll", {"strolls", "strolling"}}, {"raise", {"raises", "raising"}},
-      {"circle", {"circles", "circling"}}, {"crouch", {"crouches", "crouching"}},
-      {"stretch", {"stretches", "stretching"}}, {"reach", {"reaches", "reaching"}},
-      {"punch", {"punches", "punching"}}, {"clap", {"claps", "clapping"}},
-      {"shuffle", {"shuffles", "shuffling"}}, {"zigzag", {"zigzags", "zigzagging"}},
-      {"move", {"moves", "moving"}},      {"glance", {"glances", "glancing"}},
-      {"remain", {"remains", "remaining"}}, {"shift", {"shifts", "shifting"}},
-      {"sway", {"sways", "swaying"}},     {"sidestep", {"sidesteps", "sidestepping"}},
-      {"leap", {"leaps", "leaping"}},     {"sprint", {"sprints", "sprinting"}},
-      {"lift", {"lifts", "lifting"}},     {"throw", {"throws", "throwing"}},
-      {"bow", {"bows", "bowing"}},        {"kneel", {"kneels", "kneeling"}},
-      {"bend", {"bends", "bending"}},     {"pick", {"picks", "picking"}},
-      {"lower", {"lowers", "lowering"}},  {"stay", {"stays", "staying"}},
-      {"stand", {"stands", "standing"}},  {"walk", {"walks", "walking"}},
-      {"turn", {"turns", "turning"}},     {"jump", {"jumps", "jumping"}},
-      {"kick", {"kicks", "kicking"}},     {"look", {"looks", "looking"}},
-      {"spin", {"spins", "spinning"}},    {"rotate", {"rotates", "rotating"}},
-      {"pivot", {"pivots", "pivoting"}},  {"march", {"marches", "marching"}},
+      {"run", {"runs", "running"}},
+      {"jog", {"jogs", "jogging"}},
+      {"hop", {"hops", "hopping"}},
+      {"stop", {"stops", "stopping"}},
+      {"step", {"steps", "stepping"}},
+      {"sit", {"sits", "sitting"}},
+      {"get", {"gets", "getting"}},
+      {"put", {"puts", "putting"}},
+      {"do", {"does", "doing"}},
+      {"go", {"goes", "going"}},
+      {"lunge", {"lunges", "lunging"}},
+      {"squat", {"squats", "squatting"}},
+      {"take", {"takes", "taking"}},
+      {"make", {"makes", "making"}},
+      {"wave", {"waves", "waving"}},
+      {"rise", {"rises", "rising"}},
+      {"come", {"comes", "coming"}},
+      {"perform", {"performs", "performing"}},
+      {"stroll", {"strolls", "strolling"}},
+      {"raise", {"raises", "raising"}},
+      {"circle", {"circles", "circling"}},
+      {"crouch", {"crouches", "crouching"}},
+      {"stretch", {"stretches", "stretching"}},
+      {"reach", {"reaches", "reaching"}},
+      {"punch", {"punches", "punching"}},
+      {"clap", {"claps", "clapping"}},
+      {"shuffle", {"shuffles", "shuffling"}},
+      {"zigzag", {"zigzags", "zigzagging"}},
+      {"move", {"moves", "moving"}},
+      {"glance", {"glances", "glancing"}},
+      {"remain", {"remains", "remaining"}},
+      {"shift", {"shifts", "shifting"}},
+      {"sway", {"sways", "swaying"}},
+      {"sidestep", {"sidesteps", "sidestepping"}},
+      {"leap", {"leaps", "leaping"}},
+      {"sprint", {"sprints", "sprinting"}},
+      {"lift", {"lifts", "lifting"}},
+      {"throw", {"throws", "throwing"}},
+      {"bow", {"bows", "bowing"}},
+      {"kneel", {"kneels", "kneeling"}},
+      {"bend", {"bends", "bending"}},
+      {"pick", {"picks", "picking"}},
+      {"lower", {"lowers", "lowering"}},
+      {"stay", {"stays", "staying"}},
+      {"stand", {"stands", "standing"}},
+      {"walk", {"walks", "walking"}},
+      {"turn", {"turns", "turning"}},
+      {"jump", {"jumps", "jumping"}},
+      {"kick", {"kicks", "kicking"}},
+      {"look", {"looks", "looking"}},
+      {"spin", {"spins", "spinning"}},
+      {"rotate", {"rotates", "rotating"}},
+      {"pivot", {"pivots", "pivoting"}},
+      {"march", {"marches", "marching"}},
       {"back", {"backs", "backing"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
@@ -124,17 +149,33 @@ Phrase speed_words(const std::string& speed, Rng& rng) {
   Builder b;
   if (speed == "slow") {
     switch (roll(rng, 4)) {
-      case 0: b.w("slowly", "ADV"); break;
-      case 1: b.w("at", "ADP").w("a", "DET").w("slow", "ADJ").w("pace", "NOUN"); break;
-      case 2: b.w("leisurely", "ADV"); break;
-      default: b.w("very", "ADV").w("slowly", "ADV"); break;
+      case 0:
+        b.w("slowly", "ADV");
+        break;
+      case 1:
+        b.w("at", "ADP").w("a", "DET").w("slow", "ADJ").w("pace", "NOUN");
+        break;
+      case 2:
+        b.w("leisurely", "ADV");
+        break;
+      default:
+        b.w("very", "ADV").w("slowly", "ADV");
+        break;
     }
   } else if (speed == "fast") {
     switch (roll(rng, 4)) {
-      case 0: b.w("quickly", "ADV"); break;
-      case 1: b.w("fast", "ADV"); break;
-      case 2: b.w("briskly", "ADV"); break;
-      default: b.w("at", "ADP").w("a", "DET").w("fast", "ADJ").w("pace", "NOUN"); break;
+      case 0:
+        b.w("quickly", "ADV");
+        break;
+      case 1:
+        b.w("fast", "ADV");
+        break;
+      case 2:
+        b.w("briskly", "ADV");
+        break;
+      default:
+        b.w("at", "ADP").w("a", "DET").w("fast", "ADJ").w("pace", "NOUN");
+        break;
     }
   } else if (speed == "normal" && chance(rng, 0.25)) {
     if (chance(rng, 0.5)) b.w("at", "ADP").w("a", "DET").w("normal", "ADJ").w("pace", "NOUN");
@@ -147,9 +188,15 @@ Phrase speed_words(const std::string& speed, Rng& rng) {
 Phrase towards(const std::string& side, Rng& rng) {
   Builder b;
   switch (roll(rng, 3)) {
-    case 0: b.w("to", "ADP").w("the", "DET").w(side, "NOUN"); break;
-    case 1: b.w(side, "ADV"); break;
-    default: b.w("to", "ADP").poss().w(side, "NOUN"); break;
+    case 0:
+      b.w("to", "ADP").w("the", "DET").w(side, "NOUN");
+      break;
+    case 1:
+      b.w(side, "ADV");
+      break;
+    default:
+      b.w("to", "ADP").poss().w(side, "NOUN");
+      break;
   }
   return b.phrase;
 }
@@ -167,11 +214,21 @@ Phrase with_limb(const std::string& side, const std::string& limb, const std::st
 Phrase forward_words(Rng& rng) {
   Builder b;
   switch (roll(rng, 5)) {
-    case 0: b.w("forward", "ADV"); break;
-    case 1: b.w("forwards", "forward", "ADV"); break;
-    case 2: b.w("ahead", "ADV"); break;
-    case 3: b.w("straight", "ADV").w("ahead", "ADV"); break;
-    default: b.w("forward", "ADV").w("in", "ADP").w("a", "DET").w("straight", "ADJ").w("line", "NOUN"); break;
+    case 0:
+      b.w("forward", "ADV");
+      break;
+    case 1:
+      b.w("forwards", "forward", "ADV");
+      break;
+    case 2:
+      b.w("ahead", "ADV");
+      break;
+    case 3:
+      b.w("straight", "ADV").w("ahead", "ADV");
+      break;
+    default:
+      b.w("forward", "ADV").w("in", "ADP").w("a", "DET").w("straight", "ADJ").w("line", "NOUN");
+      break;
   }
   return b.phrase;
 }
@@ -182,9 +239,15 @@ Phrase circle_direction(const ActionLabel& a, Rng& rng) {
     b.w("clockwise", "ADV");
   } else {
     switch (roll(rng, 3)) {
-      case 0: b.w("counterclockwise", "ADV"); break;
-      case 1: b.w("counter-clockwise", "counterclockwise", "ADV"); break;
-      default: b.w("anticlockwise", "ADV"); break;
+      case 0:
+        b.w("counterclockwise", "ADV");
+        break;
+      case 1:
+        b.w("counter-clockwise", "counterclockwise", "ADV");
+        break;
+      default:
+        b.w("anticlockwise", "ADV");
+        break;
     }
   }
   return b.phrase;
@@ -197,19 +260,52 @@ const std::map<std::string, std::vector<PhraseMaker>>& phrasebook() {
   static const std::map<std::string, std::vector<PhraseMaker>> book = {
       {"walk_forward",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(forward_words(r)).add(speed_words(a.speed, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().add(a.speed == "slow" ? Builder().v("stroll").phrase : Builder().v("walk").phrase).add(speed_words(a.speed, r)).add(forward_words(r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("take").w("a", "DET").w("few", "ADJ").w("steps", "step", "NOUN").add(forward_words(r)).add(speed_words(a.speed, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v(a.speed == "fast" ? "march" : "walk").add(forward_words(r)).add(speed_words(a.speed, r)).phrase; }}},
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .add(a.speed == "slow" ? Builder().v("stroll").phrase : Builder().v("walk").phrase)
+              .add(speed_words(a.speed, r))
+              .add(forward_words(r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("take")
+              .w("a", "DET")
+              .w("few", "ADJ")
+              .w("steps", "step", "NOUN")
+              .add(forward_words(r))
+              .add(speed_words(a.speed, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v(a.speed == "fast" ? "march" : "walk").add(forward_words(r)).add(speed_words(a.speed, r)).phrase;
+        }}},
       {"walk_backward",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").w(chance(r, 0.5) ? "backward" : "backwards", "backward", "ADV").add(speed_words(a.speed, r)).phrase; },
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .w(chance(r, 0.5) ? "backward" : "backwards", "backward", "ADV")
+              .add(speed_words(a.speed, r))
+              .phrase;
+        },
         [](const ActionLabel& a, Rng& r) { return Builder().v("step").w("backward", "ADV").add(speed_words(a.speed, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("move").w("backwards", "backward", "ADV").add(speed_words(a.speed, r)).phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("move").w("backwards", "backward", "ADV").add(speed_words(a.speed, r)).phrase;
+        },
         [](const ActionLabel& a, Rng& r) { return Builder().v("back").w("up", "ADP").add(speed_words(a.speed, r)).phrase; }}},
       {"walk_sideways",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("sideways", "ADV").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("sidestep").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("shuffle").w("sideways", "ADV").add(towards(a.direction, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("step").w("sideways", "ADV").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").w("sideways", "ADV").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("sidestep").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("shuffle").w("sideways", "ADV").add(towards(a.direction, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("step").w("sideways", "ADV").add(towards(a.direction, r)).add(speed_words(a.speed, r)).phrase;
+        }}},
       {"jog",
        {[](const ActionLabel&, Rng& r) { return Builder().v("jog").add(forward_words(r)).phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("jog").phrase; },
@@ -221,128 +317,612 @@ const std::map<std::string, std::vector<PhraseMaker>>& phrasebook() {
         [](const ActionLabel&, Rng& r) { return Builder().v("sprint").add(forward_words(r)).phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("run").w("quickly", "ADV").phrase; }}},
       {"walk_circle",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("in", "ADP").w("a", "DET").w("circle", "NOUN").add(circle_direction(a, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("around", "ADV").w("in", "ADP").w("a", "DET").w("circle", "NOUN").add(circle_direction(a, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("a", "DET").w("full", "ADJ").w("circle", "NOUN").add(circle_direction(a, r)).phrase; },
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").w("in", "ADP").w("a", "DET").w("circle", "NOUN").add(circle_direction(a, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .w("around", "ADV")
+              .w("in", "ADP")
+              .w("a", "DET")
+              .w("circle", "NOUN")
+              .add(circle_direction(a, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").w("a", "DET").w("full", "ADJ").w("circle", "NOUN").add(circle_direction(a, r)).phrase;
+        },
         [](const ActionLabel& a, Rng& r) { return Builder().v("circle").w("around", "ADV").add(circle_direction(a, r)).phrase; }}},
       {"turn_in_place",
-       {[](const ActionLabel& a, Rng& r) { return a.direction == "around" ? Builder().v("turn").w("around", "ADV").phrase : Builder().v("turn").add(towards(a.direction, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v(a.direction == "around" ? "spin" : "rotate").add(a.direction == "around" ? Builder().w("around", "ADV").phrase : towards(a.direction, r)).w("in", "ADP").w("place", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return a.direction == "around" ? Builder().v("turn").w("to", "PART").infinitive("face").w("the", "DET").w("opposite", "ADJ").w("direction", "NOUN").phrase : Builder().v("turn").w("ninety", "NUM").w("degrees", "degree", "NOUN").add(towards(a.direction, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return a.direction == "around" ? Builder().v("make").w("a", "DET").w("half", "ADJ").w("turn", "NOUN").phrase : Builder().v("pivot").add(towards(a.direction, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return a.direction == "around" ? Builder().v("turn").w("around", "ADV").phrase
+                                         : Builder().v("turn").add(towards(a.direction, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v(a.direction == "around" ? "spin" : "rotate")
+              .add(a.direction == "around" ? Builder().w("around", "ADV").phrase : towards(a.direction, r))
+              .w("in", "ADP")
+              .w("place", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return a.direction == "around"
+                     ? Builder()
+                           .v("turn")
+                           .w("to", "PART")
+                           .infinitive("face")
+                           .w("the", "DET")
+                           .w("opposite", "ADJ")
+                           .w("direction", "NOUN")
+                           .phrase
+                     : Builder().v("turn").w("ninety", "NUM").w("degrees", "degree", "NOUN").add(towards(a.direction, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return a.direction == "around" ? Builder().v("make").w("a", "DET").w("half", "ADJ").w("turn", "NOUN").phrase
+                                         : Builder().v("pivot").add(towards(a.direction, r)).phrase;
+        }}},
       {"walk_and_turn",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(forward_words(r)).w("and", "CCONJ").v("turn").add(towards(a.direction, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("and", "CCONJ").w("then", "ADV").v("turn").add(towards(a.direction, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return Builder().v("walk").w("forward", "ADV").w("and", "CCONJ").v("make").w("a", "DET").w(a.direction, "ADJ").w("turn", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("ahead", "ADV").w("before", "ADP").w("turning", "turn", "VERB").add(towards(a.direction, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").add(forward_words(r)).w("and", "CCONJ").v("turn").add(towards(a.direction, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").w("and", "CCONJ").w("then", "ADV").v("turn").add(towards(a.direction, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("walk")
+              .w("forward", "ADV")
+              .w("and", "CCONJ")
+              .v("make")
+              .w("a", "DET")
+              .w(a.direction, "ADJ")
+              .w("turn", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .w("ahead", "ADV")
+              .w("before", "ADP")
+              .w("turning", "turn", "VERB")
+              .add(towards(a.direction, r))
+              .phrase;
+        }}},
       {"walk_and_stop",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(forward_words(r)).add(speed_words(a.speed, r)).w("and", "CCONJ").v("stop").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").w("a", "DET").w("few", "ADJ").w("steps", "step", "NOUN").add(speed_words(a.speed, r)).w("and", "CCONJ").w("then", "ADV").v("stop").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(speed_words(a.speed, r)).w("and", "CCONJ").v("come").w("to", "ADP").w("a", "DET").w("stop", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(forward_words(r)).add(speed_words(a.speed, r)).w("and", "CCONJ").w("then", "ADV").v("stand").w("still", "ADV").phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("walk").add(forward_words(r)).add(speed_words(a.speed, r)).w("and", "CCONJ").v("stop").phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .w("a", "DET")
+              .w("few", "ADJ")
+              .w("steps", "step", "NOUN")
+              .add(speed_words(a.speed, r))
+              .w("and", "CCONJ")
+              .w("then", "ADV")
+              .v("stop")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .add(speed_words(a.speed, r))
+              .w("and", "CCONJ")
+              .v("come")
+              .w("to", "ADP")
+              .w("a", "DET")
+              .w("stop", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("walk")
+              .add(forward_words(r))
+              .add(speed_words(a.speed, r))
+              .w("and", "CCONJ")
+              .w("then", "ADV")
+              .v("stand")
+              .w("still", "ADV")
+              .phrase;
+        }}},
       {"zigzag",
        {[](const ActionLabel&, Rng&) { return Builder().v("walk").w("in", "ADP").w("a", "DET").w("zigzag", "NOUN").phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("zigzag").w("forward", "ADV").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("walk").w("forward", "ADV").w("in", "ADP").w("a", "DET").w("zigzag", "ADJ").w("pattern", "NOUN").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("walk").w("diagonally", "ADV").w("from", "ADP").w("side", "NOUN").w("to", "ADP").w("side", "NOUN").phrase; }}},
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("walk").w("forward", "ADV").w("in", "ADP").w("a", "DET").w("zigzag", "ADJ").w("pattern", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("walk")
+              .w("diagonally", "ADV")
+              .w("from", "ADP")
+              .w("side", "NOUN")
+              .w("to", "ADP")
+              .w("side", "NOUN")
+              .phrase;
+        }}},
       {"jump_in_place",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("jump").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("in", "ADP").w("place", "NOUN").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("up", "ADV").w("and", "CCONJ").w("down", "ADV").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return a.count == 1 ? Builder().v("do").w("a", "DET").w("jump", "NOUN").phrase : Builder().v("do").w(number_word(a.count), "NUM").w("jumps", "jump", "NOUN").phrase; }}},
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("jump").w("in", "ADP").w("place", "NOUN").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("jump").w("up", "ADV").w("and", "CCONJ").w("down", "ADV").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return a.count == 1 ? Builder().v("do").w("a", "DET").w("jump", "NOUN").phrase
+                              : Builder().v("do").w(number_word(a.count), "NUM").w("jumps", "jump", "NOUN").phrase;
+        }}},
       {"jump_forward",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("forward", "ADV").add(times(a.count, r)).phrase; },
         [](const ActionLabel& a, Rng& r) { return Builder().v("leap").add(forward_words(r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return a.count == 1 ? Builder().v("make").w("a", "DET").w("jump", "NOUN").w("forward", "ADV").phrase : Builder().v("make").w(number_word(a.count), "NUM").w("jumps", "jump", "NOUN").w("forward", "ADV").phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return a.count == 1
+                     ? Builder().v("make").w("a", "DET").w("jump", "NOUN").w("forward", "ADV").phrase
+                     : Builder().v("make").w(number_word(a.count), "NUM").w("jumps", "jump", "NOUN").w("forward", "ADV").phrase;
+        },
         [](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("ahead", "ADV").add(times(a.count, r)).phrase; }}},
       {"hop",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("hop").w("on", "ADP").poss().w(a.side, "ADJ").w("foot", "NOUN").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("hop").add(times(a.count, r)).w("on", "ADP").w("the", "DET").w(a.side, "ADJ").w("leg", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("on", "ADP").w("one", "NUM").w("leg", "NOUN").add(times(a.count, r)).w(",", "PUNCT").w("the", "DET").w(a.side, "ADJ").w("one", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("stand").w("on", "ADP").poss().w(a.side, "ADJ").w("foot", "NOUN").w("and", "CCONJ").v("hop").add(times(a.count, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("hop").w("on", "ADP").poss().w(a.side, "ADJ").w("foot", "NOUN").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("hop").add(times(a.count, r)).w("on", "ADP").w("the", "DET").w(a.side, "ADJ").w("leg", "NOUN").phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("jump")
+              .w("on", "ADP")
+              .w("one", "NUM")
+              .w("leg", "NOUN")
+              .add(times(a.count, r))
+              .w(",", "PUNCT")
+              .w("the", "DET")
+              .w(a.side, "ADJ")
+              .w("one", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("stand")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("foot", "NOUN")
+              .w("and", "CCONJ")
+              .v("hop")
+              .add(times(a.count, r))
+              .phrase;
+        }}},
       {"jumping_jacks",
-       {[](const ActionLabel& a, Rng&) { return Builder().v("do").w(number_word(a.count), "NUM").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng&) { return Builder().v("perform").w(number_word(a.count), "NUM").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("do").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").add(times(a.count, r)).phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("do").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").phrase; }}},
+       {[](const ActionLabel& a, Rng&) {
+          return Builder().v("do").w(number_word(a.count), "NUM").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("perform")
+              .w(number_word(a.count), "NUM")
+              .w("jumping", "jumping", "VERB")
+              .w("jacks", "jack", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("do").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("do").w("jumping", "jumping", "VERB").w("jacks", "jack", "NOUN").phrase;
+        }}},
       {"squat",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("squat").w("down", "ADV").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return a.count == 1 ? Builder().v("do").w("a", "DET").w("squat", "NOUN").phrase : Builder().v("do").w(number_word(a.count), "NUM").w("squats", "squat", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("crouch").w("down", "ADV").w("and", "CCONJ").v("rise").w("again", "ADV").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("squat").w("and", "CCONJ").v("stand").w("back", "ADV").w("up", "ADP").add(times(a.count, r)).phrase; }}},
+        [](const ActionLabel& a, Rng&) {
+          return a.count == 1 ? Builder().v("do").w("a", "DET").w("squat", "NOUN").phrase
+                              : Builder().v("do").w(number_word(a.count), "NUM").w("squats", "squat", "NOUN").phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("crouch").w("down", "ADV").w("and", "CCONJ").v("rise").w("again", "ADV").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("squat").w("and", "CCONJ").v("stand").w("back", "ADV").w("up", "ADP").add(times(a.count, r)).phrase;
+        }}},
       {"lunge",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("lunge").w("forward", "ADV").add(with_limb(a.side, "leg", "legs", r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("step").w("forward", "ADV").w("into", "ADP").w("a", "DET").w("lunge", "NOUN").add(with_limb(a.side, "leg", "legs", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("do").w("a", "DET").w("lunge", "NOUN").add(with_limb(a.side, "foot", "feet", r)).w("in", "ADP").w("front", "NOUN").add(times(a.count, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("lunge").w("forward", "ADV").add(with_limb(a.side, "leg", "legs", r)).add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("step")
+              .w("forward", "ADV")
+              .w("into", "ADP")
+              .w("a", "DET")
+              .w("lunge", "NOUN")
+              .add(with_limb(a.side, "leg", "legs", r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("do")
+              .w("a", "DET")
+              .w("lunge", "NOUN")
+              .add(with_limb(a.side, "foot", "feet", r))
+              .w("in", "ADP")
+              .w("front", "NOUN")
+              .add(times(a.count, r))
+              .phrase;
+        }}},
       {"kick",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("kick").add(with_limb(a.side, "leg", "legs", r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("kick").w("forward", "ADV").add(with_limb(a.side, "foot", "feet", r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return Builder().v("do").w(a.count == 1 ? "a" : number_word(a.count), a.count == 1 ? "DET" : "NUM").w(a.side, "ADJ").w(a.count == 1 ? "kick" : "kicks", "kick", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("kick").poss().w(a.side, "ADJ").w("leg", "NOUN").w("out", "ADV").w("in", "ADP").w("front", "NOUN").add(times(a.count, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("kick").add(with_limb(a.side, "leg", "legs", r)).add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("kick").w("forward", "ADV").add(with_limb(a.side, "foot", "feet", r)).add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("do")
+              .w(a.count == 1 ? "a" : number_word(a.count), a.count == 1 ? "DET" : "NUM")
+              .w(a.side, "ADJ")
+              .w(a.count == 1 ? "kick" : "kicks", "kick", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("kick")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("leg", "NOUN")
+              .w("out", "ADV")
+              .w("in", "ADP")
+              .w("front", "NOUN")
+              .add(times(a.count, r))
+              .phrase;
+        }}},
       {"sit_down",
-       {[](const ActionLabel&, Rng&) { return Builder().v("sit").w("down", "ADV").w("on", "ADP").w("the", "DET").w("floor", "NOUN").w("and", "CCONJ").v("stand").w("back", "ADV").w("up", "ADP").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("sit").w("on", "ADP").w("the", "DET").w("ground", "NOUN").w("and", "CCONJ").w("then", "ADV").v("get").w("up", "ADP").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("lower").w("down", "ADV").w("to", "PART").infinitive("sit").w("on", "ADP").w("the", "DET").w("floor", "NOUN").w("and", "CCONJ").v("rise").w("again", "ADV").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("sit").w("down", "ADV").w("on", "ADP").w("the", "DET").w("ground", "NOUN").w("before", "ADP").w("standing", "stand", "VERB").w("up", "ADP").phrase; }}},
+       {[](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("sit")
+              .w("down", "ADV")
+              .w("on", "ADP")
+              .w("the", "DET")
+              .w("floor", "NOUN")
+              .w("and", "CCONJ")
+              .v("stand")
+              .w("back", "ADV")
+              .w("up", "ADP")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("sit")
+              .w("on", "ADP")
+              .w("the", "DET")
+              .w("ground", "NOUN")
+              .w("and", "CCONJ")
+              .w("then", "ADV")
+              .v("get")
+              .w("up", "ADP")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("lower")
+              .w("down", "ADV")
+              .w("to", "PART")
+              .infinitive("sit")
+              .w("on", "ADP")
+              .w("the", "DET")
+              .w("floor", "NOUN")
+              .w("and", "CCONJ")
+              .v("rise")
+              .w("again", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("sit")
+              .w("down", "ADV")
+              .w("on", "ADP")
+              .w("the", "DET")
+              .w("ground", "NOUN")
+              .w("before", "ADP")
+              .w("standing", "stand", "VERB")
+              .w("up", "ADP")
+              .phrase;
+        }}},
       {"kneel",
-       {[](const ActionLabel& a, Rng&) { return Builder().v("kneel").w("down", "ADV").w("on", "ADP").poss().w(a.side, "ADJ").w("knee", "NOUN").w("and", "CCONJ").v("get").w("back", "ADV").w("up", "ADP").phrase; },
-        [](const ActionLabel& a, Rng&) { return Builder().v("kneel").w("on", "ADP").w("the", "DET").w(a.side, "ADJ").w("knee", "NOUN").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("go").w("down", "ADV").w("on", "ADP").w("one", "NUM").w("knee", "NOUN").w("and", "CCONJ").v("stand").w("up", "ADP").w("again", "ADV").phrase; },
+       {[](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("kneel")
+              .w("down", "ADV")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("knee", "NOUN")
+              .w("and", "CCONJ")
+              .v("get")
+              .w("back", "ADV")
+              .w("up", "ADP")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder().v("kneel").w("on", "ADP").w("the", "DET").w(a.side, "ADJ").w("knee", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("go")
+              .w("down", "ADV")
+              .w("on", "ADP")
+              .w("one", "NUM")
+              .w("knee", "NOUN")
+              .w("and", "CCONJ")
+              .v("stand")
+              .w("up", "ADP")
+              .w("again", "ADV")
+              .phrase;
+        },
         [](const ActionLabel&, Rng&) { return Builder().v("kneel").w("down", "ADV").w("briefly", "ADV").phrase; }}},
       {"pick_up",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("bend").w("down", "ADV").w("to", "PART").infinitive("pick").w("something", "PRON").w("up", "ADP").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("pick").w("something", "PRON").w("up", "ADP").w("from", "ADP").w("the", "DET").w("floor", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("reach").w("down", "ADV").w("and", "CCONJ").v("pick").w("up", "ADP").w("an", "a", "DET").w("object", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("bend").w("over", "ADP").w("and", "CCONJ").v("lift").w("something", "PRON").w("off", "ADP").w("the", "DET").w("ground", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("bend")
+              .w("down", "ADV")
+              .w("to", "PART")
+              .infinitive("pick")
+              .w("something", "PRON")
+              .w("up", "ADP")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("pick")
+              .w("something", "PRON")
+              .w("up", "ADP")
+              .w("from", "ADP")
+              .w("the", "DET")
+              .w("floor", "NOUN")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("reach")
+              .w("down", "ADV")
+              .w("and", "CCONJ")
+              .v("pick")
+              .w("up", "ADP")
+              .w("an", "a", "DET")
+              .w("object", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("bend")
+              .w("over", "ADP")
+              .w("and", "CCONJ")
+              .v("lift")
+              .w("something", "PRON")
+              .w("off", "ADP")
+              .w("the", "DET")
+              .w("ground", "NOUN")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .phrase;
+        }}},
       {"wave",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("wave").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return (a.side == "both" ? Builder().v("wave").w("both", "DET").w("hands", "hand", "NOUN") : Builder().v("wave").poss().w(a.side, "ADJ").w("hand", "NOUN")).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("wave").w("hello", "INTJ").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("raise").w(a.side == "both" ? "both" : "one", a.side == "both" ? "DET" : "NUM").w(a.side == "both" ? "hands" : "hand", "hand", "NOUN").w("and", "CCONJ").v("wave").add(a.side == "both" ? Phrase{} : with_limb(a.side, "hand", "hands", r)).phrase; }}},
+        [](const ActionLabel& a, Rng&) {
+          return (a.side == "both" ? Builder().v("wave").w("both", "DET").w("hands", "hand", "NOUN")
+                                   : Builder().v("wave").poss().w(a.side, "ADJ").w("hand", "NOUN"))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("wave").w("hello", "INTJ").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("raise")
+              .w(a.side == "both" ? "both" : "one", a.side == "both" ? "DET" : "NUM")
+              .w(a.side == "both" ? "hands" : "hand", "hand", "NOUN")
+              .w("and", "CCONJ")
+              .v("wave")
+              .add(a.side == "both" ? Phrase{} : with_limb(a.side, "hand", "hands", r))
+              .phrase;
+        }}},
       {"raise_arms",
-       {[](const ActionLabel& a, Rng&) { return (a.side == "both" ? Builder().v("raise").w("both", "DET").w("arms", "arm", "NOUN") : Builder().v("raise").poss().w(a.side, "ADJ").w("arm", "NOUN")).w("above", "ADP").poss().w("head", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng&) { return (a.side == "both" ? Builder().v("lift").w("both", "DET").w("arms", "arm", "NOUN") : Builder().v("lift").w("the", "DET").w(a.side, "ADJ").w("arm", "NOUN")).w("up", "ADP").phrase; },
-        [](const ActionLabel& a, Rng&) { return (a.side == "both" ? Builder().v("put").poss().w("hands", "hand", "NOUN") : Builder().v("put").poss().w(a.side, "ADJ").w("hand", "NOUN")).w("up", "ADP").w("in", "ADP").w("the", "DET").w("air", "NOUN").phrase; },
-        [](const ActionLabel& a, Rng&) { return (a.side == "both" ? Builder().v("raise").w("both", "DET").w("hands", "hand", "NOUN") : Builder().v("raise").poss().w(a.side, "ADJ").w("hand", "NOUN")).w("over", "ADP").poss().w("head", "NOUN").w("and", "CCONJ").v("lower").w(a.side == "both" ? "them" : "it", a.side == "both" ? "they" : "it", "PRON").w("again", "ADV").phrase; }}},
+       {[](const ActionLabel& a, Rng&) {
+          return (a.side == "both" ? Builder().v("raise").w("both", "DET").w("arms", "arm", "NOUN")
+                                   : Builder().v("raise").poss().w(a.side, "ADJ").w("arm", "NOUN"))
+              .w("above", "ADP")
+              .poss()
+              .w("head", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return (a.side == "both" ? Builder().v("lift").w("both", "DET").w("arms", "arm", "NOUN")
+                                   : Builder().v("lift").w("the", "DET").w(a.side, "ADJ").w("arm", "NOUN"))
+              .w("up", "ADP")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return (a.side == "both" ? Builder().v("put").poss().w("hands", "hand", "NOUN")
+                                   : Builder().v("put").poss().w(a.side, "ADJ").w("hand", "NOUN"))
+              .w("up", "ADP")
+              .w("in", "ADP")
+              .w("the", "DET")
+              .w("air", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return (a.side == "both" ? Builder().v("raise").w("both", "DET").w("hands", "hand", "NOUN")
+                                   : Builder().v("raise").poss().w(a.side, "ADJ").w("hand", "NOUN"))
+              .w("over", "ADP")
+              .poss()
+              .w("head", "NOUN")
+              .w("and", "CCONJ")
+              .v("lower")
+              .w(a.side == "both" ? "them" : "it", a.side == "both" ? "they" : "it", "PRON")
+              .w("again", "ADV")
+              .phrase;
+        }}},
       {"clap",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("clap").poss().w("hands", "hand", "NOUN").add(times(a.count, r)).phrase; },
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("clap").poss().w("hands", "hand", "NOUN").add(times(a.count, r)).phrase;
+        },
         [](const ActionLabel& a, Rng& r) { return Builder().v("clap").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("clap").poss().w("hands", "hand", "NOUN").w("together", "ADV").add(times(a.count, r)).phrase; }}},
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("clap").poss().w("hands", "hand", "NOUN").w("together", "ADV").add(times(a.count, r)).phrase;
+        }}},
       {"punch",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("punch").add(with_limb(a.side, "hand", "hands", r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("punch").w("forward", "ADV").add(with_limb(a.side, "fist", "fists", r)).add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("throw").w(a.count == 1 ? "a" : number_word(a.count), a.count == 1 ? "DET" : "NUM").w(a.count == 1 ? "punch" : "punches", "punch", "NOUN").add(with_limb(a.side, "arm", "arms", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("punch").w("straight", "ADV").w("ahead", "ADV").add(with_limb(a.side, "arm", "arms", r)).add(times(a.count, r)).phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("punch").add(with_limb(a.side, "hand", "hands", r)).add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("punch").w("forward", "ADV").add(with_limb(a.side, "fist", "fists", r)).add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("throw")
+              .w(a.count == 1 ? "a" : number_word(a.count), a.count == 1 ? "DET" : "NUM")
+              .w(a.count == 1 ? "punch" : "punches", "punch", "NOUN")
+              .add(with_limb(a.side, "arm", "arms", r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("punch")
+              .w("straight", "ADV")
+              .w("ahead", "ADV")
+              .add(with_limb(a.side, "arm", "arms", r))
+              .add(times(a.count, r))
+              .phrase;
+        }}},
       {"throw",
-       {[](const ActionLabel& a, Rng& r) { return Builder().v("throw").w("something", "PRON").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("throw").w("a", "DET").w("ball", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("make").w("a", "DET").w("throwing", "throwing", "NOUN").w("motion", "NOUN").add(with_limb(a.side, "arm", "arms", r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return Builder().v("throw").w("an", "a", "DET").w("object", "NOUN").w("overhand", "ADV").w("with", "ADP").poss().w(a.side, "ADJ").w("arm", "NOUN").phrase; }}},
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("throw").w("something", "PRON").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("throw").w("a", "DET").w("ball", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("make")
+              .w("a", "DET")
+              .w("throwing", "throwing", "NOUN")
+              .w("motion", "NOUN")
+              .add(with_limb(a.side, "arm", "arms", r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("throw")
+              .w("an", "a", "DET")
+              .w("object", "NOUN")
+              .w("overhand", "ADV")
+              .w("with", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("arm", "NOUN")
+              .phrase;
+        }}},
       {"stretch",
        {[](const ActionLabel&, Rng&) { return Builder().v("stretch").poss().w("arms", "arm", "NOUN").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("stretch").poss().w("arms", "arm", "NOUN").w("above", "ADP").poss().w("head", "NOUN").w("and", "CCONJ").w("out", "ADV").w("to", "ADP").w("the", "DET").w("sides", "side", "NOUN").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("raise").poss().w("arms", "arm", "NOUN").w("and", "CCONJ").v("stretch").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("reach").w("up", "ADV").w("high", "ADV").w("and", "CCONJ").w("then", "ADV").v("stretch").poss().w("arms", "arm", "NOUN").w("out", "ADV").phrase; }}},
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("stretch")
+              .poss()
+              .w("arms", "arm", "NOUN")
+              .w("above", "ADP")
+              .poss()
+              .w("head", "NOUN")
+              .w("and", "CCONJ")
+              .w("out", "ADV")
+              .w("to", "ADP")
+              .w("the", "DET")
+              .w("sides", "side", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("raise").poss().w("arms", "arm", "NOUN").w("and", "CCONJ").v("stretch").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("reach")
+              .w("up", "ADV")
+              .w("high", "ADV")
+              .w("and", "CCONJ")
+              .w("then", "ADV")
+              .v("stretch")
+              .poss()
+              .w("arms", "arm", "NOUN")
+              .w("out", "ADV")
+              .phrase;
+        }}},
       {"bow",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("bow").add(times(a.count, r)).phrase; },
         [](const ActionLabel& a, Rng& r) { return Builder().v("bow").w("down", "ADV").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng& r) { return Builder().v("bend").w("forward", "ADV").w("in", "ADP").w("a", "DET").w("bow", "NOUN").add(times(a.count, r)).phrase; },
-        [](const ActionLabel& a, Rng&) { return a.count == 1 ? Builder().v("take").w("a", "DET").w("bow", "NOUN").phrase : Builder().v("bow").w(number_word(a.count), "NUM").w("times", "time", "NOUN").phrase; }}},
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("bend").w("forward", "ADV").w("in", "ADP").w("a", "DET").w("bow", "NOUN").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return a.count == 1 ? Builder().v("take").w("a", "DET").w("bow", "NOUN").phrase
+                              : Builder().v("bow").w(number_word(a.count), "NUM").w("times", "time", "NOUN").phrase;
+        }}},
       {"look_around",
        {[](const ActionLabel&, Rng&) { return Builder().v("look").w("around", "ADV").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("turn").poss().w("head", "NOUN").w("to", "PART").infinitive("look").w("around", "ADV").phrase; },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("turn").poss().w("head", "NOUN").w("to", "PART").infinitive("look").w("around", "ADV").phrase;
+        },
         [](const ActionLabel&, Rng&) { return Builder().v("glance").w("around", "ADV").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("stand").w("and", "CCONJ").v("look").w("from", "ADP").w("side", "NOUN").w("to", "ADP").w("side", "NOUN").phrase; }}},
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("stand")
+              .w("and", "CCONJ")
+              .v("look")
+              .w("from", "ADP")
+              .w("side", "NOUN")
+              .w("to", "ADP")
+              .w("side", "NOUN")
+              .phrase;
+        }}},
       {"stand_still",
        {[](const ActionLabel&, Rng&) { return Builder().v("stand").w("still", "ADV").phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("stand").w("in", "ADP").w("place", "NOUN").phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("remain").w("standing", "stand", "VERB").phrase; },
         [](const ActionLabel&, Rng&) { return Builder().v("stay").w("still", "ADV").phrase; }}},
       {"idle_shift",
-       {[](const ActionLabel&, Rng&) { return Builder().v("shift").poss().w("weight", "NOUN").w("from", "ADP").w("one", "NUM").w("foot", "NOUN").w("to", "ADP").w("the", "DET").w("other", "ADJ").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("stand").w("and", "CCONJ").v("shift").poss().w("weight", "NOUN").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("sway").w("slightly", "ADV").w("while", "SCONJ").w("standing", "stand", "VERB").phrase; },
-        [](const ActionLabel&, Rng&) { return Builder().v("stand").w("idly", "ADV").w("and", "CCONJ").v("shift").w("from", "ADP").w("foot", "NOUN").w("to", "ADP").w("foot", "NOUN").phrase; }}},
+       {[](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("shift")
+              .poss()
+              .w("weight", "NOUN")
+              .w("from", "ADP")
+              .w("one", "NUM")
+              .w("foot", "NOUN")
+              .w("to", "ADP")
+              .w("the", "DET")
+              .w("other", "ADJ")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("stand").w("and", "CCONJ").v("shift").poss().w("weight", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("sway").w("slightly", "ADV").w("while", "SCONJ").w("standing", "stand", "VERB").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("stand")
+              .w("idly", "ADV")
+              .w("and", "CCONJ")
+              .v("shift")
+              .w("from", "ADP")
+              .w("foot", "NOUN")
+              .w("to", "ADP")
+              .w("foot", "NOUN")
+              .phrase;
+        }}},
   };
   return book;
 }
@@ -357,13 +937,23 @@ Subject pick_subject(Rng& rng) {
   const char* det = chance(rng, 0.6) ? "a" : "the";
   const char* neutral_possessive = chance(rng, 0.5) ? "his" : "their";
   switch (which) {
-    case 0: case 1: case 2: return {{word(det, "DET"), word("person", "NOUN")}, neutral_possessive};
-    case 3: case 4: return {{word(det, "DET"), word("man", "NOUN")}, "his"};
-    case 5: return {{word(det, "DET"), word("woman", "NOUN")}, "her"};
-    case 6: return {{word("someone", "PRON")}, neutral_possessive};
-    case 7: return {{word(det, "DET"), word("figure", "NOUN")}, neutral_possessive};
-    case 8: return {{word("this", "DET"), word("person", "NOUN")}, neutral_possessive};
-    default: return {{word(det, "DET"), word("human", "NOUN")}, neutral_possessive};
+    case 0:
+    case 1:
+    case 2:
+      return {{word(det, "DET"), word("person", "NOUN")}, neutral_possessive};
+    case 3:
+    case 4:
+      return {{word(det, "DET"), word("man", "NOUN")}, "his"};
+    case 5:
+      return {{word(det, "DET"), word("woman", "NOUN")}, "her"};
+    case 6:
+      return {{word("someone", "PRON")}, neutral_possessive};
+    case 7:
+      return {{word(det, "DET"), word("figure", "NOUN")}, neutral_possessive};
+    case 8:
+      return {{word("this", "DET"), word("person", "NOUN")}, neutral_possessive};
+    default:
+      return {{word(det, "DET"), word("human", "NOUN")}, neutral_possessive};
   }
 }
 
@@ -385,17 +975,22 @@ void append_clause(const Phrase& phrase, Form form, std::vector<Word>& out) {
 std::vector<Word> joiner(Rng& rng, bool last, Form form, Form* next_form) {
   *next_form = form;
   switch (roll(rng, last ? 6 : 3)) {
-    case 0: return {word(",", "PUNCT"), word("then", "ADV")};
-    case 1: return {word("and", "CCONJ"), word("then", "ADV")};
-    case 2: return {word(",", "PUNCT"), word("after", "ADP"), word("that", "PRON")};
-    case 3: return {word("and", "CCONJ")};
+    case 0:
+      return {word(",", "PUNCT"), word("then", "ADV")};
+    case 1:
+      return {word("and", "CCONJ"), word("then", "ADV")};
+    case 2:
+      return {word(",", "PUNCT"), word("after", "ADP"), word("that", "PRON")};
+    case 3:
+      return {word("and", "CCONJ")};
     case 4:
       if (form == Form::kPresent) {
         *next_form = Form::kGerund;
         return {word("before", "ADP")};
       }
       return {word(",", "PUNCT"), word("and", "CCONJ"), word("then", "ADV")};
-    default: return {word(",", "PUNCT"), word("and", "CCONJ"), word("then", "ADV")};
+    default:
+      return {word(",", "PUNCT"), word("and", "CCONJ"), word("then", "ADV")};
   }
 }
 
@@ -443,8 +1038,7 @@ Caption write_one(const std::vector<ActionLabel>& actions, Rng& rng) {
 std::vector<Caption> write_captions(const std::vector<ActionLabel>& actions, std::mt19937_64& rng) {
   if (actions.empty()) throw std::invalid_argument("write_captions: a clip needs at least one action");
   for (const ActionLabel& a : actions)
-    if (!phrasebook().count(a.family))
-      throw std::invalid_argument("write_captions: no phrases for family '" + a.family + "'");
+    if (!phrasebook().count(a.family)) throw std::invalid_argument("write_captions: no phrases for family '" + a.family + "'");
   const int wanted = std::uniform_int_distribution<int>(kFewestCaptions, kMostCaptions)(rng);
   std::vector<Caption> captions;
   std::set<std::string> seen;

@@ -33,10 +33,9 @@ struct NoiseSpec {
   double amplitude;
 };
 std::vector<NoiseSpec> noise_specs() {
-  std::vector<NoiseSpec> specs = {
-      {kRootY, 0.004},      {kPelvisPitch, 0.01}, {kPelvisRoll, 0.008}, {kPelvisYaw, 0.01},
-      {kSpinePitch, 0.02},  {kSpineRoll, 0.015},  {kSpineYaw, 0.02},    {kNeckPitch, 0.04},
-      {kNeckYaw, 0.05},     {kNeckRoll, 0.025}};
+  std::vector<NoiseSpec> specs = {{kRootY, 0.004},     {kPelvisPitch, 0.01}, {kPelvisRoll, 0.008}, {kPelvisYaw, 0.01},
+                                  {kSpinePitch, 0.02}, {kSpineRoll, 0.015},  {kSpineYaw, 0.02},    {kNeckPitch, 0.04},
+                                  {kNeckYaw, 0.05},    {kNeckRoll, 0.025}};
   for (int side : {kLeft, kRight}) {
     specs.push_back({arm_channel(side, kHandOut), 0.01});
     specs.push_back({arm_channel(side, kHandUp), 0.008});
@@ -48,8 +47,7 @@ std::vector<NoiseSpec> noise_specs() {
 
 }  // namespace
 
-ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& families,
-                       std::mt19937_64& rng)
+ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& families, std::mt19937_64& rng)
     : body_(body), style_(sample_style(body, rng)) {
   BodyState state = initial_state(body, style_);
   double t = 0.0;
@@ -59,8 +57,7 @@ ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& fa
     BuiltAction action;
     for (int attempt = 0; attempt < kFitAttempts && !action.segment; ++attempt)
       action = build_action(families[i], body, style_, state, left, rng);
-    if (!action.segment)
-      throw std::invalid_argument("action '" + families[i] + "' does not fit in the clip");
+    if (!action.segment) throw std::invalid_argument("action '" + families[i] + "' does not fit in the clip");
     action.label.start_seconds = t;
     t += action.segment->duration();
     action.label.end_seconds = t;
@@ -75,9 +72,7 @@ ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& fa
     noise_.emplace_back(spec.channel, SmoothNoise(rng, spec.amplitude * style_.amplitude, 0.15, 1.2));
 }
 
-std::vector<double> ClipMotion::boundaries() const {
-  return std::vector<double>(starts_.begin() + 1, starts_.end());
-}
+std::vector<double> ClipMotion::boundaries() const { return std::vector<double>(starts_.begin() + 1, starts_.end()); }
 
 Pose ClipMotion::pose(double t) const {
   size_t i = static_cast<size_t>(std::upper_bound(starts_.begin(), starts_.end(), t) - starts_.begin());

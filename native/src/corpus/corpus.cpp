@@ -9,8 +9,8 @@
 #include <stdexcept>
 #include <thread>
 
-#include "flowmotion/corpus/clip.hpp"
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/corpus/clip.hpp"
 #include "flowmotion/motion/features.hpp"
 #include "flowmotion/motion/normalization.hpp"
 #include "flowmotion/motion/npy.hpp"
@@ -70,8 +70,7 @@ SynthesizedClip synthesize_clip(uint64_t seed, int index) {
       continue;  // those actions do not fit together; draw others
     }
   }
-  if (clip.labels.actions.empty())
-    throw std::logic_error("corpus: no plan fits for clip " + clip.labels.id);
+  if (clip.labels.actions.empty()) throw std::logic_error("corpus: no plan fits for clip " + clip.labels.id);
   clip.captions = write_captions(clip.labels.actions, rng);
   clip.features = extract_features(clip.joints, humanml3d_skeleton());
   return clip;
@@ -137,8 +136,7 @@ CorpusSummary synthesize_corpus(const CorpusOptions& options) {
   const FeatureStatistics statistics = compute_statistics(features, humanml3d_skeleton());
   write_npy((root / "Mean.npy").string(), statistics.mean);
   write_npy((root / "Std.npy").string(), statistics.std);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return summary;
 }
 

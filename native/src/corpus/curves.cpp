@@ -7,8 +7,7 @@
 
 namespace flowmotion::corpus {
 
-namespace {
-}
+namespace {}
 
 double smootherstep(double u) {
   if (u <= 0.0) return 0.0;
@@ -28,8 +27,7 @@ double smooth_window(double t, double start, double end, double ramp) {
 }
 
 KeyCurve& KeyCurve::add(double time, double value) {
-  if (!times_.empty() && time <= times_.back())
-    throw std::invalid_argument("KeyCurve::add: key times must increase strictly");
+  if (!times_.empty() && time <= times_.back()) throw std::invalid_argument("KeyCurve::add: key times must increase strictly");
   times_.push_back(time);
   values_.push_back(value);
   return *this;
@@ -39,8 +37,7 @@ double KeyCurve::operator()(double t) const {
   if (times_.empty()) return 0.0;
   if (t <= times_.front()) return values_.front();
   if (t >= times_.back()) return values_.back();
-  const size_t i = static_cast<size_t>(std::upper_bound(times_.begin(), times_.end(), t) -
-                                       times_.begin()) - 1;
+  const size_t i = static_cast<size_t>(std::upper_bound(times_.begin(), times_.end(), t) - times_.begin()) - 1;
   const size_t n = times_.size();
   // Catmull-Rom velocity, zeroed at local extrema and plateaus so that the curve never overshoots
   // its keys (a foot keyed onto the floor must not dip below it).
@@ -51,8 +48,8 @@ double KeyCurve::operator()(double t) const {
     const double slope = (values_[k + 1] - values_[k - 1]) / (times_[k + 1] - times_[k - 1]);
     // Twice the smaller neighbouring slope keeps a quintic segment with zero end accelerations
     // monotone between monotone keys.
-    const double limit = 2.0 * std::min(std::fabs(before) / (times_[k] - times_[k - 1]),
-                                        std::fabs(after) / (times_[k + 1] - times_[k]));
+    const double limit =
+        2.0 * std::min(std::fabs(before) / (times_[k] - times_[k - 1]), std::fabs(after) / (times_[k + 1] - times_[k]));
     return std::copysign(std::min(std::fabs(slope), limit), slope);
   };
   const double h = times_[i + 1] - times_[i];
@@ -69,8 +66,7 @@ double KeyCurve::operator()(double t) const {
 }
 
 SmoothNoise::SmoothNoise(std::mt19937_64& rng, double amplitude, double low_hz, double high_hz) {
-  std::uniform_real_distribution<double> frequency(low_hz, high_hz), phase(0.0, 2.0 * kPi),
-      share(0.5, 1.0);
+  std::uniform_real_distribution<double> frequency(low_hz, high_hz), phase(0.0, 2.0 * kPi), share(0.5, 1.0);
   double total = 0.0;
   double shares[kTerms];
   for (int k = 0; k < kTerms; ++k) {

@@ -22,15 +22,12 @@ std::string number(double value) {
 std::string labels_to_json(const ClipLabels& labels) {
   std::ostringstream out;
   out << "{\n  \"id\": " << quoted(labels.id) << ",\n  \"split\": " << quoted(labels.split)
-      << ",\n  \"frames\": " << labels.frames << ",\n  \"fps\": " << number(labels.fps)
-      << ",\n  \"actions\": [";
+      << ",\n  \"frames\": " << labels.frames << ",\n  \"fps\": " << number(labels.fps) << ",\n  \"actions\": [";
   for (size_t i = 0; i < labels.actions.size(); ++i) {
     const ActionLabel& a = labels.actions[i];
-    out << (i ? "," : "") << "\n    {\"order\": " << i << ", \"family\": " << quoted(a.family)
-        << ", \"side\": " << quoted(a.side) << ", \"direction\": " << quoted(a.direction)
-        << ", \"speed\": " << quoted(a.speed) << ", \"count\": " << a.count
-        << ", \"turn_degrees\": " << number(a.turn_degrees)
-        << ", \"start_seconds\": " << number(a.start_seconds)
+    out << (i ? "," : "") << "\n    {\"order\": " << i << ", \"family\": " << quoted(a.family) << ", \"side\": " << quoted(a.side)
+        << ", \"direction\": " << quoted(a.direction) << ", \"speed\": " << quoted(a.speed) << ", \"count\": " << a.count
+        << ", \"turn_degrees\": " << number(a.turn_degrees) << ", \"start_seconds\": " << number(a.start_seconds)
         << ", \"end_seconds\": " << number(a.end_seconds) << "}";
   }
   out << "\n  ]\n}\n";

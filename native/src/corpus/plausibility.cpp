@@ -18,7 +18,7 @@ constexpr int kToes[2] = {10, 11};
 // Human limits, degrees of flexion between the two bones meeting at a joint.
 constexpr double kMaxKneeFlexion = 165.0;
 constexpr double kMaxElbowFlexion = 165.0;
-constexpr double kMaxTrunkBend = 110.0;      // pelvis->spine3 against spine3->head
+constexpr double kMaxTrunkBend = 110.0;          // pelvis->spine3 against spine3->head
 constexpr double kKneeBackwardTolerance = 0.03;  // metres the knee may sit behind the hip-ankle line
 constexpr double kRadToDeg = 57.29577951308232;
 

@@ -27,9 +27,7 @@ constexpr double kAnticipationRamp = 0.3;
 Vec3 direction(double yaw) { return {std::sin(yaw), 0.0, std::cos(yaw)}; }
 Vec3 lerp(const Vec3& a, const Vec3& b, double s) { return a + (b - a) * s; }
 
-double uniform(std::mt19937_64& rng, double low, double high) {
-  return std::uniform_real_distribution<double>(low, high)(rng);
-}
+double uniform(std::mt19937_64& rng, double low, double high) { return std::uniform_real_distribution<double>(low, high)(rng); }
 
 void set_ankle(Pose& pose, int side, const Vec3& ankle, double pitch, double yaw, double contact) {
   pose[leg_channel(side, kContact)] = contact;
@@ -51,8 +49,7 @@ Vec3 rolled_ankle(const BodyModel& body, int side, const Vec3& toe, double yaw, 
 
 class LocomotionSegment : public Segment {
  public:
-  LocomotionSegment(const BodyModel& body, const Style& style, const BodyState& start,
-                    const GaitSpec& gait)
+  LocomotionSegment(const BodyModel& body, const Style& style, const BodyState& start, const GaitSpec& gait)
       : body_(body), style_(style), start_(start), gait_(gait) {
     if (gait.steps < 1 || gait.step_frequency <= 0 || gait.swing_steps <= 0 || gait.swing_steps >= 2)
       throw std::invalid_argument("GaitSpec: needs steps >= 1, frequency > 0, 0 < swing < 2");
@@ -89,8 +86,7 @@ class LocomotionSegment : public Segment {
     const Vec3 ground = root_ground(t) + sway;
     pose[kRootX] = ground.x;
     pose[kRootZ] = ground.z;
-    pose[kRootY] = style_.pelvis_height - gait_.crouch * active +
-                   gait_.bob * active * std::cos(2 * kPi * phase);
+    pose[kRootY] = style_.pelvis_height - gait_.crouch * active + gait_.bob * active * std::cos(2 * kPi * phase);
     pose[kHeading] = yaw;
     const double pelvis_twist = -lead * gait_.pelvis_twist * active * twist_phase;
     pose[kPelvisYaw] = pelvis_twist;
@@ -101,8 +97,7 @@ class LocomotionSegment : public Segment {
     // Looking into a turn anticipates the heading, so it fades in and out with the segment.
     const double anticipation = smooth_window(t, 0.0, duration_, kAnticipationRamp);
     pose[kSpineYaw] = -1.3 * pelvis_twist + anticipation * (heading(t + kChestLead) - yaw);
-    pose[kNeckYaw] = 0.3 * pelvis_twist +
-                     anticipation * (heading(t + kHeadLead) - heading(t + kChestLead));
+    pose[kNeckYaw] = 0.3 * pelvis_twist + anticipation * (heading(t + kHeadLead) - heading(t + kChestLead));
 
     for (int side : {kLeft, kRight}) {
       const double against = side == gait_.lead_side ? -1.0 : 1.0;
@@ -132,8 +127,7 @@ class LocomotionSegment : public Segment {
     for (int i = 0; i < n; ++i) {
       const double t = i * kPathStep;
       velocity_[i] = direction(heading(t) + gait_.travel_angle) * gait_.speed(t);
-      path_[i] = i == 0 ? start_.root_ground
-                        : path_[i - 1] + (velocity_[i - 1] + velocity_[i]) * (0.5 * kPathStep);
+      path_[i] = i == 0 ? start_.root_ground : path_[i - 1] + (velocity_[i - 1] + velocity_[i]) * (0.5 * kPathStep);
     }
   }
 
@@ -143,14 +137,13 @@ class LocomotionSegment : public Segment {
     const int i = std::min(static_cast<int>(t / kPathStep), static_cast<int>(path_.size()) - 2);
     const double u = t / kPathStep - i;
     const double u2 = u * u, u3 = u2 * u;
-    return path_[i] * (2 * u3 - 3 * u2 + 1) + velocity_[i] * ((u3 - 2 * u2 + u) * kPathStep) +
-           path_[i + 1] * (-2 * u3 + 3 * u2) + velocity_[i + 1] * ((u3 - u2) * kPathStep);
+    return path_[i] * (2 * u3 - 3 * u2 + 1) + velocity_[i] * ((u3 - 2 * u2 + u) * kPathStep) + path_[i + 1] * (-2 * u3 + 3 * u2) +
+           velocity_[i + 1] * ((u3 - u2) * kPathStep);
   }
 
   void plan_steps() {
     const double inf = 1e30;
-    for (int side : {kLeft, kRight})
-      placements_[side].push_back({start_.toe[side], start_.foot_yaw[side], -inf, inf});
+    for (int side : {kLeft, kRight}) placements_[side].push_back({start_.toe[side], start_.foot_yaw[side], -inf, inf});
     const double stance = (2.0 - gait_.swing_steps) * step_time_;
     for (int j = 0; j < gait_.steps; ++j) {
       const int side = (gait_.lead_side + j) % 2;
@@ -165,8 +158,7 @@ class LocomotionSegment : public Segment {
       const double yaw = heading(at);
       placements_[side].back().lift = lift;
       const double foot_yaw = yaw + side_sign(side) * style_.toe_out;
-      placements_[side].push_back(
-          {neutral_toe(body_, style_, side, root_ground(at), yaw), foot_yaw, land, inf});
+      placements_[side].push_back({neutral_toe(body_, style_, side, root_ground(at), yaw), foot_yaw, land, inf});
     }
   }
 
@@ -178,8 +170,7 @@ class LocomotionSegment : public Segment {
       if (t <= p.lift) {
         if (t >= p.land) {  // stance: roll heel -> flat -> heel off
           double pitch = 0.0;
-          if (p.land > -1e29)
-            pitch -= gait_.heel_strike * (1.0 - smootherstep((t - p.land) / (kHeelRollShare * stance)));
+          if (p.land > -1e29) pitch -= gait_.heel_strike * (1.0 - smootherstep((t - p.land) / (kHeelRollShare * stance)));
           if (p.lift < 1e29) {
             const double roll = std::min(kToeRollShare * stance, p.lift - std::max(p.land, 0.0));
             pitch += gait_.toe_off * smootherstep((t - (p.lift - roll)) / roll);
@@ -219,10 +210,8 @@ class LocomotionSegment : public Segment {
 
 class KeyframedSegment : public Segment {
  public:
-  KeyframedSegment(const BodyModel& body, const Style& style, const BodyState& start,
-                   KeyframedSpec spec)
-      : body_(body), style_(style), start_(start), spec_(std::move(spec)),
-        neutral_(neutral_pose(body, style, start)) {
+  KeyframedSegment(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec)
+      : body_(body), style_(style), start_(start), spec_(std::move(spec)), neutral_(neutral_pose(body, style, start)) {
     duration_ = spec_.duration;
     const Quat frame = yaw_rotation(start.heading);
     const double t = duration_;
@@ -293,11 +282,9 @@ Style sample_style(const BodyModel& body, std::mt19937_64& rng) {
   return s;
 }
 
-Vec3 neutral_toe(const BodyModel& body, const Style& style, int side, const Vec3& root_ground,
-                 double heading) {
+Vec3 neutral_toe(const BodyModel& body, const Style& style, int side, const Vec3& root_ground, double heading) {
   const double s = side_sign(side);
-  const Vec3 ankle = root_ground + rotate(yaw_rotation(heading),
-                                          {s * style.stance_half_width, body.flat_ankle_height(side), 0});
+  const Vec3 ankle = root_ground + rotate(yaw_rotation(heading), {s * style.stance_half_width, body.flat_ankle_height(side), 0});
   return ankle + body.foot_vector(side, heading + s * style.toe_out, 0.0);
 }
 
@@ -334,13 +321,12 @@ double gait_duration(const GaitSpec& gait) {
   return gait.start_delay + (gait.steps - 1 + gait.swing_steps) / gait.step_frequency + gait.settle;
 }
 
-std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& style,
-                                         const BodyState& start, const GaitSpec& gait) {
+std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& style, const BodyState& start,
+                                         const GaitSpec& gait) {
   return std::make_unique<LocomotionSegment>(body, style, start, gait);
 }
 
-std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style,
-                                        const BodyState& start, KeyframedSpec spec) {
+std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec) {
   return std::make_unique<KeyframedSegment>(body, style, start, std::move(spec));
 }
 

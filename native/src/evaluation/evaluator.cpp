@@ -9,9 +9,9 @@
 #include <numeric>
 #include <stdexcept>
 
-#include "flowmotion/model/checkpoint_archive.hpp"
 #include "flowmotion/common/error.hpp"
 #include "flowmotion/evaluation/metrics.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
 #include "flowmotion/model/runtime.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 
@@ -22,24 +22,23 @@ namespace F = torch::nn::functional;
 using archive::Dict;
 using archive::Reader;
 
-constexpr double kLeakySlope = 0.2;     // Guo's LeakyReLU
-constexpr double kClipNorm = 1.0;       // gradient clipping keeps the GRUs stable at this learning rate
-constexpr int64_t kEmbedChunk = 128;    // rows embedded at once
+constexpr double kLeakySlope = 0.2;   // Guo's LeakyReLU
+constexpr double kClipNorm = 1.0;     // gradient clipping keeps the GRUs stable at this learning rate
+constexpr int64_t kEmbedChunk = 128;  // rows embedded at once
 constexpr uint64_t kValidationSeed = 0;
 
 // Guo et al.'s category lists (their word_vectorizer.py), in their category order after the nine
 // universal tags: locations, body parts, objects, actions, manners.
 const std::vector<std::vector<std::string>>& guo_word_lists() {
   static const std::vector<std::vector<std::string>> lists = {
-      {"left", "right", "clockwise", "counterclockwise", "anticlockwise", "forward", "back", "backward", "up",
-       "down", "straight", "curve"},
+      {"left", "right", "clockwise", "counterclockwise", "anticlockwise", "forward", "back", "backward", "up", "down", "straight",
+       "curve"},
       {"arm", "chin", "foot", "feet", "face", "hand", "mouth", "leg", "waist", "eye", "knee", "shoulder", "thigh"},
       {"stair", "dumbbell", "chair", "window", "floor", "car", "ball", "handrail", "baseball", "basketball"},
-      {"walk", "run", "swing", "pick", "bring", "kick", "put", "squat", "throw", "hop", "dance", "jump", "turn",
-       "stumble", "stop", "sit", "lift", "lower", "raise", "wash", "stand", "kneel", "stroll", "rub", "bend",
-       "balance", "flap", "jog", "shuffle", "lean", "rotate", "spin", "spread", "climb"},
-      {"slowly", "carefully", "fast", "careful", "slow", "quickly", "happy", "angry", "sad", "happily", "angrily",
-       "sadly"},
+      {"walk", "run",     "swing", "pick", "bring",   "kick",  "put",    "squat", "throw",  "hop",   "dance",  "jump",
+       "turn", "stumble", "stop",  "sit",  "lift",    "lower", "raise",  "wash",  "stand",  "kneel", "stroll", "rub",
+       "bend", "balance", "flap",  "jog",  "shuffle", "lean",  "rotate", "spin",  "spread", "climb"},
+      {"slowly", "carefully", "fast", "careful", "slow", "quickly", "happy", "angry", "sad", "happily", "angrily", "sadly"},
   };
   return lists;
 }
@@ -134,9 +133,8 @@ void EvaluatorConfig::validate() const {
         std::pair{text_hidden, "text_hidden"}, std::pair{movement_width, "movement_width"},
         std::pair{motion_hidden, "motion_hidden"}, std::pair{embedding, "embedding"}, std::pair{max_words, "max_words"}})
     require(value >= 1, std::string("evaluator ") + name + " must be positive, got " + std::to_string(value));
-  require(motion_features > kContactChannels, "evaluator motion_features must exceed the " +
-                                                  std::to_string(kContactChannels) + " contact channels, got " +
-                                                  std::to_string(motion_features));
+  require(motion_features > kContactChannels, "evaluator motion_features must exceed the " + std::to_string(kContactChannels) +
+                                                  " contact channels, got " + std::to_string(motion_features));
   require(dropout >= 0 && dropout < 1, "evaluator dropout must be in [0, 1), got " + std::to_string(dropout));
 }
 
@@ -154,8 +152,7 @@ EvaluatorVocabulary EvaluatorVocabulary::build(const std::vector<Caption>& capti
   std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   std::vector<std::string> words = {"<pad>", "<unk>", "<sos>", "<eos>"};
   for (const auto& [word, count] : ranked)
-    if (word != words[kPad] && word != words[kUnknown] && word != words[kStart] && word != words[kEnd])
-      words.push_back(word);
+    if (word != words[kPad] && word != words[kUnknown] && word != words[kStart] && word != words[kEnd]) words.push_back(word);
   return from_words(std::move(words));
 }
 
@@ -180,9 +177,10 @@ EvaluatorTextEncoderImpl::EvaluatorTextEncoderImpl(int64_t vocabulary_size, cons
   words = register_module("words", torch::nn::Embedding(vocabulary_size, c.word_embedding));
   input = register_module("input", torch::nn::Linear(c.word_embedding + kPosCategories, c.text_hidden));
   gru = register_module("gru", bidirectional_gru(c.text_hidden, c.text_hidden));
-  output = register_module("output", torch::nn::Sequential(torch::nn::Linear(2 * c.text_hidden, c.text_hidden),
-                                                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(kLeakySlope)),
-                                                           torch::nn::Linear(c.text_hidden, c.embedding)));
+  output = register_module("output",
+                           torch::nn::Sequential(torch::nn::Linear(2 * c.text_hidden, c.text_hidden),
+                                                 torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(kLeakySlope)),
+                                                 torch::nn::Linear(c.text_hidden, c.embedding)));
 }
 
 torch::Tensor EvaluatorTextEncoderImpl::forward(const torch::Tensor& ids, const torch::Tensor& pos,
@@ -204,10 +202,11 @@ EvaluatorMotionEncoderImpl::EvaluatorMotionEncoderImpl(const EvaluatorConfig& c)
   movement_output = register_module("movement_output", torch::nn::Linear(c.movement_width, c.movement_width));
   input = register_module("input", torch::nn::Linear(c.movement_width, c.motion_hidden));
   gru = register_module("gru", bidirectional_gru(c.motion_hidden, c.motion_hidden));
-  output = register_module("output", torch::nn::Sequential(torch::nn::Linear(2 * c.motion_hidden, c.motion_hidden),
-                                                           torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.motion_hidden})),
-                                                           torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(kLeakySlope)),
-                                                           torch::nn::Linear(c.motion_hidden, c.embedding)));
+  output = register_module("output",
+                           torch::nn::Sequential(torch::nn::Linear(2 * c.motion_hidden, c.motion_hidden),
+                                                 torch::nn::LayerNorm(torch::nn::LayerNormOptions({c.motion_hidden})),
+                                                 torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(kLeakySlope)),
+                                                 torch::nn::Linear(c.motion_hidden, c.embedding)));
 }
 
 torch::Tensor EvaluatorMotionEncoderImpl::forward(const torch::Tensor& motion, const torch::Tensor& lengths) {
@@ -216,7 +215,7 @@ torch::Tensor EvaluatorMotionEncoderImpl::forward(const torch::Tensor& motion, c
     return F::leaky_relu(dropout->forward(x), F::LeakyReLUFuncOptions().negative_slope(kLeakySlope));
   };
   const torch::Tensor x = motion.slice(2, 0, D - kContactChannels).transpose(1, 2);  // [B, D - 4, F]
-  torch::Tensor half = activate(first->forward(x));                                // [B, W, F / 2]
+  torch::Tensor half = activate(first->forward(x));                                  // [B, W, F / 2]
   // Zero the half-rate steps past each motion's end, as the convolution's padding would be there.
   const torch::Tensor half_valid =
       torch::arange(half.size(2)).unsqueeze(0) < torch::floor_divide(lengths, 2).unsqueeze(1);  // [B, F / 2]
@@ -275,9 +274,9 @@ std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> Evaluator::tokenize(cons
   std::vector<int64_t> lengths;
   for (size_t i = 0; i < captions.size(); ++i) {
     require(!captions[i].words.empty(), "caption " + std::to_string(i) + " ('" + captions[i].text + "') has no words");
-    require(captions[i].tags.size() == captions[i].words.size(),
-            "caption " + std::to_string(i) + " has " + std::to_string(captions[i].words.size()) + " words but " +
-                std::to_string(captions[i].tags.size()) + " tags");
+    require(captions[i].tags.size() == captions[i].words.size(), "caption " + std::to_string(i) + " has " +
+                                                                     std::to_string(captions[i].words.size()) + " words but " +
+                                                                     std::to_string(captions[i].tags.size()) + " tags");
     lengths.push_back(std::min<int64_t>(static_cast<int64_t>(captions[i].words.size()), config_.max_words) + 2);
   }
   const int64_t L = *std::max_element(lengths.begin(), lengths.end());
@@ -308,8 +307,9 @@ torch::Tensor Evaluator::embed_texts(const std::vector<Caption>& captions) {
   text_->eval();
   std::vector<torch::Tensor> chunks;
   for (size_t first = 0; first < captions.size(); first += kEmbedChunk) {
-    const std::vector<Caption> chunk(captions.begin() + static_cast<std::ptrdiff_t>(first),
-                                     captions.begin() + static_cast<std::ptrdiff_t>(std::min(captions.size(), first + kEmbedChunk)));
+    const std::vector<Caption> chunk(
+        captions.begin() + static_cast<std::ptrdiff_t>(first),
+        captions.begin() + static_cast<std::ptrdiff_t>(std::min(captions.size(), first + kEmbedChunk)));
     auto [ids, pos, lengths] = tokenize(chunk);
     chunks.push_back(text_->forward(ids, pos, lengths));
   }
@@ -397,8 +397,7 @@ EvaluatorTrainResult train_evaluator(const EvaluatorTrainOptions& options, const
     const Batch batch = dataset.batch(options.seed, step, options.batch_size);
     auto [ids, pos, lengths] = evaluator.tokenize(batch_captions(dataset, batch));
     const torch::Tensor loss = contrastive_loss(text->forward(ids, pos, lengths),
-                                                motion->forward(batch.motion, length_tensor(batch.lengths)),
-                                                options.temperature);
+                                                motion->forward(batch.motion, length_tensor(batch.lengths)), options.temperature);
     optimizer.zero_grad();
     loss.backward();
     torch::nn::utils::clip_grad_norm_(parameters, kClipNorm);

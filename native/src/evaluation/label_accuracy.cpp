@@ -13,7 +13,7 @@ namespace flowmotion::metrics {
 namespace {
 
 const std::set<std::string> kTravelFamilies = {"walk_forward", "walk_backward", "walk_sideways", "jog",
-                                               "run", "walk_and_stop", "zigzag", "jump_forward"};
+                                               "run",          "walk_and_stop", "zigzag",        "jump_forward"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle"};
 const std::set<std::string> kMovingHandFamilies = {"wave", "raise_arms", "clap", "stretch"};
 const std::set<std::string> kReachingHandFamilies = {"punch", "throw"};
@@ -21,8 +21,8 @@ const std::set<std::string> kMovingLegFamilies = {"kick", "lunge"};
 const std::set<std::string> kJumpFamilies = {"jump_in_place", "jump_forward", "hop", "jumping_jacks"};
 
 // Smallest prominence of a repetition's peak, metres.
-constexpr double kPelvisRise = 0.04, kPelvisDip = 0.05, kSquatDip = 0.1, kLimbSwing = 0.1,
-                 kArmsOverhead = 0.2, kClapClosing = 0.05, kBowDip = 0.05;
+constexpr double kPelvisRise = 0.04, kPelvisDip = 0.05, kSquatDip = 0.1, kLimbSwing = 0.1, kArmsOverhead = 0.2,
+                 kClapClosing = 0.05, kBowDip = 0.05;
 
 // "left_wrist" for ("left", "wrist").
 int side_joint(const std::string& side, const std::string& part) {
@@ -54,8 +54,7 @@ double mean_of(const std::vector<double>& v) {
 double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 
 // The side whose joint is lower by `statistic` of its height; both within kBothHeightMargin.
-std::string lower_side(const FloatArray& joints, const std::string& part,
-                       double (*statistic)(const std::vector<double>&)) {
+std::string lower_side(const FloatArray& joints, const std::string& part, double (*statistic)(const std::vector<double>&)) {
   const double left = statistic(joint_height(joints, humanml3d_joint("left_" + part)));
   const double right = statistic(joint_height(joints, humanml3d_joint("right_" + part)));
   if (std::abs(left - right) < kBothHeightMargin) return "both";
@@ -65,15 +64,15 @@ std::string lower_side(const FloatArray& joints, const std::string& part,
 // The faster wrist at its fastest (punching, throwing: the other hand guards or counter-swings
 // more slowly); decide_side's "none" limit then reads as 0.1 m/s.
 std::string reaching_side(const FloatArray& joints) {
-  return decide_side(peak_joint_speed(joints, humanml3d_joint("left_wrist")),
-                     peak_joint_speed(joints, humanml3d_joint("right_wrist")))
+  return decide_side(peak_joint_speed(joints, humanml3d_joint("left_wrist")), peak_joint_speed(joints, humanml3d_joint("right_"
+                                                                                                                       "wrist")))
       .side;
 }
 
 // The repetition signal of a counted family, with its smallest range; false when the family's
 // count is not measured.
-bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& action,
-                       std::vector<double>& signal, double& min_prominence) {
+bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& action, std::vector<double>& signal,
+                       double& min_prominence) {
   const std::string& f = action.family;
   const int pelvis = 0;
   if (f == "jumping_jacks") {  // two hops a jack (out and in), but one arm swing overhead
@@ -99,28 +98,26 @@ bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& acti
   return true;
 }
 
-LabelCheck make_check(int index, const char* attribute, std::string expected, std::string measured,
-                      bool passed) {
+LabelCheck make_check(int index, const char* attribute, std::string expected, std::string measured, bool passed) {
   return {index, attribute, std::move(expected), std::move(measured), passed};
 }
 
 }  // namespace
 
-std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::ActionLabel& action,
-                                     int action_index) {
+std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::ActionLabel& action, int action_index) {
   std::vector<LabelCheck> checks;
   const std::string& family = action.family;
   if (kTravelFamilies.count(family)) {
     const Travel travel = measure_travel(joints);
-    checks.push_back(make_check(action_index, "direction", action.direction, travel.direction,
-                                travel.direction == action.direction));
+    checks.push_back(
+        make_check(action_index, "direction", action.direction, travel.direction, travel.direction == action.direction));
   }
   if (kTurnFamilies.count(family)) {
     const double turned = heading_change_degrees(joints);
     const bool around = action.direction == "around";
     const double error = around ? std::abs(std::abs(turned) - 180.0) : std::abs(turned - action.turn_degrees);
-    checks.push_back(make_check(action_index, "turn", around ? "around" : degrees(action.turn_degrees),
-                                degrees(turned), error <= kTurnToleranceDegrees));
+    checks.push_back(make_check(action_index, "turn", around ? "around" : degrees(action.turn_degrees), degrees(turned),
+                                error <= kTurnToleranceDegrees));
   }
   if (family == "walk_circle") {
     const std::string circle = circle_direction(joints);
@@ -133,24 +130,22 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (family == "pick_up") side = lower_side(joints, "wrist", min_of);
   if (family == "kneel") side = lower_side(joints, "knee", min_of);
   if (family == "hop") side = lower_side(joints, "ankle", mean_of);  // the free foot is tucked up
-  if (!side.empty())
-    checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
+  if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
   double min_prominence = 0.0;
   if (action.count > 0 && repetition_signal(joints, action, signal, min_prominence)) {
     const int count = count_repetitions(signal, min_prominence);
-    checks.push_back(make_check(action_index, "count", std::to_string(action.count), std::to_string(count),
-                                count == action.count));
+    checks.push_back(
+        make_check(action_index, "count", std::to_string(action.count), std::to_string(count), count == action.count));
   }
   if (kJumpFamilies.count(family)) {
     const double height = jump_height(joints);
-    checks.push_back(make_check(action_index, "jump", ">= " + metres(kMinJumpHeight), metres(height),
-                                height >= kMinJumpHeight));
+    checks.push_back(make_check(action_index, "jump", ">= " + metres(kMinJumpHeight), metres(height), height >= kMinJumpHeight));
   }
   if (family == "stand_still") {
     const double speed = mean_joint_speed(joints);
-    checks.push_back(make_check(action_index, "still", "< " + formatted(kStillSpeed, "%.3f m/s"),
-                                formatted(speed, "%.3f m/s"), speed < kStillSpeed));
+    checks.push_back(make_check(action_index, "still", "< " + formatted(kStillSpeed, "%.3f m/s"), formatted(speed, "%.3f m/s"),
+                                speed < kStillSpeed));
   }
   return checks;
 }

@@ -16,13 +16,11 @@ constexpr int64_t kCdistWithoutMatmul = 2;
 torch::Tensor as_double(const torch::Tensor& t) { return t.to(torch::kFloat64).contiguous(); }
 
 void require_embedding_set(const torch::Tensor& t, const std::string& what, int64_t min_rows) {
-  if (!t.defined() || t.dim() != 2)
-    throw std::invalid_argument(what + " must be an [N, D] embedding set");
+  if (!t.defined() || t.dim() != 2) throw std::invalid_argument(what + " must be an [N, D] embedding set");
   if (t.size(0) < min_rows)
-    throw std::invalid_argument(what + " needs at least " + std::to_string(min_rows) +
-                                " embeddings, got " + std::to_string(t.size(0)));
-  if (!torch::isfinite(t).all().item<bool>())
-    throw std::invalid_argument(what + " holds NaN or infinite values");
+    throw std::invalid_argument(what + " needs at least " + std::to_string(min_rows) + " embeddings, got " +
+                                std::to_string(t.size(0)));
+  if (!torch::isfinite(t).all().item<bool>()) throw std::invalid_argument(what + " holds NaN or infinite values");
 }
 
 // The first `count` entries of a random permutation of 0..n-1 (partial Fisher-Yates).
@@ -37,9 +35,7 @@ std::vector<int64_t> sample_without_replacement(int64_t n, int64_t count, std::m
   return indices;
 }
 
-torch::Tensor index_tensor(const std::vector<int64_t>& indices) {
-  return torch::tensor(indices, torch::kLong);
-}
+torch::Tensor index_tensor(const std::vector<int64_t>& indices) { return torch::tensor(indices, torch::kLong); }
 
 // Square root of a symmetric positive semi-definite matrix [D, D] through its eigen-decomposition.
 torch::Tensor symmetric_sqrt(const torch::Tensor& m) {
@@ -72,8 +68,7 @@ struct PlaneStatistics {
   }
 };
 
-PlaneStatistics plane_statistics(const std::vector<FidJitterPoint>& points,
-                                 const std::vector<bool>& excluded) {
+PlaneStatistics plane_statistics(const std::vector<FidJitterPoint>& points, const std::vector<bool>& excluded) {
   PlaneStatistics s;
   double n = 0;
   for (size_t i = 0; i < points.size(); ++i)
@@ -115,8 +110,7 @@ std::vector<bool> robust_z_outliers(const std::vector<FidJitterPoint>& methods) 
   const double mad = median(deviations);
   std::vector<bool> outlier(methods.size(), false);
   if (mad <= 0) return outlier;
-  for (size_t i = 0; i < methods.size(); ++i)
-    outlier[i] = std::abs(jitter[i] - centre) / (kMadToSigma * mad) > kRobustZLimit;
+  for (size_t i = 0; i < methods.size(); ++i) outlier[i] = std::abs(jitter[i] - centre) / (kMadToSigma * mad) > kRobustZLimit;
   return outlier;
 }
 
@@ -132,17 +126,15 @@ GaussianStatistics gaussian_statistics(const torch::Tensor& embeddings) {
 
 double frechet_distance(const GaussianStatistics& a, const GaussianStatistics& b) {
   const auto check = [](const GaussianStatistics& s, const char* name) {
-    if (!s.mean.defined() || !s.covariance.defined() || s.mean.dim() != 1 ||
-        s.covariance.dim() != 2 || s.covariance.size(0) != s.mean.size(0) ||
-        s.covariance.size(1) != s.mean.size(0))
+    if (!s.mean.defined() || !s.covariance.defined() || s.mean.dim() != 1 || s.covariance.dim() != 2 ||
+        s.covariance.size(0) != s.mean.size(0) || s.covariance.size(1) != s.mean.size(0))
       throw std::invalid_argument(std::string("frechet_distance: statistics ") + name +
                                   " need a mean [D] and a covariance [D, D]");
   };
   check(a, "a");
   check(b, "b");
   if (a.mean.size(0) != b.mean.size(0))
-    throw std::invalid_argument("frechet_distance: dimensions differ (" +
-                                std::to_string(a.mean.size(0)) + " and " +
+    throw std::invalid_argument("frechet_distance: dimensions differ (" + std::to_string(a.mean.size(0)) + " and " +
                                 std::to_string(b.mean.size(0)) + ")");
   const torch::Tensor s1 = as_double(a.covariance), s2 = as_double(b.covariance);
   const torch::Tensor root1 = symmetric_sqrt(0.5 * (s1 + s1.t()));
@@ -158,8 +150,7 @@ double frechet_distance(const torch::Tensor& a, const torch::Tensor& b) {
   return frechet_distance(gaussian_statistics(a), gaussian_statistics(b));
 }
 
-MatchingScores matching_scores(const torch::Tensor& texts, const torch::Tensor& motions,
-                               uint64_t seed, int64_t batch_size) {
+MatchingScores matching_scores(const torch::Tensor& texts, const torch::Tensor& motions, uint64_t seed, int64_t batch_size) {
   if (batch_size < 1) throw std::invalid_argument("matching_scores: batch_size must be at least 1");
   require_embedding_set(texts, "matching_scores: texts", batch_size);
   require_embedding_set(motions, "matching_scores: motions", batch_size);
@@ -176,10 +167,9 @@ MatchingScores matching_scores(const torch::Tensor& texts, const torch::Tensor& 
   double matched_distance_sum = 0.0;
   for (int64_t start = 0; start + batch_size <= n; start += batch_size) {
     // Direct differences rather than the |a|^2 + |b|^2 - 2ab expansion, which loses small distances.
-    const torch::Tensor distances = torch::cdist(t.narrow(0, start, batch_size),
-                                                 m.narrow(0, start, batch_size), 2.0,
+    const torch::Tensor distances = torch::cdist(t.narrow(0, start, batch_size), m.narrow(0, start, batch_size), 2.0,
                                                  kCdistWithoutMatmul);  // [B, B]
-    const torch::Tensor own = distances.diagonal();                                   // [B]
+    const torch::Tensor own = distances.diagonal();                     // [B]
     // Rank of the text's own motion: how many of the batch's motions are strictly nearer.
     const torch::Tensor rank = (distances < own.unsqueeze(1)).sum(1);  // [B]
     for (int k = 0; k < kRPrecisionTopK; ++k) hits[static_cast<size_t>(k)] += (rank <= k).sum().item<int64_t>();
@@ -208,8 +198,8 @@ double multimodality(const torch::Tensor& generations, uint64_t seed, int64_t pa
   if (!generations.defined() || generations.dim() != 3 || generations.size(0) < 1)
     throw std::invalid_argument("multimodality: generations must be a [P, G, D] tensor with P >= 1");
   if (generations.size(1) < pairs)
-    throw std::invalid_argument("multimodality: needs at least " + std::to_string(pairs) +
-                                " generations per prompt, got " + std::to_string(generations.size(1)));
+    throw std::invalid_argument("multimodality: needs at least " + std::to_string(pairs) + " generations per prompt, got " +
+                                std::to_string(generations.size(1)));
   if (!torch::isfinite(generations).all().item<bool>())
     throw std::invalid_argument("multimodality: generations hold NaN or infinite values");
   const torch::Tensor x = as_double(generations);
@@ -256,8 +246,7 @@ FidJScores fid_j(const std::vector<FidJitterPoint>& methods, FidJitterPoint refe
                                 " are needed (3 points fix their own covariance: each would score exactly 2)");
   const PlaneStatistics inlier_statistics = plane_statistics(methods, scores.outlier);
   for (const auto& m : methods)
-    scores.fid_j.push_back(std::sqrt(
-        inlier_statistics.squared_norm(m.fid - reference.fid, m.jitter - reference.jitter)));
+    scores.fid_j.push_back(std::sqrt(inlier_statistics.squared_norm(m.fid - reference.fid, m.jitter - reference.jitter)));
   return scores;
 }
 

@@ -37,8 +37,7 @@ void feed_dict(Sha256& hash, const Dict& dict, const std::string& where, bool sk
     if (skip_digest && entry.key().toStringRef() == kDigestKey) continue;
     entries.emplace_back(entry.key().toStringRef(), &entry.value());
   }
-  std::sort(entries.begin(), entries.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   feed_tag(hash, 'm');
   feed_count(hash, entries.size());
   for (const auto& [key, value] : entries) {
@@ -113,8 +112,8 @@ class BoundedReader final : public caffe2::serialize::ReadAdapterInterface {
 // torch::pickle_load's reading, through the bounded reader.
 c10::IValue unpickle(const std::vector<char>& bytes) {
   caffe2::serialize::PyTorchStreamReader reader(std::make_shared<BoundedReader>(bytes));
-  return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt,
-                                           c10::nullopt, c10::nullopt, reader);
+  return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
+                                           c10::nullopt, reader);
 }
 
 std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
@@ -188,14 +187,14 @@ Dict read(const std::string& path, const std::string& format, int64_t version, c
       throw FormatError(path + ": " + description + " is corrupted: " + error.what());
     }
     if (stored != computed)
-      throw FormatError(path + ": " + description + " is corrupted: its contents give digest " + computed +
-                        ", the file stores " + stored + " (damaged since it was written: copy it again)");
+      throw FormatError(path + ": " + description + " is corrupted: its contents give digest " + computed + ", the file stores " +
+                        stored + " (damaged since it was written: copy it again)");
     contents.erase(contents.find(kDigestKey));
   }
   const int64_t stored = root.integer("version");
   if (stored != version)
-    throw FormatError(path + ": " + description + " format version " + std::to_string(stored) +
-                      ", this build reads version " + std::to_string(version));
+    throw FormatError(path + ": " + description + " format version " + std::to_string(stored) + ", this build reads version " +
+                      std::to_string(version));
   return contents;
 }
 

@@ -6,8 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "flowmotion/motion/body_parts.hpp"
 #include "flowmotion/common/numbers.hpp"
+#include "flowmotion/motion/body_parts.hpp"
 
 namespace flowmotion {
 namespace {
@@ -75,7 +75,8 @@ std::vector<std::vector<double>> correction_field(int64_t frames, const std::map
       const double u = static_cast<double>(f - a->first);
       if (reach == Reach::hold || gap <= 2 * R) blend(f, a->second, b->second, smoothstep(u / static_cast<double>(gap)));
       else if (f - a->first < R) blend(f, a->second, zero, smoothstep(u / static_cast<double>(R)));
-      else if (b->first - f < R) blend(f, zero, b->second, smoothstep(1.0 - static_cast<double>(b->first - f) / static_cast<double>(R)));
+      else if (b->first - f < R)
+        blend(f, zero, b->second, smoothstep(1.0 - static_cast<double>(b->first - f) / static_cast<double>(R)));
     }
   }
   for (int64_t f = last->first; f < frames; ++f) {
@@ -119,7 +120,8 @@ std::array<double, 3> to_canonical(const Placement& p, double x, double y, doubl
 
 double polyline_length(const std::vector<std::pair<double, double>>& line) {
   double length = 0.0;
-  for (size_t i = 1; i < line.size(); ++i) length += std::hypot(line[i].first - line[i - 1].first, line[i].second - line[i - 1].second);
+  for (size_t i = 1; i < line.size(); ++i)
+    length += std::hypot(line[i].first - line[i - 1].first, line[i].second - line[i - 1].second);
   return length;
 }
 
@@ -169,8 +171,8 @@ Placement placement_at(const FloatArray& features, int64_t frame, const Placemen
     throw std::invalid_argument("features must have shape (frames, " + std::to_string(s.feature_dim()) + "), got " +
                                 features.shape_string());
   if (frame < 0 || frame >= features.dim(0))
-    throw std::invalid_argument("frame " + std::to_string(frame) + " is outside the motion's " +
-                                std::to_string(features.dim(0)) + " frames");
+    throw std::invalid_argument("frame " + std::to_string(frame) + " is outside the motion's " + std::to_string(features.dim(0)) +
+                                " frames");
   const std::vector<double> x(features.data.begin(), features.data.end());
   const Root r = root_of(x, frame + 1, features.dim(1), s.layout);
   const auto [wx, wz] = turn(r.px.back(), r.pz.back(), origin.yaw);
@@ -214,9 +216,11 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
       throw std::invalid_argument("start joints must have shape (frames, " + std::to_string(J) + ", 3), got " + j.shape_string());
     require_finite(j, "start joints");
     if (j.dim(0) < 1 || j.dim(0) >= F)
-      throw std::invalid_argument("the start's " + std::to_string(j.dim(0)) + " frames must be at least 1 and fewer than " + motion_frames);
+      throw std::invalid_argument("the start's " + std::to_string(j.dim(0)) + " frames must be at least 1 and fewer than " +
+                                  motion_frames);
     for (int64_t f = 0; f < j.dim(0); ++f)
-      keys.push_back({f, {}, FloatArray({J, 3}, std::vector<float>(j.data.begin() + f * J * 3, j.data.begin() + (f + 1) * J * 3))});
+      keys.push_back(
+          {f, {}, FloatArray({J, 3}, std::vector<float>(j.data.begin() + f * J * 3, j.data.begin() + (f + 1) * J * 3))});
     start_frames_ = j.dim(0);
   }
   if (c.start_features) {
@@ -225,7 +229,8 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
       throw std::invalid_argument("start features must have shape (frames, " + std::to_string(D) + "), got " + s.shape_string());
     require_finite(s, "start features");
     if (s.dim(0) < 1 || s.dim(0) >= F)
-      throw std::invalid_argument("the start's " + std::to_string(s.dim(0)) + " frames must be at least 1 and fewer than " + motion_frames);
+      throw std::invalid_argument("the start's " + std::to_string(s.dim(0)) + " frames must be at least 1 and fewer than " +
+                                  motion_frames);
     for (double v : {c.start_placement.x, c.start_placement.z, c.start_placement.yaw}) require_finite(v, "the start's placement");
     start_frames_ = s.dim(0);
     start_from_features_ = true;
@@ -238,16 +243,19 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
       throw std::invalid_argument(name + " falls on the start's frames 0.." + std::to_string(start_frames_ - 1));
     const int64_t n = key.joints.empty() ? J : static_cast<int64_t>(key.joints.size());
     if (key.positions.ndim() != 2 || key.positions.dim(0) != n || key.positions.dim(1) != 3)
-      throw std::invalid_argument(name + ": positions must have shape (" + std::to_string(n) + ", 3) for " +
-                                  (key.joints.empty() ? "every joint of the '" + skeleton.name + "' skeleton" : "its listed joints") +
-                                  ", got " + key.positions.shape_string());
+      throw std::invalid_argument(
+          name + ": positions must have shape (" + std::to_string(n) + ", 3) for " +
+          (key.joints.empty() ? "every joint of the '" + skeleton.name + "' skeleton" : "its listed joints") + ", got " +
+          key.positions.shape_string());
     require_finite(key.positions, name + "'s positions");
     std::vector<int> seen = key.joints;
     std::sort(seen.begin(), seen.end());
     for (size_t i = 0; i < seen.size(); ++i) {
       if (seen[i] < 0 || seen[i] >= J)
-        throw std::invalid_argument(name + ": joint " + std::to_string(seen[i]) + " is not one of the skeleton's " + std::to_string(J));
-      if (i > 0 && seen[i] == seen[i - 1]) throw std::invalid_argument(name + " names joint " + std::to_string(seen[i]) + " twice");
+        throw std::invalid_argument(name + ": joint " + std::to_string(seen[i]) + " is not one of the skeleton's " +
+                                    std::to_string(J));
+      if (i > 0 && seen[i] == seen[i - 1])
+        throw std::invalid_argument(name + " names joint " + std::to_string(seen[i]) + " twice");
     }
     for (const JointKey& other : keys)
       if (other.frame == key.frame) throw std::invalid_argument(name + ": another keyframe is at the same frame");
@@ -258,7 +266,8 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   // is taken at its last frame.
   std::vector<PathPoint> path = c.path;
   for (PathPoint& p : path)
-    if (p.frame && *p.frame > static_cast<double>(F - 1) && *p.frame <= static_cast<double>(F)) p.frame = static_cast<double>(F - 1);
+    if (p.frame && *p.frame > static_cast<double>(F - 1) && *p.frame <= static_cast<double>(F))
+      p.frame = static_cast<double>(F - 1);
   const bool timed = !path.empty() && path.front().frame.has_value();
   const bool headed = !path.empty() && path.front().heading.has_value();
   if (path.size() == 1) throw std::invalid_argument("a path needs at least 2 points, got 1");
@@ -267,8 +276,10 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     const std::string name = "path point " + std::to_string(i);
     require_finite(p.x, name + "'s x");
     require_finite(p.z, name + "'s z");
-    if (p.frame.has_value() != timed) throw std::invalid_argument("either every path point has a time or none has (" + name + " differs)");
-    if (p.heading.has_value() != headed) throw std::invalid_argument("either every path point has a heading or none has (" + name + " differs)");
+    if (p.frame.has_value() != timed)
+      throw std::invalid_argument("either every path point has a time or none has (" + name + " differs)");
+    if (p.heading.has_value() != headed)
+      throw std::invalid_argument("either every path point has a heading or none has (" + name + " differs)");
     if (p.heading) require_finite(*p.heading, name + "'s heading");
     if (timed) {
       require_finite(*p.frame, name + "'s time");
@@ -292,12 +303,14 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
     }
     if (asked > fastest)
       warnings.messages.push_back("the path asks the pelvis for " + number(asked) + " m/s, faster than the about " +
-                                  number(fastest) + " m/s the model's training motions reach: followed as asked, "
+                                  number(fastest) +
+                                  " m/s the model's training motions reach: followed as asked, "
                                   "the feet will slide (give the motion more time)");
   }
 
   // Where the motion stands in the world.
-  const auto whole_key_at_zero = std::find_if(keys.begin(), keys.end(), [](const JointKey& k) { return k.frame == 0 && k.joints.empty(); });
+  const auto whole_key_at_zero =
+      std::find_if(keys.begin(), keys.end(), [](const JointKey& k) { return k.frame == 0 && k.joints.empty(); });
   if (c.start_features) {
     placement_ = c.start_placement;
   } else if (whole_key_at_zero != keys.end()) {
@@ -397,7 +410,8 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   for (const auto& [frame, yaw] : facing) headings_.push_back({frame, {yaw}});
   if (loop_in_place_) {
     if (std::any_of(roots_.begin(), roots_.end(), [&](const Anchor& a) { return a.frame == F - 1; }) || !path.empty())
-      throw std::invalid_argument("a loop in place brings the pelvis back to its start: it takes no path or pelvis key at the last frame");
+      throw std::invalid_argument(
+          "a loop in place brings the pelvis back to its start: it takes no path or pelvis key at the last frame");
     roots_.push_back({F - 1, {0.0, 0.0}});
   }
   for (const Anchor& root : roots_)
@@ -415,13 +429,15 @@ ConstraintProjection::ConstraintProjection(const Constraints& c, int64_t frames,
   if (c.keep_features) {
     const FloatArray& k = *c.keep_features;
     if (k.ndim() != 2 || k.dim(1) != D)
-      throw std::invalid_argument("the motion to keep parts of must have shape (frames, " + std::to_string(D) + "), got " + k.shape_string());
+      throw std::invalid_argument("the motion to keep parts of must have shape (frames, " + std::to_string(D) + "), got " +
+                                  k.shape_string());
     require_finite(k, "the motion to keep parts of");
     if (k.dim(0) != F)
       throw std::invalid_argument("the motion to keep parts of has " + std::to_string(k.dim(0)) + " frames; the new one has " +
                                   std::to_string(F) + " (leave its duration unset)");
     if (c.keep_parts.empty()) throw std::invalid_argument("keep names no body part to keep");
-    if (c.start_features || c.start_joints) throw std::invalid_argument("keep fixes the motion's frames already: it takes no start");
+    if (c.start_features || c.start_joints)
+      throw std::invalid_argument("keep fixes the motion's frames already: it takes no start");
     const std::vector<int> kept = body_parts_joints(c.keep_parts, skeleton);
     root_kept_ = std::find(kept.begin(), kept.end(), 0) != kept.end();
     if (root_kept_ && (!roots_.empty() || !headings_.empty() || !path.empty()))
@@ -477,7 +493,7 @@ std::vector<ConstraintProjection::Anchor> ConstraintProjection::root_anchors(con
   const double total = covered.back(), length = polyline_length(untimed_path_);
   for (int64_t t = base; t < F; ++t) {
     const double u = total > 1e-6 ? covered[static_cast<size_t>(t)] / total
-                                   : static_cast<double>(t - base) / static_cast<double>(std::max<int64_t>(1, F - 1 - base));
+                                  : static_cast<double>(t - base) / static_cast<double>(std::max<int64_t>(1, F - 1 - base));
     const auto [px, pz] = point_at(untimed_path_, u * length);
     const auto [qx, qz] = turned(px, pz);
     if (t >= start_frames_) anchors.push_back({t, {qx, qz}});
@@ -517,7 +533,8 @@ torch::Tensor ConstraintProjection::meet_headings(torch::Tensor x) const {
   }
   const auto offset = correction_field(F, anchors, 1, Reach::hold, kConstraintFadeFrames);
   for (int64_t t = 0; t + 1 < F; ++t)
-    v[static_cast<size_t>(t * D + l.angular_velocity)] += offset[static_cast<size_t>(t + 1)][0] - offset[static_cast<size_t>(t)][0];
+    v[static_cast<size_t>(t * D + l.angular_velocity)] +=
+        offset[static_cast<size_t>(t + 1)][0] - offset[static_cast<size_t>(t)][0];
   return torch::tensor(std::vector<float>(v.begin(), v.end())).reshape({F, D});
 }
 

@@ -21,9 +21,8 @@ namespace {
 enum class Stream : uint64_t { epoch_order = 1, batch_draws = 2, bucket_order = 3, item_draws = 4 };
 
 std::mt19937_64 seeded(uint64_t seed, Stream stream, uint64_t index) {
-  std::seed_seq sequence{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
-                         static_cast<uint32_t>(stream), static_cast<uint32_t>(index),
-                         static_cast<uint32_t>(index >> 32)};
+  std::seed_seq sequence{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32), static_cast<uint32_t>(stream),
+                         static_cast<uint32_t>(index), static_cast<uint32_t>(index >> 32)};
   return std::mt19937_64(sequence);
 }
 
@@ -56,8 +55,7 @@ std::string trim(const std::string& text) {
 FloatArray read_statistics(const fs::path& path, int64_t features) {
   FloatArray array = read_npy(path.string());
   if (array.ndim() != 1 || (features > 0 && array.dim(0) != features))
-    throw FormatError(path.string() + ": expected shape (" + std::to_string(features) + ",), got " +
-                      array.shape_string());
+    throw FormatError(path.string() + ": expected shape (" + std::to_string(features) + ",), got " + array.shape_string());
   return array;
 }
 
@@ -88,13 +86,11 @@ std::vector<TimedCaption> read_captions(const fs::path& path) {
     std::stringstream stream(lines[n]);
     for (std::string field; std::getline(stream, field, '#');) fields.push_back(field);
     if (fields.size() != 4)
-      throw FormatError(path.string() + ":" + std::to_string(n + 1) +
-                        ": expected caption#tokens#start#end, got " + std::to_string(fields.size()) +
-                        " fields");
+      throw FormatError(path.string() + ":" + std::to_string(n + 1) + ": expected caption#tokens#start#end, got " +
+                        std::to_string(fields.size()) + " fields");
     TimedCaption timed;
     timed.caption.text = trim(fields[0]);
-    if (timed.caption.text.empty())
-      throw FormatError(path.string() + ":" + std::to_string(n + 1) + ": empty caption");
+    if (timed.caption.text.empty()) throw FormatError(path.string() + ":" + std::to_string(n + 1) + ": empty caption");
     std::stringstream tokens(fields[1]);
     for (std::string token; tokens >> token;) {
       const size_t slash = token.find('/');
@@ -113,12 +109,10 @@ std::vector<TimedCaption> read_captions(const fs::path& path) {
 FloatArray read_clip(const fs::path& path, int64_t features) {
   FloatArray clip = read_npy(path.string());
   if (clip.ndim() != 2 || clip.dim(1) != features)
-    throw FormatError(path.string() + ": expected shape (frames, " + std::to_string(features) + "), got " +
-                      clip.shape_string());
+    throw FormatError(path.string() + ": expected shape (frames, " + std::to_string(features) + "), got " + clip.shape_string());
   for (size_t i = 0; i < clip.data.size(); ++i)
     if (!std::isfinite(clip.data[i]))
-      throw FormatError(path.string() + ": non-finite value at frame " +
-                        std::to_string(i / static_cast<size_t>(features)));
+      throw FormatError(path.string() + ": non-finite value at frame " + std::to_string(i / static_cast<size_t>(features)));
   return clip;
 }
 
@@ -130,8 +124,7 @@ DatasetFormat DatasetFormat::kit() { return {"kit", 251, 12.5, 24, 199, 196}; }
 DatasetFormat DatasetFormat::for_width(int64_t features, const std::string& source) {
   for (const auto& format : {humanml3d(), kit()})
     if (format.features == features) return format;
-  throw FormatError(source + ": " + std::to_string(features) +
-                    " features a frame is neither HumanML3D (263) nor KIT-ML (251)");
+  throw FormatError(source + ": " + std::to_string(features) + " features a frame is neither HumanML3D (263) nor KIT-ML (251)");
 }
 
 MotionDataset MotionDataset::load(const std::string& directory, const DatasetOptions& options) {
@@ -167,9 +160,7 @@ MotionDataset MotionDataset::load(const std::string& directory, const DatasetOpt
 
     const int64_t frames = clip.dim(0);
     const size_t clip_index = dataset.clips_.size();
-    auto in_range = [&](int64_t length) {
-      return length >= dataset.format_.min_frames && length <= dataset.format_.max_frames;
-    };
+    auto in_range = [&](int64_t length) { return length >= dataset.format_.min_frames && length <= dataset.format_.max_frames; };
     DatasetItem whole{id, clip_index, 0, frames, {}};
     std::vector<DatasetItem> segments;
     for (auto& timed : captions) {
@@ -186,10 +177,8 @@ MotionDataset MotionDataset::load(const std::string& directory, const DatasetOpt
       segments.push_back({id, clip_index, first, last - first, {std::move(timed.caption)}});
     }
     if (!whole.captions.empty()) {
-      if (in_range(frames))
-        segments.insert(segments.begin(), std::move(whole));
-      else
-        ++dataset.filtered_segments_;
+      if (in_range(frames)) segments.insert(segments.begin(), std::move(whole));
+      else ++dataset.filtered_segments_;
     }
     if (segments.empty()) continue;
 
@@ -260,7 +249,8 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size, doub
     chosen.push_back(order[position % n]);
   }
   auto rng = seeded(seed, Stream::batch_draws, static_cast<uint64_t>(step));
-  return assemble(chosen, [&](size_t, uint64_t range) { return below(rng, range); }, still_padding);
+  return assemble(
+      chosen, [&](size_t, uint64_t range) { return below(rng, range); }, still_padding);
 }
 
 Batch MotionDataset::gather(const std::vector<size_t>& items, uint64_t seed) const {
@@ -272,11 +262,12 @@ Batch MotionDataset::gather(const std::vector<size_t>& items, uint64_t seed) con
                                   std::to_string(items_.size()) + ")");
     rngs.push_back(seeded(seed, Stream::item_draws, index));
   }
-  return assemble(items, [&](size_t b, uint64_t range) { return below(rngs[b], range); }, 0.0);
+  return assemble(
+      items, [&](size_t b, uint64_t range) { return below(rngs[b], range); }, 0.0);
 }
 
-Batch MotionDataset::assemble(const std::vector<size_t>& chosen,
-                              const std::function<uint64_t(size_t, uint64_t)>& draw, double still_padding) const {
+Batch MotionDataset::assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw,
+                              double still_padding) const {
   const int64_t D = format_.features;
   const auto batch_size = static_cast<int64_t>(chosen.size());
   const auto padding_threshold = static_cast<uint64_t>(std::llround(still_padding * kPaddingResolution));

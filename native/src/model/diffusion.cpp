@@ -45,8 +45,8 @@ Schedule Schedule::from_betas(const std::vector<double>& betas) {
 
 void Schedule::require_step(int t, int first) const {
   if (t < first || t > steps())
-    throw std::invalid_argument("diffusion step must be in " + std::to_string(first) + " .. " +
-                                std::to_string(steps()) + ", got " + std::to_string(t));
+    throw std::invalid_argument("diffusion step must be in " + std::to_string(first) + " .. " + std::to_string(steps()) +
+                                ", got " + std::to_string(t));
 }
 
 double Schedule::beta(int t) const {
@@ -67,16 +67,13 @@ double Schedule::posterior_variance(int t) const {
 Schedule::MeanCoefficients Schedule::posterior_mean_coefficients(int t) const {
   require_step(t, 1);
   const double remaining = 1.0 - alpha_bar(t);
-  return {std::sqrt(alpha_bar(t - 1)) * beta(t) / remaining,
-          std::sqrt(1.0 - beta(t)) * (1.0 - alpha_bar(t - 1)) / remaining};
+  return {std::sqrt(alpha_bar(t - 1)) * beta(t) / remaining, std::sqrt(1.0 - beta(t)) * (1.0 - alpha_bar(t - 1)) / remaining};
 }
 
-torch::Tensor q_sample(const Schedule& schedule, const torch::Tensor& x1, const torch::Tensor& t,
-                       const torch::Tensor& noise) {
+torch::Tensor q_sample(const Schedule& schedule, const torch::Tensor& x1, const torch::Tensor& t, const torch::Tensor& noise) {
   require_same_shape(x1, noise, "q_sample(x1, noise)");
   if (t.dim() != 1 || t.size(0) != x1.size(0))
-    throw std::invalid_argument("q_sample: steps must have shape [B] matching the batch of " +
-                                std::to_string(x1.size(0)));
+    throw std::invalid_argument("q_sample: steps must have shape [B] matching the batch of " + std::to_string(x1.size(0)));
   const torch::Tensor steps = t.to(torch::kLong);
   if (steps.numel() > 0 && (steps.min().item<int64_t>() < 1 || steps.max().item<int64_t>() > schedule.steps()))
     throw std::invalid_argument("q_sample: steps must be in 1 .. " + std::to_string(schedule.steps()));
@@ -91,8 +88,7 @@ torch::Tensor posterior_mean(const Schedule& schedule, const torch::Tensor& x1, 
   return c.clean * x1 + c.noisy * x_t;
 }
 
-torch::Tensor ddim_step(const Schedule& schedule, const torch::Tensor& prediction, const torch::Tensor& x_t, int t,
-                        int r) {
+torch::Tensor ddim_step(const Schedule& schedule, const torch::Tensor& prediction, const torch::Tensor& x_t, int t, int r) {
   require_same_shape(prediction, x_t, "ddim_step(prediction, x_t)");
   if (!(r >= 0 && r < t)) throw std::invalid_argument("ddim_step goes from step t to an earlier step r >= 0");
   const double abar_t = schedule.alpha_bar(t), abar_r = schedule.alpha_bar(r);
@@ -102,12 +98,11 @@ torch::Tensor ddim_step(const Schedule& schedule, const torch::Tensor& predictio
 
 std::vector<int> ddim_timesteps(int total_steps, int steps) {
   if (steps < 1 || steps > total_steps)
-    throw std::invalid_argument("DDIM steps must be between 1 and the schedule's " + std::to_string(total_steps) +
-                                ", got " + std::to_string(steps));
+    throw std::invalid_argument("DDIM steps must be between 1 and the schedule's " + std::to_string(total_steps) + ", got " +
+                                std::to_string(steps));
   std::vector<int> out;
   // round(i T / K) in integers; strictly decreasing because T / K >= 1.
-  for (int i = steps; i >= 0; --i)
-    out.push_back(static_cast<int>((2LL * i * total_steps + steps) / (2LL * steps)));
+  for (int i = steps; i >= 0; --i) out.push_back(static_cast<int>((2LL * i * total_steps + steps) / (2LL * steps)));
   return out;
 }
 
@@ -135,8 +130,8 @@ torch::Tensor sample_ddpm(const Schedule& schedule, const CleanPredictor& predic
   return x;
 }
 
-torch::Tensor sample_ddim(const Schedule& schedule, const CleanPredictor& predict, const torch::Tensor& start,
-                          int steps, const flow::StepCallback& after_step) {
+torch::Tensor sample_ddim(const Schedule& schedule, const CleanPredictor& predict, const torch::Tensor& start, int steps,
+                          const flow::StepCallback& after_step) {
   const std::vector<int> grid = ddim_timesteps(schedule.steps(), steps);
   torch::Tensor x = start;
   for (size_t i = 0; i + 1 < grid.size(); ++i) {

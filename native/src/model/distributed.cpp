@@ -73,8 +73,8 @@ c10::intrusive_ptr<c10d::Store> connect_store(const DistributedOptions& options,
   } catch (const std::exception& e) {
     const std::string where = options.master_addr + ":" + std::to_string(options.master_port);
     throw std::runtime_error(host ? "rank 0 cannot host the store at " + where + " (is the port in use?): " + e.what()
-                                  : "rank " + std::to_string(options.rank) + " cannot reach the master (rank 0) at " +
-                                        where + " within " + seconds_text(options.timeout_seconds) + ": " + e.what());
+                                  : "rank " + std::to_string(options.rank) + " cannot reach the master (rank 0) at " + where +
+                                        " within " + seconds_text(options.timeout_seconds) + ": " + e.what());
   }
 }
 
@@ -164,11 +164,11 @@ class ProcessGroupConnection {
     gloo_options->devices.push_back(device());
     gloo_options->threads = 2;  // two buckets in flight at once
     try {
-      group_ = c10::make_intrusive<c10d::ProcessGroupGloo>(c10::make_intrusive<c10d::PrefixStore>("gloo", store_),
-                                                           options.rank, options.world_size, gloo_options);
+      group_ = c10::make_intrusive<c10d::ProcessGroupGloo>(c10::make_intrusive<c10d::PrefixStore>("gloo", store_), options.rank,
+                                                           options.world_size, gloo_options);
     } catch (const std::exception& e) {
-      throw std::runtime_error("rank " + std::to_string(options.rank) + " cannot connect to the other ranks: " +
-                               e.what() + " (set GLOO_SOCKET_IFNAME to the interface the machines share)");
+      throw std::runtime_error("rank " + std::to_string(options.rank) + " cannot connect to the other ranks: " + e.what() +
+                               " (set GLOO_SOCKET_IFNAME to the interface the machines share)");
     }
     watchdog_ = std::thread([this] { watch(); });
   }
@@ -262,9 +262,10 @@ class ProcessGroupConnection {
     if (options_.rank != 0) store_->set("refused/" + std::to_string(options_.rank), bytes_of("1"));
     else
       for (int rank = 1; rank < W; ++rank) store_->wait({"refused/" + std::to_string(rank)}, timeout_);
-    throw std::invalid_argument("the ranks were started with different configurations or data, so they refuse to "
-                                "train together; start every rank with the same options and files:\n  " +
-                                joined(differences, "\n  "));
+    throw std::invalid_argument(
+        "the ranks were started with different configurations or data, so they refuse to "
+        "train together; start every rank with the same options and files:\n  " +
+        joined(differences, "\n  "));
   }
 
   void wait_for_every_rank(const std::string& prefix, const std::string& otherwise) {
@@ -315,7 +316,8 @@ class ProcessGroupConnection {
             moved[index] = Clock::now();
           } else if (Clock::now() - moved[index] > timeout_ && !store->check({finished_key(rank)})) {
             return conclude("rank " + std::to_string(rank) + " stopped responding: no heartbeat for " +
-                            seconds_text(options_.timeout_seconds) + " (the process ended, hung, or its machine is "
+                            seconds_text(options_.timeout_seconds) +
+                            " (the process ended, hung, or its machine is "
                             "unreachable); every rank stops");
           }
         }
@@ -389,17 +391,15 @@ DataParallel::~DataParallel() = default;
 void DataParallel::sum(const std::vector<torch::Tensor>& tensors) {
   c10d::AllreduceOptions sum_options;
   sum_options.reduceOp = c10d::ReduceOp::SUM;
-  bucketed(*connection_, tensors, "the all-reduce", [&](std::vector<at::Tensor>& flat) {
-    return connection_->group().allreduce(flat, sum_options);
-  });
+  bucketed(*connection_, tensors, "the all-reduce",
+           [&](std::vector<at::Tensor>& flat) { return connection_->group().allreduce(flat, sum_options); });
 }
 
 void DataParallel::broadcast_from_master(const std::vector<torch::Tensor>& tensors) {
   c10d::BroadcastOptions from_master;
   from_master.rootRank = 0;
-  bucketed(*connection_, tensors, "the broadcast from rank 0", [&](std::vector<at::Tensor>& flat) {
-    return connection_->group().broadcast(flat, from_master);
-  });
+  bucketed(*connection_, tensors, "the broadcast from rank 0",
+           [&](std::vector<at::Tensor>& flat) { return connection_->group().broadcast(flat, from_master); });
 }
 
 void DataParallel::wait_for_master(const std::string& milestone) { connection_->wait_for_master("milestone/" + milestone); }

@@ -9,15 +9,13 @@ namespace {
 // [B] -> [B, 1, 1], so a per-sample time broadcasts over frames and features.
 torch::Tensor per_sample(const torch::Tensor& t, const torch::Tensor& like) {
   if (t.dim() != 1 || t.size(0) != like.size(0))
-    throw std::invalid_argument("times must have shape [B] matching the batch of " +
-                                std::to_string(like.size(0)) + ", got " + std::to_string(t.dim()) +
-                                "-d tensor");
+    throw std::invalid_argument("times must have shape [B] matching the batch of " + std::to_string(like.size(0)) + ", got " +
+                                std::to_string(t.dim()) + "-d tensor");
   return t.to(like.dtype()).view({-1, 1, 1});
 }
 
 void require_same_shape(const torch::Tensor& a, const torch::Tensor& b, const char* what) {
-  if (a.sizes() != b.sizes())
-    throw std::invalid_argument(std::string(what) + ": shapes differ");
+  if (a.sizes() != b.sizes()) throw std::invalid_argument(std::string(what) + ": shapes differ");
 }
 
 // Time closest to 1 that counts as "the end of the path" for the Heun exception.
@@ -25,8 +23,7 @@ constexpr double kEndTolerance = 1e-12;
 
 }  // namespace
 
-torch::Tensor interpolate(const torch::Tensor& x0, const torch::Tensor& x1, const torch::Tensor& t,
-                          double sigma_min) {
+torch::Tensor interpolate(const torch::Tensor& x0, const torch::Tensor& x1, const torch::Tensor& t, double sigma_min) {
   require_same_shape(x0, x1, "interpolate(x0, x1)");
   const torch::Tensor tt = per_sample(t, x1);
   return (1.0 - (1.0 - sigma_min) * tt) * x0 + tt * x1;
@@ -37,8 +34,7 @@ torch::Tensor velocity_target(const torch::Tensor& x0, const torch::Tensor& x1, 
   return x1 - (1.0 - sigma_min) * x0;
 }
 
-torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch::Tensor& target,
-                                   const torch::Tensor& valid) {
+torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid) {
   require_same_shape(prediction, target, "masked_squared_error(prediction, target)");
   if (valid.dim() != 2 || valid.size(0) != prediction.size(0) || valid.size(1) != prediction.size(1))
     throw std::invalid_argument("masked_squared_error: mask must be [B, F] of the prediction");
@@ -49,8 +45,8 @@ torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch:
   return (per_frame * weights).sum() / count;
 }
 
-torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t,
-                                   const torch::Tensor& t, double sigma_min) {
+torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t, const torch::Tensor& t,
+                                   double sigma_min) {
   require_same_shape(target_prediction, x_t, "velocity_from_target(G, x_t)");
   const torch::Tensor tt = per_sample(t, x_t);
   return (target_prediction - (1.0 - sigma_min) * x_t) / (1.0 - (1.0 - sigma_min) * tt);
@@ -79,9 +75,12 @@ Solver parse_solver(const std::string& name) {
 
 std::string solver_name(Solver solver) {
   switch (solver) {
-    case Solver::euler: return "euler";
-    case Solver::midpoint: return "midpoint";
-    case Solver::heun: return "heun";
+    case Solver::euler:
+      return "euler";
+    case Solver::midpoint:
+      return "midpoint";
+    case Solver::heun:
+      return "heun";
   }
   throw std::invalid_argument("unknown solver");
 }
@@ -95,8 +94,8 @@ std::vector<double> time_grid(int steps, double exponent) {
   return grid;
 }
 
-torch::Tensor integrate(const VelocityField& field, const torch::Tensor& start,
-                        const std::vector<double>& grid, Solver solver, const StepCallback& after_step) {
+torch::Tensor integrate(const VelocityField& field, const torch::Tensor& start, const std::vector<double>& grid, Solver solver,
+                        const StepCallback& after_step) {
   if (grid.size() < 2) throw std::invalid_argument("time grid needs at least two points");
   for (size_t i = 1; i < grid.size(); ++i)
     if (!(grid[i] > grid[i - 1]))
@@ -114,10 +113,8 @@ torch::Tensor integrate(const VelocityField& field, const torch::Tensor& start,
         x = x + h * field(x + 0.5 * h * slope, t + 0.5 * h);
         break;
       case Solver::heun:
-        if (grid[i + 1] >= 1.0 - kEndTolerance)
-          x = x + h * slope;
-        else
-          x = x + 0.5 * h * (slope + field(x + h * slope, grid[i + 1]));
+        if (grid[i + 1] >= 1.0 - kEndTolerance) x = x + h * slope;
+        else x = x + 0.5 * h * (slope + field(x + h * slope, grid[i + 1]));
         break;
     }
     const int total = static_cast<int>(grid.size()) - 1;

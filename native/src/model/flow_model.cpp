@@ -1,7 +1,7 @@
 #include "flowmotion/model/flow_model.hpp"
 
-#include "flowmotion/model/checkpoint_archive.hpp"
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/model/checkpoint_archive.hpp"
 
 namespace flowmotion {
 namespace {
@@ -15,12 +15,9 @@ const std::vector<archive::ConfigField<NetworkConfig>> kNetworkFields = {
     archive::integer_field("text_features", &NetworkConfig::text_features),
     // Checkpoints written before word conditioning existed have none.
     archive::optional_integer_field("word_features", &NetworkConfig::word_features, 0),
-    archive::integer_field("width", &NetworkConfig::width),
-    archive::integer_field("layers", &NetworkConfig::layers),
-    archive::integer_field("heads", &NetworkConfig::heads),
-    archive::integer_field("feedforward", &NetworkConfig::feedforward),
-    archive::real_field("dropout", &NetworkConfig::dropout),
-    archive::integer_field("max_frames", &NetworkConfig::max_frames)};
+    archive::integer_field("width", &NetworkConfig::width), archive::integer_field("layers", &NetworkConfig::layers),
+    archive::integer_field("heads", &NetworkConfig::heads), archive::integer_field("feedforward", &NetworkConfig::feedforward),
+    archive::real_field("dropout", &NetworkConfig::dropout), archive::integer_field("max_frames", &NetworkConfig::max_frames)};
 
 const std::vector<archive::ConfigField<TextEncoderConfig>> kTextFields = {
     archive::integer_field("width", &TextEncoderConfig::width),
@@ -42,9 +39,12 @@ Objective parse_objective(const std::string& name) {
 
 std::string objective_name(Objective objective) {
   switch (objective) {
-    case Objective::target: return "target";
-    case Objective::velocity: return "velocity";
-    case Objective::diffusion: return "diffusion";
+    case Objective::target:
+      return "target";
+    case Objective::velocity:
+      return "velocity";
+    case Objective::diffusion:
+      return "diffusion";
   }
   throw std::invalid_argument("unknown objective");
 }
@@ -128,8 +128,7 @@ FlowModel load_checkpoint(const std::string& path, TrainingState* state) {
   model.std_dev = archive::feature_vector(root, "std", D);
   if (root.has("length_estimator")) {
     const Reader lengths = root.dict("length_estimator");
-    model.length_estimator.weights =
-        archive::feature_vector(lengths, "weights", model.text_encoder->dim()).to(torch::kFloat32);
+    model.length_estimator.weights = archive::feature_vector(lengths, "weights", model.text_encoder->dim()).to(torch::kFloat32);
     model.length_estimator.bias = lengths.real("bias");
   }
 

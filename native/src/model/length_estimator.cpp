@@ -44,7 +44,7 @@ LengthEstimator fit_length_estimator(const torch::Tensor& embeddings, const torc
   const torch::Tensor xc = x - x_mean, yc = y - y_mean;
   const int64_t E = x.size(1);
   const torch::Tensor gram = torch::mm(xc.t(), xc) + ridge * torch::eye(E, torch::kFloat64);  // [E, E]
-  const torch::Tensor w = torch::linalg::solve(gram, torch::mv(xc.t(), yc), true);  // [E]
+  const torch::Tensor w = torch::linalg::solve(gram, torch::mv(xc.t(), yc), true);            // [E]
   LengthEstimator estimator;
   estimator.weights = w.to(torch::kFloat32);
   estimator.bias = (y_mean - torch::dot(x_mean, w)).item<double>();
@@ -69,9 +69,9 @@ torch::Tensor sentence_embeddings(TextEncoder& encoder, const std::vector<std::s
   std::vector<torch::Tensor> parts;
   for (size_t begin = 0; begin < texts.size(); begin += kEmbeddingBatch) {
     const size_t end = std::min(texts.size(), begin + static_cast<size_t>(kEmbeddingBatch));
-    parts.push_back(encoder.encode({texts.begin() + static_cast<std::ptrdiff_t>(begin),
-                                    texts.begin() + static_cast<std::ptrdiff_t>(end)})
-                        .embeddings);
+    parts.push_back(
+        encoder.encode({texts.begin() + static_cast<std::ptrdiff_t>(begin), texts.begin() + static_cast<std::ptrdiff_t>(end)})
+            .embeddings);
   }
   if (parts.empty()) return torch::zeros({0, encoder.dim()});
   return torch::cat(parts);
@@ -92,8 +92,8 @@ LengthScore score_length_estimator(const LengthEstimator& estimator, const torch
   return score;
 }
 
-LengthFitReport fit_checkpoint_lengths(const std::string& checkpoint, const std::string& data_dir,
-                                       const std::string& out, double ridge) {
+LengthFitReport fit_checkpoint_lengths(const std::string& checkpoint, const std::string& data_dir, const std::string& out,
+                                       double ridge) {
   FlowModel model = load_checkpoint(checkpoint);
   const MotionDataset train = MotionDataset::load(data_dir, {"train"});
   if (train.format().features != model.config.network.motion_features)

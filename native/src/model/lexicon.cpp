@@ -53,7 +53,8 @@ Lexicon Lexicon::parse(const std::string& table) {
     if (line.empty() || line[0] == '#') continue;
     const std::string where = "lexicon line " + std::to_string(number);
     const std::vector<std::string> columns = split(line, '\t');
-    if (columns.size() != 4) throw std::invalid_argument(where + ": expected 4 tab-separated columns, got " + std::to_string(columns.size()));
+    if (columns.size() != 4)
+      throw std::invalid_argument(where + ": expected 4 tab-separated columns, got " + std::to_string(columns.size()));
     const std::string& kind = columns[0];
     const std::vector<std::string> words = words_in(columns[1]);
     if (words.empty()) throw std::invalid_argument(where + ": no word");
@@ -65,8 +66,10 @@ Lexicon Lexicon::parse(const std::string& table) {
     } else if (kind == "opposite") {
       const std::vector<std::string> others = words_in(columns[2]);
       if (others.empty()) throw std::invalid_argument(where + ": an opposite class needs words on both sides");
-      for (const std::string& word : words) lexicon.opposites_[word].insert(lexicon.opposites_[word].end(), others.begin(), others.end());
-      for (const std::string& other : others) lexicon.opposites_[other].insert(lexicon.opposites_[other].end(), words.begin(), words.end());
+      for (const std::string& word : words)
+        lexicon.opposites_[word].insert(lexicon.opposites_[word].end(), others.begin(), others.end());
+      for (const std::string& other : others)
+        lexicon.opposites_[other].insert(lexicon.opposites_[other].end(), words.begin(), words.end());
     } else if (kind == "unknown") {
       for (const std::string& word : words) lexicon.unread_[word] = columns[3];
     } else {

@@ -13,9 +13,7 @@ constexpr double kTimeScale = 1000.0;
 constexpr double kSinusoidBase = 10000.0;
 
 void require_positive(int64_t value, const char* name) {
-  if (value < 1)
-    throw std::invalid_argument(std::string("network ") + name + " must be positive, got " +
-                                std::to_string(value));
+  if (value < 1) throw std::invalid_argument(std::string("network ") + name + " must be positive, got " + std::to_string(value));
 }
 
 }  // namespace
@@ -30,8 +28,8 @@ torch::ScalarType scalar_type(Precision precision) {
   return precision == Precision::bfloat16 ? torch::kBFloat16 : torch::kFloat32;
 }
 
-torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x,
-                               const torch::Tensor& mask, int64_t heads) {
+torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x, const torch::Tensor& mask,
+                               int64_t heads) {
   namespace fn = torch::nn::functional;
   const int64_t S = x.size(0), B = x.size(1), d = x.size(2), head_width = d / heads;
   // [S, B, d] -> [B * heads, S, head_width], LibTorch's head layout.
@@ -63,7 +61,7 @@ torch::Tensor sinusoidal_encoding(const torch::Tensor& positions, int64_t width)
   const auto options = positions.options().dtype(torch::kFloat32);
   const torch::Tensor frequencies =
       torch::exp(torch::arange(0, width, 2, options) * (-std::log(kSinusoidBase) / width));  // [d/2]
-  const torch::Tensor angles = positions.to(torch::kFloat32).unsqueeze(1) * frequencies;   // [N, d/2]
+  const torch::Tensor angles = positions.to(torch::kFloat32).unsqueeze(1) * frequencies;     // [N, d/2]
   // Interleave: [N, d/2, 2] -> [N, d].
   return torch::stack({torch::sin(angles), torch::cos(angles)}, 2).reshape({positions.size(0), width});
 }
@@ -93,14 +91,12 @@ void NetworkConfig::validate() const {
   require_positive(feedforward, "feedforward");
   require_positive(max_frames, "max_frames");
   if (word_features < 0)
-    throw std::invalid_argument("network word_features must be 0 (none) or positive, got " +
-                                std::to_string(word_features));
+    throw std::invalid_argument("network word_features must be 0 (none) or positive, got " + std::to_string(word_features));
   if (width % heads != 0)
-    throw std::invalid_argument("network width " + std::to_string(width) +
-                                " must be a multiple of heads " + std::to_string(heads));
+    throw std::invalid_argument("network width " + std::to_string(width) + " must be a multiple of heads " +
+                                std::to_string(heads));
   if (width % 2 != 0)
-    throw std::invalid_argument("network width must be even (sinusoidal encodings), got " +
-                                std::to_string(width));
+    throw std::invalid_argument("network width must be even (sinusoidal encodings), got " + std::to_string(width));
   if (!(dropout >= 0.0 && dropout < 1.0))
     throw std::invalid_argument("network dropout must be in [0, 1), got " + std::to_string(dropout));
 }
@@ -118,15 +114,15 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
   text_projection = register_module("text_projection", torch::nn::Linear(config_.text_features, d));
   if (config_.word_features > 0)
     word_projection = register_module("word_projection", torch::nn::Linear(config_.word_features, d));
-  time_mlp = register_module("time_mlp", torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(),
-                                                               torch::nn::Linear(d, d)));
+  time_mlp =
+      register_module("time_mlp", torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(), torch::nn::Linear(d, d)));
   input_dropout = register_module("input_dropout", torch::nn::Dropout(config_.dropout));
   auto layer = torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(d, config_.heads)
                                                       .dim_feedforward(config_.feedforward)
                                                       .dropout(config_.dropout)
                                                       .activation(torch::kGELU));
-  encoder = register_module("encoder",
-                            torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(layer, config_.layers)));
+  encoder =
+      register_module("encoder", torch::nn::TransformerEncoder(torch::nn::TransformerEncoderOptions(layer, config_.layers)));
   output_projection = register_module("output_projection", torch::nn::Linear(d, config_.motion_features));
   // Position 0 is the condition token, 1..F the frames.
   positions_ = register_buffer("positions", sinusoidal_encoding(torch::arange(config_.max_frames + 1), d));
@@ -134,24 +130,22 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
 
 torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
   // The sinusoid of t * 1000 in float32 (bfloat16 would round t to 1/256), then the weights' type.
-  return time_mlp->forward(sinusoidal_encoding(t.to(torch::kFloat32) * kTimeScale, config_.width)
-                               .to(input_projection->weight.scalar_type()));
+  return time_mlp->forward(
+      sinusoidal_encoding(t.to(torch::kFloat32) * kTimeScale, config_.width).to(input_projection->weight.scalar_type()));
 }
 
-torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t,
-                                             const torch::Tensor& text, const torch::Tensor& valid,
-                                             const torch::Tensor& words, const torch::Tensor& word_valid) {
+torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
+                                             const torch::Tensor& valid, const torch::Tensor& words,
+                                             const torch::Tensor& word_valid) {
   if (x.dim() != 3 || x.size(2) != config_.motion_features)
-    throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) +
-                                "]");
+    throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) + "]");
   const int64_t batch = x.size(0), frames = x.size(1);
   if (frames > config_.max_frames)
     throw std::invalid_argument("motion of " + std::to_string(frames) + " frames exceeds the network's " +
                                 std::to_string(config_.max_frames));
   if (t.dim() != 1 || t.size(0) != batch) throw std::invalid_argument("network times must be [B]");
   if (text.dim() != 2 || text.size(0) != batch || text.size(1) != config_.text_features)
-    throw std::invalid_argument("network text embedding must be [B, " + std::to_string(config_.text_features) +
-                                "]");
+    throw std::invalid_argument("network text embedding must be [B, " + std::to_string(config_.text_features) + "]");
   if (valid.dim() != 2 || valid.size(0) != batch || valid.size(1) != frames)
     throw std::invalid_argument("network mask must be [B, F]");
   const bool with_words = config_.word_features > 0;
@@ -170,8 +164,8 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
   const torch::Tensor condition = text_projection->forward(text.to(dtype)) + embed_time(t);  // [B, d]
   // Sequence: the condition token and the frames at positions 0..F; word tokens in between carry the
   // text encoder's own positions.
-  const torch::Tensor frame_tokens = input_projection->forward(x.to(dtype)) +
-                                     positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
+  const torch::Tensor frame_tokens =
+      input_projection->forward(x.to(dtype)) + positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
   std::vector<torch::Tensor> parts = {(condition + positions_[0].to(dtype)).unsqueeze(1)};
   if (with_words) parts.push_back(word_projection->forward(words.to(dtype)));  // [B, L, d]
   parts.push_back(frame_tokens);
@@ -218,10 +212,8 @@ std::vector<std::string> copy_matching_parameters(const torch::nn::Module& from,
   torch::NoGradGuard no_grad;
   for (auto& item : to.named_parameters()) {
     const torch::Tensor* match = source.find(item.key());
-    if (match && match->sizes() == item.value().sizes())
-      item.value().copy_(*match);
-    else
-      not_copied.push_back(item.key());
+    if (match && match->sizes() == item.value().sizes()) item.value().copy_(*match);
+    else not_copied.push_back(item.key());
   }
   return not_copied;
 }

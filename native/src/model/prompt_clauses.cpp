@@ -52,8 +52,8 @@ std::vector<Token> tokenized(const std::string& prompt) {
 }
 
 // Words ending in -s that are not verbs of the third person.
-const std::set<std::string> kAdverbsInS = {"forwards", "backwards", "sideways", "upwards", "downwards",
-                                           "towards", "afterwards", "always", "sometimes", "various"};
+const std::set<std::string> kAdverbsInS = {"forwards", "backwards",  "sideways", "upwards",   "downwards",
+                                           "towards",  "afterwards", "always",   "sometimes", "various"};
 
 // A verb opening a new clause after "and": "waves", "picks", "is", "jumping".
 bool verb_like(const Token& t) {
@@ -65,8 +65,7 @@ bool verb_like(const Token& t) {
 }
 
 const std::set<std::string> kDeterminers = {"a", "an", "the", "this", "that", "one"};
-const std::set<std::string> kSubjects = {"someone", "somebody", "he", "she", "they", "person", "man", "woman",
-                                         "figure", "human"};
+const std::set<std::string> kSubjects = {"someone", "somebody", "he", "she", "they", "person", "man", "woman", "figure", "human"};
 
 bool one_of(const Token& t, const std::set<std::string>& words) { return !t.comma && words.count(t.lower); }
 
@@ -123,7 +122,6 @@ size_t join_length(const std::vector<Token>& t, size_t i, size_t start) {
   return 0;
 }
 
-
 std::string joined(const std::vector<Token>& tokens, size_t begin, size_t end) {
   std::string text;
   for (size_t i = begin; i < end; ++i) {
@@ -145,10 +143,8 @@ std::vector<std::string> split_into_clauses(const std::string& prompt) {
   };
   const size_t opening = skip_first(0);
   size_t body = opening;
-  if (opening + 1 < tokens.size() && kDeterminers.count(tokens[opening].lower) && !tokens[opening + 1].comma)
-    body = opening + 2;
-  else if (opening < tokens.size() && kSubjects.count(tokens[opening].lower))
-    body = opening + 1;
+  if (opening + 1 < tokens.size() && kDeterminers.count(tokens[opening].lower) && !tokens[opening + 1].comma) body = opening + 2;
+  else if (opening < tokens.size() && kSubjects.count(tokens[opening].lower)) body = opening + 1;
   const std::string subject = joined(tokens, opening, body);
   body = skip_first(body);
 

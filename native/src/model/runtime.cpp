@@ -26,8 +26,8 @@ int collect_blas(dl_phdr_info* info, size_t, void* out) {
   auto* found = static_cast<std::string*>(out);
   const std::string name = info->dlpi_name ? info->dlpi_name : "";
   const std::string file = std::filesystem::path(name).filename().string();
-  if (file.rfind("libblas.so", 0) == 0 || file.rfind("libopenblas", 0) == 0 ||
-      file.rfind("libmkl_rt", 0) == 0 || file.rfind("libblis", 0) == 0) {
+  if (file.rfind("libblas.so", 0) == 0 || file.rfind("libopenblas", 0) == 0 || file.rfind("libmkl_rt", 0) == 0 ||
+      file.rfind("libblis", 0) == 0) {
     std::error_code ec;
     auto resolved = std::filesystem::canonical(name, ec);
     *found = ec ? name : resolved.string();
@@ -46,8 +46,7 @@ BlasInfo loaded_blas() {
 }
 
 void set_threads(int threads) {
-  if (threads < 0) throw std::invalid_argument("threads must be 0 (all cores) or positive, got " +
-                                               std::to_string(threads));
+  if (threads < 0) throw std::invalid_argument("threads must be 0 (all cores) or positive, got " + std::to_string(threads));
   if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
 }

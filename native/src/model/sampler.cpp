@@ -8,8 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "flowmotion/motion/body_parts.hpp"
 #include "flowmotion/model/prompt_clauses.hpp"
+#include "flowmotion/motion/body_parts.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "flowmotion/motion/temporal_filter.hpp"
 
@@ -51,22 +51,24 @@ std::optional<diffusion::Solver> diffusion_solver(const std::string& name) {
 void require_solver_fits(Objective objective, const GenerationRequest& options, const diffusion::Schedule& schedule) {
   if (objective != Objective::diffusion) {
     if (!flow_solver(options.solver))
-      throw std::invalid_argument("solver '" + options.solver + "' is for diffusion checkpoints; this checkpoint's "
-                                  "objective is '" + objective_name(objective) + "': use euler, midpoint or heun");
+      throw std::invalid_argument("solver '" + options.solver +
+                                  "' is for diffusion checkpoints; this checkpoint's "
+                                  "objective is '" +
+                                  objective_name(objective) + "': use euler, midpoint or heun");
     return;
   }
   if (options.time_exponent)
-    throw std::invalid_argument("time_exponent shapes the time grid of flow checkpoints' solvers; this diffusion "
-                                "checkpoint steps through its schedule (leave time_exponent unset)");
+    throw std::invalid_argument(
+        "time_exponent shapes the time grid of flow checkpoints' solvers; this diffusion "
+        "checkpoint steps through its schedule (leave time_exponent unset)");
   const std::optional<diffusion::Solver> solver = diffusion_solver(options.solver);
   if (!solver)
     throw std::invalid_argument("solver '" + options.solver +
                                 "' is for flow checkpoints; this diffusion checkpoint samples with ddpm or ddim");
   if (*solver == diffusion::Solver::ddpm && options.steps != schedule.steps())
     throw std::invalid_argument("ddpm runs all " + std::to_string(schedule.steps()) +
-                                " steps of the diffusion schedule, so steps must be " +
-                                std::to_string(schedule.steps()) + ", got " + std::to_string(options.steps) +
-                                " (ddim takes fewer)");
+                                " steps of the diffusion schedule, so steps must be " + std::to_string(schedule.steps()) +
+                                ", got " + std::to_string(options.steps) + " (ddim takes fewer)");
 }
 
 // The windows of a motion of `frames` frames whose parts begin at `cuts` (cuts[0] = 0, increasing):
@@ -114,7 +116,9 @@ torch::Tensor windowed(const std::vector<std::vector<torch::Tensor>>& per_sample
   for (size_t r = 0; r < rows.size(); ++r) {
     const ClauseWindow& w = rows[r].frames;
     const std::vector<torch::Tensor>& source = per_sample_layer[static_cast<size_t>(rows[r].sample)];
-    out[static_cast<int64_t>(r)].slice(0, 0, w.end - w.begin).copy_(source[std::min(rows[r].layer, source.size() - 1)].slice(0, w.begin, w.end));
+    out[static_cast<int64_t>(r)]
+        .slice(0, 0, w.end - w.begin)
+        .copy_(source[std::min(rows[r].layer, source.size() - 1)].slice(0, w.begin, w.end));
   }
   return out;
 }
@@ -199,7 +203,7 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
     std::string prompt;
     std::vector<std::string> clauses;
     int64_t begin = 0, frames = 0;  // frames 0: the prompt's duration, decided below
-    int64_t first_text = 0;          // texts[first_text ..]: the clauses, then (several) the whole prompt
+    int64_t first_text = 0;         // texts[first_text ..]: the clauses, then (several) the whole prompt
   };
   struct Motion {
     std::string prompt;
@@ -249,7 +253,8 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
   for (const PathPoint& point : constraints.path)
     if (point.frame) reach = std::max<int64_t>(reach, static_cast<int64_t>(std::ceil(*point.frame)) + 1);
   const int64_t start_frames = constraints.start_features ? constraints.start_features->dim(0)
-                               : constraints.start_joints ? constraints.start_joints->dim(0) : 0;
+                               : constraints.start_joints ? constraints.start_joints->dim(0)
+                                                          : 0;
   if (request.timeline.empty())
     for (size_t p = 0; p < motions.size(); ++p) {
       Motion& m = motions[p];
@@ -277,8 +282,8 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
       const size_t count = piece.clauses.size();
       if (count > 1 && piece.frames < fewest_frames * static_cast<int64_t>(count)) {
         plan.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
-                               seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
-                               seconds_text(kMinClauseSeconds) + " s): generated as one");
+                                seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
+                                seconds_text(kMinClauseSeconds) + " s): generated as one");
         parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
         continue;
       }
@@ -286,13 +291,13 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
       if (lengths.fitted() && count > 1)
         for (size_t j = 0; j < count; ++j) shares[j] = text_frames[static_cast<size_t>(piece.first_text) + j];
       const std::vector<ClauseWindow> windows = clause_windows(piece.frames, shares, fewest_frames);
-      for (size_t j = 0; j < count; ++j) parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
+      for (size_t j = 0; j < count; ++j)
+        parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
     }
     plan.motions.push_back({m.prompt, m.frames, std::move(parts)});
   }
   return plan;
 }
-
 
 }  // namespace
 
@@ -332,8 +337,10 @@ std::vector<ClauseWindow> clause_windows(int64_t frames, size_t clauses) {
 
 void GenerationRequest::validate() const {
   if (!flow_solver(solver) && !diffusion_solver(solver))
-    throw std::invalid_argument("solver must be one of euler, midpoint, heun (flow checkpoints) or ddpm, ddim "
-                                "(diffusion checkpoints); got '" + solver + "'");
+    throw std::invalid_argument(
+        "solver must be one of euler, midpoint, heun (flow checkpoints) or ddpm, ddim "
+        "(diffusion checkpoints); got '" +
+        solver + "'");
   if (steps < 1) throw std::invalid_argument("steps must be at least 1, got " + std::to_string(steps));
   if (!(guidance >= 0)) throw std::invalid_argument("guidance must not be negative, got " + std::to_string(guidance));
   if (time_exponent && !(std::isfinite(*time_exponent) && *time_exponent > 0))
@@ -343,8 +350,10 @@ void GenerationRequest::validate() const {
     throw std::invalid_argument("smoothing must be a finite number of frames >= 0, got " + std::to_string(smoothing));
   if (!timeline.empty()) {
     if (!prompts.empty()) throw std::invalid_argument("give prompts or a timeline, not both");
-    if (!frames.empty() || seconds) throw std::invalid_argument("a timeline's segments set its duration: give no frames or seconds");
-    if (constraints.loop) throw std::invalid_argument("a timeline cannot loop: loop one prompt, or chain the timeline's end into its start");
+    if (!frames.empty() || seconds)
+      throw std::invalid_argument("a timeline's segments set its duration: give no frames or seconds");
+    if (constraints.loop)
+      throw std::invalid_argument("a timeline cannot loop: loop one prompt, or chain the timeline's end into its start");
     double total = 0.0;
     for (size_t i = 0; i < timeline.size(); ++i) {
       if (blank(timeline[i].prompt)) throw std::invalid_argument("timeline segment " + std::to_string(i) + "'s prompt is empty");
@@ -383,8 +392,8 @@ void GenerationRequest::validate() const {
 
 int64_t frames_for_seconds(double seconds, double fps) {
   if (!(seconds >= kMinSeconds && seconds <= kMaxSeconds))
-    throw std::invalid_argument("seconds must be between " + seconds_text(kMinSeconds) + " and " +
-                                seconds_text(kMaxSeconds) + ", got " + seconds_text(seconds));
+    throw std::invalid_argument("seconds must be between " + seconds_text(kMinSeconds) + " and " + seconds_text(kMaxSeconds) +
+                                ", got " + seconds_text(seconds));
   return std::llround(seconds * fps);
 }
 
@@ -406,8 +415,7 @@ std::vector<int64_t> Sampler::estimated_frames(const std::vector<std::string>& p
   std::vector<double> total(prompts.size(), 0.0);
   for (size_t t = 0; t < texts.size(); ++t) total[prompt_of_text[t]] += clause_frames[static_cast<int64_t>(t)].item<double>();
   const double fps = model_.config.fps;
-  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps)),
-                longest = window_frames(model_);
+  const int64_t shortest = std::llround(std::ceil(kMinSeconds * fps)), longest = window_frames(model_);
   std::vector<int64_t> frames;
   for (double f : total) frames.push_back(std::clamp<int64_t>(std::llround(f), shortest, longest));
   return frames;
@@ -475,14 +483,16 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
       projections.emplace_back(constraints, m.frames, skeleton, fps, fastest_speed(), constraint_warnings);
       for (size_t layer = 0; layer <= request.layers.size(); ++layer)
         for (size_t w = 0; w < windows.size(); ++w)
-          rows.push_back({sample, layer, layer == 0 ? part_texts[w] : first_layer_text + static_cast<int64_t>(layer) - 1, windows[w]});
+          rows.push_back(
+              {sample, layer, layer == 0 ? part_texts[w] : first_layer_text + static_cast<int64_t>(layer) - 1, windows[w]});
       out.prompts.push_back(m.prompt);
       out.clauses.push_back(own_clauses);
       out.parts.push_back(own_parts);
     }
   }
   for (std::string& warning : constraint_warnings.messages)
-    if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end()) out.warnings.push_back(std::move(warning));
+    if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end())
+      out.warnings.push_back(std::move(warning));
   // Each layer's share of every feature: its parts' features, the motion's own prompt the rest.
   const int64_t v0 = skeleton.layout.velocities;
   const auto spread_of = [&](const torch::Tensor& mask) {
@@ -537,7 +547,8 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   const diffusion::NoiseSource draw_noise = [&] {
     std::vector<torch::Tensor> per_sample;
     for (int64_t i = 0; i < N; ++i)
-      per_sample.push_back(torch::randn({sample_frames[static_cast<size_t>(i)], D}, generators[static_cast<size_t>(i)], torch::kFloat32));
+      per_sample.push_back(
+          torch::randn({sample_frames[static_cast<size_t>(i)], D}, generators[static_cast<size_t>(i)], torch::kFloat32));
     std::vector<std::vector<torch::Tensor>> sources;
     for (torch::Tensor& noise : per_sample) sources.push_back({noise});
     return windowed(sources, rows, W);  // [R, W, D]
@@ -547,10 +558,9 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   MotionTransformer& network_in_use = network(request.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
     const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * R}, time);
-    const torch::Tensor both =
-        (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
-                    : network_in_use->forward(x2, t2, both_text, both_valid))
-            .to(torch::kFloat32);
+    const torch::Tensor both = (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
+                                           : network_in_use->forward(x2, t2, both_text, both_valid))
+                                   .to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
     return unconditional + request.guidance * (conditional - unconditional);
   };
@@ -567,10 +577,13 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
       const ConstraintProjection& projection = projections[static_cast<size_t>(i)];
       const auto data = [&](const torch::Tensor& x) { return x * model_.std_dev + model_.mean; };
       const auto normalised = [&](const torch::Tensor& x) { return (x - model_.mean) / model_.std_dev; };
-      const auto meet = [&](const torch::Tensor& x) { return projection.empty() ? x : normalised(projection.project(data(x), time)); };
+      const auto meet = [&](const torch::Tensor& x) {
+        return projection.empty() ? x : normalised(projection.project(data(x), time));
+      };
       std::vector<torch::Tensor>& own = layers[static_cast<size_t>(i)];
       if (own.size() == 1) {
-        out.push_back({projection.empty() ? own[0] : normalised(projection.shown(projection.project(data(own[0]), time), data(own[0])))});
+        out.push_back(
+            {projection.empty() ? own[0] : normalised(projection.shown(projection.project(data(own[0]), time), data(own[0])))});
         continue;
       }
       own[mix.root_layer] = meet(own[mix.root_layer]);
@@ -612,7 +625,8 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   }
   const std::vector<std::vector<torch::Tensor>> finals = joined(motion, rows, sample_frames, mix.masks.size());
   for (int64_t i = 0; i < N; ++i) {
-    const torch::Tensor features = (mixed(finals[static_cast<size_t>(i)], mix) * model_.std_dev + model_.mean).contiguous();  // [F, D]
+    const torch::Tensor features =
+        (mixed(finals[static_cast<size_t>(i)], mix) * model_.std_dev + model_.mean).contiguous();  // [F, D]
     const int64_t F = features.size(0);
     FloatArray smoothed = gaussian_over_time(
         FloatArray({F, D}, std::vector<float>(features.data_ptr<float>(), features.data_ptr<float>() + features.numel())),

@@ -11,8 +11,7 @@ namespace {
 
 void require_positive(int64_t value, const char* name) {
   if (value < 1)
-    throw std::invalid_argument(std::string("text encoder ") + name + " must be positive, got " +
-                                std::to_string(value));
+    throw std::invalid_argument(std::string("text encoder ") + name + " must be positive, got " + std::to_string(value));
 }
 
 torch::nn::TransformerEncoder transformer(const TextEncoderConfig& config) {
@@ -27,8 +26,7 @@ torch::nn::TransformerEncoder transformer(const TextEncoderConfig& config) {
 torch::Tensor symmetric_info_nce(const torch::Tensor& a, const torch::Tensor& b, double temperature) {
   const torch::Tensor logits = torch::matmul(a, b.t()) / temperature;  // [B, B]
   const torch::Tensor labels = torch::arange(a.size(0), torch::kLong);
-  return 0.5 * (torch::nn::functional::cross_entropy(logits, labels) +
-                torch::nn::functional::cross_entropy(logits.t(), labels));
+  return 0.5 * (torch::nn::functional::cross_entropy(logits, labels) + torch::nn::functional::cross_entropy(logits.t(), labels));
 }
 
 // The pre-training motion encoder reads units of this many frames (Guo et al. 2022's unit length).
@@ -46,15 +44,14 @@ void TextEncoderConfig::validate() const {
   require_positive(embedding, "embedding");
   require_positive(max_tokens, "max_tokens");
   if (width % heads != 0 || width % 2 != 0)
-    throw std::invalid_argument("text encoder width " + std::to_string(width) +
-                                " must be even and a multiple of heads " + std::to_string(heads));
+    throw std::invalid_argument("text encoder width " + std::to_string(width) + " must be even and a multiple of heads " +
+                                std::to_string(heads));
   if (!(dropout >= 0.0 && dropout < 1.0)) throw std::invalid_argument("text encoder dropout must be in [0, 1)");
 }
 
 bool TextEncoderConfig::operator==(const TextEncoderConfig& other) const {
-  return width == other.width && layers == other.layers && heads == other.heads &&
-         feedforward == other.feedforward && embedding == other.embedding && max_tokens == other.max_tokens &&
-         dropout == other.dropout;
+  return width == other.width && layers == other.layers && heads == other.heads && feedforward == other.feedforward &&
+         embedding == other.embedding && max_tokens == other.max_tokens && dropout == other.dropout;
 }
 
 SequenceEncoderImpl::SequenceEncoderImpl(const TextEncoderConfig& config, int64_t max_length) {
@@ -80,8 +77,7 @@ torch::Tensor SequenceEncoderImpl::contextual(const torch::Tensor& x, const torc
 torch::Tensor SequenceEncoderImpl::pool(const torch::Tensor& contextual, const torch::Tensor& valid) {
   const torch::Tensor weights = valid.to(contextual.dtype()).unsqueeze(2);  // [B, L, 1]
   const torch::Tensor pooled = (contextual * weights).sum(1) / weights.sum(1).clamp_min(1.0);
-  return torch::nn::functional::normalize(projection->forward(pooled),
-                                          torch::nn::functional::NormalizeFuncOptions().dim(1));
+  return torch::nn::functional::normalize(projection->forward(pooled), torch::nn::functional::NormalizeFuncOptions().dim(1));
 }
 
 TextTransformerImpl::TextTransformerImpl(int64_t vocabulary_size, const TextEncoderConfig& config) {
@@ -109,11 +105,11 @@ torch::Tensor MotionEncoderImpl::forward(const torch::Tensor& motion, const torc
   const int64_t B = motion.size(0), F = motion.size(1), D = motion.size(2);
   const int64_t units = (F + kMotionUnit - 1) / kMotionUnit, padding = units * kMotionUnit - F;
   namespace fn = torch::nn::functional;
-  const torch::Tensor weights = fn::pad(valid.to(motion.dtype()), fn::PadFuncOptions({0, padding}))
-                                    .view({B, units, kMotionUnit, 1});                        // [B, U, 4, 1]
+  const torch::Tensor weights =
+      fn::pad(valid.to(motion.dtype()), fn::PadFuncOptions({0, padding})).view({B, units, kMotionUnit, 1});  // [B, U, 4, 1]
   const torch::Tensor frames = fn::pad(motion, fn::PadFuncOptions({0, 0, 0, padding})).view({B, units, kMotionUnit, D});
-  const torch::Tensor counts = weights.sum(2);                                                 // [B, U, 1]
-  const torch::Tensor unit_means = (frames * weights).sum(2) / counts.clamp_min(1.0);          // [B, U, D]
+  const torch::Tensor counts = weights.sum(2);                                         // [B, U, 1]
+  const torch::Tensor unit_means = (frames * weights).sum(2) / counts.clamp_min(1.0);  // [B, U, D]
   return encoder->forward(input->forward(unit_means), counts.squeeze(2) > 0);
 }
 
@@ -126,7 +122,7 @@ BuiltinTextEncoder::BuiltinTextEncoder(Vocabulary vocabulary, const TextEncoderC
 }
 
 std::pair<torch::Tensor, torch::Tensor> BuiltinTextEncoder::tokenize(const std::vector<std::string>& sentences,
-                                                                    std::vector<std::string>* warnings) const {
+                                                                     std::vector<std::string>* warnings) const {
   if (sentences.empty()) throw std::invalid_argument("no text to encode");
   std::vector<Tokens> tokens;
   size_t longest = 0;
@@ -176,8 +172,8 @@ std::vector<double> pretrain_text_encoder(BuiltinTextEncoder& text_encoder, cons
   for (int64_t step = 0; step < options.steps; ++step) {
     const Batch batch = dataset.batch(options.seed, step, options.batch_size);
     auto [ids, valid] = text_encoder.tokenize(batch.captions, nullptr);
-    const torch::Tensor loss = symmetric_info_nce(text->forward(ids, valid),
-                                                  motion->forward(batch.motion, batch.valid), options.temperature);
+    const torch::Tensor loss =
+        symmetric_info_nce(text->forward(ids, valid), motion->forward(batch.motion, batch.valid), options.temperature);
     optimizer.zero_grad();
     loss.backward();
     optimizer.step();

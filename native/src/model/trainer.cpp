@@ -9,9 +9,9 @@
 #include <sstream>
 #include <unordered_map>
 
+#include "flowmotion/common/error.hpp"
 #include "flowmotion/model/dataset.hpp"
 #include "flowmotion/model/diffusion.hpp"
-#include "flowmotion/common/error.hpp"
 #include "flowmotion/model/flow.hpp"
 #include "flowmotion/model/runtime.hpp"
 
@@ -62,12 +62,9 @@ class Throughput {
   std::chrono::steady_clock::time_point start_;
 };
 
-std::string optimizer_key(const torch::Tensor& parameter) {
-  return c10::guts::to_string(parameter.unsafeGetTensorImpl());
-}
+std::string optimizer_key(const torch::Tensor& parameter) { return c10::guts::to_string(parameter.unsafeGetTensorImpl()); }
 
-void restore_adam(torch::optim::AdamW& optimizer, const std::vector<torch::Tensor>& parameters,
-                  const TrainingState& state) {
+void restore_adam(torch::optim::AdamW& optimizer, const std::vector<torch::Tensor>& parameters, const TrainingState& state) {
   for (size_t i = 0; i < parameters.size(); ++i) {
     auto entry = std::make_unique<torch::optim::AdamWParamState>();
     entry->step(state.adam_steps[i]);
@@ -105,8 +102,10 @@ std::vector<torch::Tensor> detached_copies(const std::vector<torch::Tensor>& ten
 // The objective's noisy input, network time and regression target for the clean motions x1 [B, F, D].
 flow::TrainingExample training_example(const FlowModelConfig& config, const torch::Tensor& x1) {
   switch (config.objective) {
-    case Objective::target: return flow::training_example(x1, config.sigma_min, flow::Prediction::clean);
-    case Objective::velocity: return flow::training_example(x1, config.sigma_min, flow::Prediction::velocity);
+    case Objective::target:
+      return flow::training_example(x1, config.sigma_min, flow::Prediction::clean);
+    case Objective::velocity:
+      return flow::training_example(x1, config.sigma_min, flow::Prediction::velocity);
     case Objective::diffusion: {
       static const diffusion::Schedule schedule = diffusion::Schedule::cosine();
       return diffusion::training_example(schedule, x1);
@@ -130,13 +129,12 @@ void require_same_data(const FlowModel& model, const MotionDataset& dataset, con
   const DatasetFormat& format = dataset.format();
   if (model.config.skeleton != format.name || model.config.network.motion_features != format.features)
     throw std::invalid_argument("checkpoint " + path + " is for the " + model.config.skeleton + " skeleton (" +
-                                std::to_string(model.config.network.motion_features) + " features), the data in " +
-                                data_dir + " is " + format.name + " (" + std::to_string(format.features) +
-                                " features)");
+                                std::to_string(model.config.network.motion_features) + " features), the data in " + data_dir +
+                                " is " + format.name + " (" + std::to_string(format.features) + " features)");
   if (!torch::allclose(model.mean, torch::tensor(dataset.mean().data)) ||
       !torch::allclose(model.std_dev, torch::tensor(dataset.std_dev().data)))
-    throw std::invalid_argument("checkpoint " + path + " was trained on data with another Mean/Std than " +
-                                data_dir + ": use the same dataset");
+    throw std::invalid_argument("checkpoint " + path + " was trained on data with another Mean/Std than " + data_dir +
+                                ": use the same dataset");
 }
 
 // One caption's condition, encoded alone so that it does not depend on what it is batched with.
@@ -187,7 +185,10 @@ StepInputs rows_of(const StepInputs& global, const std::vector<int64_t>& lengths
   const int64_t first = rows.first, last = rows.second;  // named, not bound: clang 14 cannot capture structured bindings
   const int64_t frames = *std::max_element(lengths.begin() + first, lengths.begin() + last);
   auto cut = [&](const torch::Tensor& t) { return t.slice(0, first, last).slice(1, 0, frames); };
-  return {cut(global.x_t), global.time.slice(0, first, last), cut(global.target), cut(global.valid),
+  return {cut(global.x_t),
+          global.time.slice(0, first, last),
+          cut(global.target),
+          cut(global.valid),
           global.keep.slice(0, first, last),
           std::vector<std::string>(global.captions.begin() + first, global.captions.begin() + last)};
 }
@@ -251,8 +252,7 @@ RunDescription run_description(const TrainOptions& o, const MotionDataset& datas
           {"seed", text_of(o.seed)}};
 }
 
-TrainResult train_on(const TrainOptions& options, const TrainControl& control, const MotionDataset& dataset,
-                     DataParallel* group);
+TrainResult train_on(const TrainOptions& options, const TrainControl& control, const MotionDataset& dataset, DataParallel* group);
 
 }  // namespace
 
@@ -278,8 +278,9 @@ void TrainOptions::validate() const {
   require(checkpoint_every >= 1, "checkpoint_every must be at least 1");
   require(log_every >= 1, "log_every must be at least 1");
   require(threads >= 0, "threads must be 0 (all cores) or positive");
-  require(init_from.empty() || resume.empty(), "init_from starts a new run from another model's weights; resume "
-                                               "continues a run: give one of them");
+  require(init_from.empty() || resume.empty(),
+          "init_from starts a new run from another model's weights; resume "
+          "continues a run: give one of them");
   require(init_from.empty() || text_encoder_from.empty(),
           "init_from already reuses its checkpoint's text encoder: do not give text_encoder_from as well");
   distributed.validate();
@@ -389,9 +390,8 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   MotionTransformer compute = trained;
   if (options.precision == Precision::bfloat16) compute = converted_copy(trained, scalar_type(options.precision));
   const std::vector<torch::Tensor> compute_parameters = compute->parameters();
-  torch::optim::AdamW optimizer(parameters, torch::optim::AdamWOptions(options.learning_rate)
-                                                .betas({0.9, 0.999})
-                                                .weight_decay(options.weight_decay));
+  torch::optim::AdamW optimizer(
+      parameters, torch::optim::AdamWOptions(options.learning_rate).betas({0.9, 0.999}).weight_decay(options.weight_decay));
   if (resuming && !state.adam_first.empty()) restore_adam(optimizer, parameters, state);
   if (group) {  // rank 0's draws went to the text encoder's pre-training: start from its weights
     group->broadcast_from_master(parameters);
@@ -455,7 +455,7 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
         parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
     double step_loss = loss.item<double>();
     bool stop = false;  // with a group: whether any rank was cancelled before this step's sum
-    if (group) {  // the gradients, the loss and the wish to stop, summed over the ranks
+    if (group) {        // the gradients, the loss and the wish to stop, summed over the ranks
       std::vector<torch::Tensor> summed;
       for (const auto& parameter : parameters)
         if (parameter.grad().defined()) summed.push_back(parameter.mutable_grad());

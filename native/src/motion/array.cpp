@@ -30,12 +30,10 @@ std::string shape_string(const std::vector<int64_t>& shape) {
 FloatArray::FloatArray(std::vector<int64_t> shape_)
     : shape(std::move(shape_)), data(static_cast<size_t>(shape_numel(shape)), 0.0f) {}
 
-FloatArray::FloatArray(std::vector<int64_t> shape_, std::vector<float> data_)
-    : shape(std::move(shape_)), data(std::move(data_)) {
+FloatArray::FloatArray(std::vector<int64_t> shape_, std::vector<float> data_) : shape(std::move(shape_)), data(std::move(data_)) {
   if (shape_numel(shape) != numel())
     throw std::invalid_argument("array of shape " + flowmotion::shape_string(shape) + " needs " +
-                                std::to_string(shape_numel(shape)) + " values, got " +
-                                std::to_string(numel()));
+                                std::to_string(shape_numel(shape)) + " values, got " + std::to_string(numel()));
 }
 
 std::string FloatArray::shape_string() const { return flowmotion::shape_string(shape); }

@@ -35,8 +35,7 @@ std::vector<std::string> single_parts(const std::string& part) {
 }  // namespace
 
 std::vector<std::string> body_part_names() {
-  return {"root", "spine", "head", "left_arm", "right_arm", "arms", "left_leg", "right_leg", "legs",
-          "upper_body", "lower_body"};
+  return {"root", "spine", "head", "left_arm", "right_arm", "arms", "left_leg", "right_leg", "legs", "upper_body", "lower_body"};
 }
 
 std::vector<int> body_part_joints(const std::string& part, const Skeleton& skeleton) {

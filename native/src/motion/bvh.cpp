@@ -11,8 +11,8 @@
 
 #include "file_bytes.hpp"
 #include "flowmotion/common/error.hpp"
-#include "flowmotion/motion/skeleton.hpp"
 #include "flowmotion/common/numbers.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion {
 
@@ -28,8 +28,7 @@ constexpr double kEndSiteFraction = 0.5;
 // the error it leaves, at most this fraction of the chain's length, stays near a millimetre for a person.
 constexpr double kRigidBoneTolerance = 1e-3;
 
-const std::array<const char*, 6> kChannelNames = {"Xposition", "Yposition", "Zposition",
-                                                  "Xrotation", "Yrotation", "Zrotation"};
+const std::array<const char*, 6> kChannelNames = {"Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation"};
 
 bool is_rotation(BvhChannel channel) { return channel >= BvhChannel::x_rotation; }
 int axis_of(BvhChannel channel) { return static_cast<int>(channel) % 3; }
@@ -37,7 +36,6 @@ int axis_of(BvhChannel channel) { return static_cast<int>(channel) % 3; }
 Vec3 unit_axis(int axis) { return {axis == 0 ? 1.0 : 0.0, axis == 1 ? 1.0 : 0.0, axis == 2 ? 1.0 : 0.0}; }
 
 void set_axis(Vec3& v, int axis, double value) { (axis == 0 ? v.x : axis == 1 ? v.y : v.z) = value; }
-
 
 // ---- parsing ---------------------------------------------------------------------------------
 
@@ -74,8 +72,8 @@ class BvhParser {
       fail(frames_token.line, "'" + frames_token.text + "' is not a frame count");
     // A frame count the file cannot possibly hold is an error, not a huge allocation.
     if (frames > static_cast<long>(lines_.size()))
-      fail(frames_token.line, "Frames: " + std::to_string(frames) + " but the file has only " +
-                                  std::to_string(lines_.size()) + " lines");
+      fail(frames_token.line,
+           "Frames: " + std::to_string(frames) + " but the file has only " + std::to_string(lines_.size()) + " lines");
     expect("Frame");
     expect("Time:");
     const Token time_token = next();
@@ -225,8 +223,8 @@ class BvhParser {
       ++frame;
     }
     if (frame < frames && channels > 0)
-      fail(static_cast<int>(lines_.size()), "file ends after " + std::to_string(frame) + " of " +
-                                                std::to_string(frames) + " frames");
+      fail(static_cast<int>(lines_.size()),
+           "file ends after " + std::to_string(frame) + " of " + std::to_string(frames) + " frames");
     motion.channel_values = FloatArray({frames, channels}, std::move(values));
   }
 
@@ -244,12 +242,10 @@ std::string format_number(double value) {
   return buffer;
 }
 
-std::string format_vec3(const Vec3& v) {
-  return format_number(v.x) + " " + format_number(v.y) + " " + format_number(v.z);
-}
+std::string format_vec3(const Vec3& v) { return format_number(v.x) + " " + format_number(v.y) + " " + format_number(v.z); }
 
-void write_joint(std::ostringstream& out, const BvhMotion& motion, const std::vector<std::vector<int>>& children,
-                 int index, int depth) {
+void write_joint(std::ostringstream& out, const BvhMotion& motion, const std::vector<std::vector<int>>& children, int index,
+                 int depth) {
   const BvhJoint& joint = motion.joints[static_cast<size_t>(index)];
   const std::string indent(static_cast<size_t>(depth), '\t');
   out << indent << (joint.parent < 0 ? "ROOT " : "JOINT ") << joint.name << "\n" << indent << "{\n";
@@ -259,8 +255,10 @@ void write_joint(std::ostringstream& out, const BvhMotion& motion, const std::ve
   out << "\n";
   for (int child : children[static_cast<size_t>(index)]) write_joint(out, motion, children, child, depth + 1);
   if (joint.has_end_site)
-    out << indent << "\tEnd Site\n" << indent << "\t{\n" << indent << "\t\tOFFSET " << format_vec3(joint.end_site)
-        << "\n" << indent << "\t}\n";
+    out << indent << "\tEnd Site\n"
+        << indent << "\t{\n"
+        << indent << "\t\tOFFSET " << format_vec3(joint.end_site) << "\n"
+        << indent << "\t}\n";
   out << indent << "}\n";
 }
 
@@ -277,8 +275,7 @@ std::string euler_order_around(const Vec3& bone) {
 
 std::vector<BvhChannel> rotation_channels(const std::string& order) {
   std::vector<BvhChannel> channels;
-  for (char axis : order)
-    channels.push_back(static_cast<BvhChannel>(static_cast<int>(BvhChannel::x_rotation) + (axis - 'X')));
+  for (char axis : order) channels.push_back(static_cast<BvhChannel>(static_cast<int>(BvhChannel::x_rotation) + (axis - 'X')));
   return channels;
 }
 
@@ -296,7 +293,8 @@ class RigBuilder {
     const int count = skeleton.joint_count();
     children_.resize(static_cast<size_t>(count));
     for (int j = 0; j < count; ++j)
-      if (skeleton.parents[static_cast<size_t>(j)] >= 0) children_[static_cast<size_t>(skeleton.parents[static_cast<size_t>(j)])].push_back(j);
+      if (skeleton.parents[static_cast<size_t>(j)] >= 0)
+        children_[static_cast<size_t>(skeleton.parents[static_cast<size_t>(j)])].push_back(j);
     mean_lengths_.assign(static_cast<size_t>(count), 0.0);
     stretches_.assign(static_cast<size_t>(count), false);
     const int64_t frames = joints.dim(0);
@@ -363,8 +361,8 @@ class RigBuilder {
     const auto& kids = children_[static_cast<size_t>(joint)];
     int primary = -1;
     for (int child : kids)
-      if (primary < 0 || skeleton_.raw_offsets[static_cast<size_t>(child)].y >
-                             skeleton_.raw_offsets[static_cast<size_t>(primary)].y)
+      if (primary < 0 ||
+          skeleton_.raw_offsets[static_cast<size_t>(child)].y > skeleton_.raw_offsets[static_cast<size_t>(primary)].y)
         primary = child;
     const std::string& name = skeleton_.joint_names[static_cast<size_t>(joint)];
     const int self = add(name, parent, offset, joint, primary);
@@ -382,8 +380,8 @@ class RigBuilder {
   // up x (right - left) over hips and shoulders (the format's facing rule, consistent signs).
   Quat heading(int64_t frame) const {
     const auto& face = skeleton_.face_joints;  // right hip, left hip, right shoulder, left shoulder
-    const Vec3 across = (position(frame, face[0]) - position(frame, face[1])) +
-                        (position(frame, face[2]) - position(frame, face[3]));
+    const Vec3 across =
+        (position(frame, face[0]) - position(frame, face[1])) + (position(frame, face[2]) - position(frame, face[3]));
     const double angle = std::atan2(across.z, -across.x);
     return from_axis_angle({0.0, 1.0, 0.0}, angle);
   }
@@ -405,10 +403,9 @@ class RigBuilder {
         const Vec3 parent_placed = is_root ? Vec3{} : placed[static_cast<size_t>(joint.parent)];
         // A translating joint goes exactly to its position (in the parent's frame, along the bone's rest
         // direction since the parent aims it); the others sit at their OFFSET.
-        const Vec3 translation =
-            !rig.translates ? joint.offset
-            : is_root       ? position(f, rig.skeleton_joint)
-                            : rotate(inverse(parent_world), position(f, rig.skeleton_joint) - parent_placed);
+        const Vec3 translation = !rig.translates ? joint.offset
+                                 : is_root       ? position(f, rig.skeleton_joint)
+                                                 : rotate(inverse(parent_world), position(f, rig.skeleton_joint) - parent_placed);
         placed[r] = is_root ? translation : parent_placed + rotate(parent_world, translation);
         Quat local = Quat::identity();
         if (rig.aimed >= 0) {
@@ -467,10 +464,8 @@ FloatArray bvh_world_positions(const BvhMotion& motion) {
       Quat local = Quat::identity();
       for (BvhChannel channel : joint.channels) {
         const double value = *row++;
-        if (is_rotation(channel))
-          local = local * from_axis_angle(unit_axis(axis_of(channel)), value * kRadiansPerDegree);
-        else
-          set_axis(translation, axis_of(channel), value);
+        if (is_rotation(channel)) local = local * from_axis_angle(unit_axis(axis_of(channel)), value * kRadiansPerDegree);
+        else set_axis(translation, axis_of(channel), value);
       }
       if (joint.parent < 0) {
         placed[j] = translation;
@@ -494,8 +489,8 @@ std::string encode_bvh(const BvhMotion& motion) {
   if (!(motion.frame_time > 0.0)) throw std::invalid_argument("BVH frame time must be positive");
   const int64_t channels = motion.channel_count();
   if (motion.channel_values.shape != std::vector<int64_t>{motion.frame_count(), channels})
-    throw std::invalid_argument("BVH channel values must have shape (frames, " + std::to_string(channels) +
-                                "), got " + motion.channel_values.shape_string());
+    throw std::invalid_argument("BVH channel values must have shape (frames, " + std::to_string(channels) + "), got " +
+                                motion.channel_values.shape_string());
   // Channel columns follow the file's depth-first joint order, so the joints must be in that order.
   std::vector<std::vector<int>> children(motion.joints.size());
   std::vector<int> roots;
@@ -532,9 +527,7 @@ std::string encode_bvh(const BvhMotion& motion) {
   return out.str();
 }
 
-void write_bvh(const std::string& path, const BvhMotion& motion) {
-  detail::write_file_bytes(path, encode_bvh(motion), "BVH");
-}
+void write_bvh(const std::string& path, const BvhMotion& motion) { detail::write_file_bytes(path, encode_bvh(motion), "BVH"); }
 
 BvhMotion bvh_from_joints(const FloatArray& joints, double fps, const std::string& skeleton_name) {
   const Skeleton& skeleton = skeleton_by_name(skeleton_name);

@@ -45,11 +45,30 @@ constexpr double kMaxDecodedBytesPerFileByte = 2048.0;
 // a multi-part file's list of headers with an empty header), refusing a value that reaches past the
 // end of the file. Types whose values OpenEXR reads at their own length, whatever the size field says,
 // must have that length, so that this walk and OpenEXR's read stay in step.
-const std::map<std::string, int64_t> kFixedAttributeSizes = {
-    {"box2i", 16}, {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1},
-    {"double", 8}, {"envmap", 1}, {"float", 4}, {"int", 4}, {"keycode", 28}, {"lineOrder", 1},
-    {"m33f", 36}, {"m33d", 72}, {"m44f", 64}, {"m44d", 128}, {"rational", 8}, {"tiledesc", 9},
-    {"timecode", 8}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}};
+const std::map<std::string, int64_t> kFixedAttributeSizes = {{"box2i", 16},
+                                                             {"box2f", 16},
+                                                             {"chromaticities", 32},
+                                                             {"compression", 1},
+                                                             {"deepImageState", 1},
+                                                             {"double", 8},
+                                                             {"envmap", 1},
+                                                             {"float", 4},
+                                                             {"int", 4},
+                                                             {"keycode", 28},
+                                                             {"lineOrder", 1},
+                                                             {"m33f", 36},
+                                                             {"m33d", 72},
+                                                             {"m44f", 64},
+                                                             {"m44d", 128},
+                                                             {"rational", 8},
+                                                             {"tiledesc", 9},
+                                                             {"timecode", 8},
+                                                             {"v2i", 8},
+                                                             {"v2f", 8},
+                                                             {"v2d", 16},
+                                                             {"v3i", 12},
+                                                             {"v3f", 12},
+                                                             {"v3d", 24}};
 
 uint32_t little_endian_u32(const unsigned char* bytes) {
   return uint32_t{bytes[0]} | uint32_t{bytes[1]} << 8 | uint32_t{bytes[2]} << 16 | uint32_t{bytes[3]} << 24;
@@ -58,8 +77,7 @@ uint32_t little_endian_u32(const unsigned char* bytes) {
 // What is wrong with the headers of the file `bytes`, or "" (what else is malformed OpenEXR reports).
 std::string header_problem(const std::string& bytes) {
   size_t at = 8;
-  if (bytes.size() < at || little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data())) != 20000630u)
-    return "";
+  if (bytes.size() < at || little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data())) != 20000630u) return "";
   const bool multipart = little_endian_u32(reinterpret_cast<const unsigned char*>(bytes.data()) + 4) & 0x1000u;
   auto text = [&](std::string& out) {
     const size_t end = bytes.find('\0', at);
@@ -78,8 +96,8 @@ std::string header_problem(const std::string& bytes) {
       at += 4;
       const size_t left = bytes.size() - at;
       if (size < 0 || static_cast<size_t>(size) > left)
-        return "its header attribute '" + name + "' claims " + std::to_string(size) + " bytes, and " +
-               std::to_string(left) + " follow it";
+        return "its header attribute '" + name + "' claims " + std::to_string(size) + " bytes, and " + std::to_string(left) +
+               " follow it";
       const auto fixed = kFixedAttributeSizes.find(type);
       int64_t expected = fixed == kFixedAttributeSizes.end() ? size : fixed->second;
       if (type == "chlist") {  // channels (name, 16 bytes) up to an empty name
@@ -122,8 +140,7 @@ void check_motion(const ExrMotion& motion) {
   if (joints.ndim() != 3 || joints.dim(2) != 3)
     throw std::invalid_argument("joints must have shape (frames, joints, 3), got " + joints.shape_string());
   if (joints.dim(0) < 1 || joints.dim(1) < 1)
-    throw std::invalid_argument("joints must hold at least one frame and one joint, got " +
-                                joints.shape_string());
+    throw std::invalid_argument("joints must hold at least one frame and one joint, got " + joints.shape_string());
   check_finite(joints, "joints");
   if (!motion.rotations.shape.empty()) {
     const std::vector<int64_t> expected = {joints.dim(0), joints.dim(1), 4};
@@ -186,8 +203,7 @@ void write_exr(const std::string& path, const ExrMotion& motion) {
 
 ExrMotion read_exr(const std::string& path) {
   if (std::filesystem::is_directory(path) || !std::ifstream(path, std::ios::binary))
-    throw IoError("cannot open EXR file '" + path + "'" +
-                  (std::filesystem::exists(path) ? std::string(): ": no such file"));
+    throw IoError("cannot open EXR file '" + path + "'" + (std::filesystem::exists(path) ? std::string() : ": no such file"));
   auto fail = [&](const std::string& problem) -> FormatError {
     return FormatError("'" + path + "' is not a FlowMotion motion EXR file: " + problem);
   };
@@ -213,8 +229,8 @@ ExrMotion read_exr(const std::string& path) {
     if (const auto* names = header.findTypedAttribute<Imf::StringVectorAttribute>(kJointNamesAttribute)) {
       motion.joint_names = names->value();
       if (static_cast<int64_t>(motion.joint_names.size()) != width)
-        throw fail(std::to_string(motion.joint_names.size()) + " joint names for an image " +
-                   std::to_string(width) + " columns wide");
+        throw fail(std::to_string(motion.joint_names.size()) + " joint names for an image " + std::to_string(width) +
+                   " columns wide");
     }
     for (auto it = header.begin(); it != header.end(); ++it) {
       const auto* text = dynamic_cast<const Imf::StringAttribute*>(&it.attribute());

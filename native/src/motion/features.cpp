@@ -31,10 +31,9 @@ Positions uniform_skeleton(const Positions& p, const Skeleton& s) {
   if (!(source_leg > 0.0))
     throw std::invalid_argument("joints: the leg bones (to joints " + std::to_string(legs[0]) + " and " +
                                 std::to_string(legs[1]) +
-                                ") have zero length in frame 0, so the motion cannot be scaled to the '" +
-                                s.name + "' skeleton");
-  const double target_leg = norm(s.target_offsets[static_cast<size_t>(legs[0])]) +
-                            norm(s.target_offsets[static_cast<size_t>(legs[1])]);
+                                ") have zero length in frame 0, so the motion cannot be scaled to the '" + s.name + "' skeleton");
+  const double target_leg =
+      norm(s.target_offsets[static_cast<size_t>(legs[0])]) + norm(s.target_offsets[static_cast<size_t>(legs[1])]);
   const double scale = target_leg / source_leg;
   std::vector<Vec3> root(static_cast<size_t>(p.frames));
   for (int64_t f = 0; f < p.frames; ++f) root[static_cast<size_t>(f)] = p.at(f, 0) * scale;
@@ -68,8 +67,8 @@ void store(const Vec3& v, float* out) {
 
 void require_features(const FloatArray& features, const Skeleton& s) {
   if (features.ndim() != 2 || features.dim(1) != s.feature_dim())
-    throw std::invalid_argument("features must have shape (frames, " + std::to_string(s.feature_dim()) +
-                                ") for the '" + s.name + "' skeleton, got " + features.shape_string());
+    throw std::invalid_argument("features must have shape (frames, " + std::to_string(s.feature_dim()) + ") for the '" + s.name +
+                                "' skeleton, got " + features.shape_string());
   if (features.dim(0) < 1) throw std::invalid_argument("features hold no frame (shape " + features.shape_string() + ")");
   require_finite(features, "features");
 }
@@ -130,11 +129,9 @@ FloatArray extract_features(const FloatArray& joints, const Skeleton& s) {
     for (int64_t j = 1; j < joint_count; ++j) {
       store(rotation_invariant(p, r, f, j), row + l.ric + 3 * (j - 1));
       const SixD six = to_6d(local.at(f, j));
-      std::transform(six.begin(), six.end(), row + l.rotations + 6 * (j - 1),
-                     [](double v) { return static_cast<float>(v); });
+      std::transform(six.begin(), six.end(), row + l.rotations + 6 * (j - 1), [](double v) { return static_cast<float>(v); });
     }
-    for (int64_t j = 0; j < joint_count; ++j)
-      store(rotate(r, p.at(f + 1, j) - p.at(f, j)), row + l.velocities + 3 * j);
+    for (int64_t j = 0; j < joint_count; ++j) store(rotate(r, p.at(f + 1, j) - p.at(f, j)), row + l.velocities + 3 * j);
     for (size_t c = 0; c < contact_joints.size(); ++c) {
       const Vec3 step = p.at(f + 1, contact_joints[c]) - p.at(f, contact_joints[c]);
       row[l.contacts + static_cast<int>(c)] = dot(step, step) < s.contact_threshold ? 1.0f : 0.0f;
@@ -172,13 +169,12 @@ RecoveredRotations recover_rotations(const FloatArray& features, const Skeleton&
       try {
         local.at(t, j) = from_6d({v[0], v[1], v[2], v[3], v[4], v[5]});
       } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument("features: frame " + std::to_string(t) + ", joint " + std::to_string(j) +
-                                    " (" + s.joint_names[static_cast<size_t>(j)] + "): " + e.what());
+        throw std::invalid_argument("features: frame " + std::to_string(t) + ", joint " + std::to_string(j) + " (" +
+                                    s.joint_names[static_cast<size_t>(j)] + "): " + e.what());
       }
     }
   }
-  return {to_array(local), to_array(root.positions),
-          to_array(forward_kinematics(local, root.positions, s, s.target_offsets))};
+  return {to_array(local), to_array(root.positions), to_array(forward_kinematics(local, root.positions, s, s.target_offsets))};
 }
 
 }  // namespace flowmotion

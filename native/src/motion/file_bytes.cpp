@@ -15,8 +15,7 @@ std::string reason() { return errno ? std::strerror(errno) : "unknown error"; }
 }  // namespace
 
 std::string read_file_bytes(const std::string& path, const std::string& kind) {
-  if (std::filesystem::is_directory(path))
-    throw IoError("cannot open " + kind + " file '" + path + "': it is a directory");
+  if (std::filesystem::is_directory(path)) throw IoError("cannot open " + kind + " file '" + path + "': it is a directory");
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open " + kind + " file '" + path + "': " + reason());

@@ -58,8 +58,8 @@ std::vector<Vec3> facing_directions(const Positions& positions, const Skeleton& 
   const auto& face = skeleton.face_joints;
   std::vector<Vec3> forward(static_cast<size_t>(positions.frames));
   for (int64_t f = 0; f < positions.frames; ++f) {
-    const Vec3 across = (positions.at(f, face[1]) - positions.at(f, face[0])) +
-                        (positions.at(f, face[2]) - positions.at(f, face[3]));
+    const Vec3 across =
+        (positions.at(f, face[1]) - positions.at(f, face[0])) + (positions.at(f, face[2]) - positions.at(f, face[3]));
     forward[static_cast<size_t>(f)] = cross(kUp, normalized(across));
   }
   if (smooth) forward = gaussian_smooth(forward);
@@ -90,15 +90,15 @@ Rotations inverse_kinematics(const Positions& positions, const Skeleton& skeleto
   return local;
 }
 
-Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& root_positions,
-                             const Skeleton& skeleton, const std::vector<Vec3>& offsets) {
+Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& root_positions, const Skeleton& skeleton,
+                             const std::vector<Vec3>& offsets) {
   require_matching_joints(local.joints, skeleton, "local rotations");
   if (static_cast<int64_t>(root_positions.size()) != local.frames)
     throw std::invalid_argument("root positions have " + std::to_string(root_positions.size()) +
                                 " frames but the local rotations have " + std::to_string(local.frames));
   if (static_cast<int64_t>(offsets.size()) != local.joints)
-    throw std::invalid_argument("offsets must give one vector per joint (" + std::to_string(local.joints) +
-                                "), got " + std::to_string(offsets.size()));
+    throw std::invalid_argument("offsets must give one vector per joint (" + std::to_string(local.joints) + "), got " +
+                                std::to_string(offsets.size()));
   Positions positions(local.frames, local.joints);
   for (int64_t f = 0; f < local.frames; ++f) {
     positions.at(f, 0) = root_positions[static_cast<size_t>(f)];
@@ -107,8 +107,7 @@ Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& ro
       for (size_t i = 1; i < chain.size(); ++i) {
         const int joint = chain[i];
         accumulated = accumulated * local.at(f, joint);
-        positions.at(f, joint) =
-            rotate(accumulated, offsets[static_cast<size_t>(joint)]) + positions.at(f, chain[i - 1]);
+        positions.at(f, joint) = rotate(accumulated, offsets[static_cast<size_t>(joint)]) + positions.at(f, chain[i - 1]);
       }
     }
   }
@@ -116,12 +115,11 @@ Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& ro
 }
 
 FloatArray inverse_kinematics(const FloatArray& joints, const Skeleton& skeleton, bool smooth) {
-  return to_array(inverse_kinematics(positions_from_array(joints, skeleton.joint_count(), 1, "joints"),
-                                     skeleton, smooth));
+  return to_array(inverse_kinematics(positions_from_array(joints, skeleton.joint_count(), 1, "joints"), skeleton, smooth));
 }
 
-FloatArray forward_kinematics(const FloatArray& local, const FloatArray& root_positions,
-                              const Skeleton& skeleton, const std::vector<Vec3>& offsets) {
+FloatArray forward_kinematics(const FloatArray& local, const FloatArray& root_positions, const Skeleton& skeleton,
+                              const std::vector<Vec3>& offsets) {
   const Rotations rotations = rotations_from_array(local, skeleton.joint_count(), "local rotations");
   return to_array(forward_kinematics(rotations, points_from_array(root_positions, "root positions"), skeleton,
                                      offsets.empty() ? skeleton.target_offsets : offsets));

@@ -2,8 +2,8 @@
 
 #include <array>
 #include <cmath>
-#include <tuple>
 #include <stdexcept>
+#include <tuple>
 
 namespace flowmotion {
 
@@ -13,13 +13,12 @@ namespace {
 void require_per_joint_shape(const FloatArray& array, int64_t joint_count, int64_t width, int64_t min_frames,
                              const std::string& what) {
   const std::string expected =
-      "(frames, " + (joint_count < 0 ? std::string("joints") : std::to_string(joint_count)) + ", " +
-      std::to_string(width) + ")";
+      "(frames, " + (joint_count < 0 ? std::string("joints") : std::to_string(joint_count)) + ", " + std::to_string(width) + ")";
   if (array.ndim() != 3 || array.dim(2) != width || (joint_count >= 0 && array.dim(1) != joint_count))
     throw std::invalid_argument(what + " must have shape " + expected + ", got " + array.shape_string());
   if (array.dim(0) < min_frames)
-    throw std::invalid_argument(what + " needs at least " + std::to_string(min_frames) + " frame" +
-                                (min_frames == 1 ? "" : "s") + ", got " + std::to_string(array.dim(0)));
+    throw std::invalid_argument(what + " needs at least " + std::to_string(min_frames) + " frame" + (min_frames == 1 ? "" : "s") +
+                                ", got " + std::to_string(array.dim(0)));
   require_finite(array, what);
 }
 
@@ -42,20 +41,18 @@ FloatArray flatten(const PerJoint<T>& per_joint) {
 
 void require_rank(const FloatArray& array, int64_t rank, const std::string& what) {
   if (array.ndim() != rank)
-    throw std::invalid_argument(what + " must have " + std::to_string(rank) + " dimension" +
-                                (rank == 1 ? "" : "s") + ", got shape " + array.shape_string());
+    throw std::invalid_argument(what + " must have " + std::to_string(rank) + " dimension" + (rank == 1 ? "" : "s") +
+                                ", got shape " + array.shape_string());
 }
 
 void require_finite(const FloatArray& array, const std::string& what) {
   for (size_t i = 0; i < array.data.size(); ++i)
     if (!std::isfinite(array.data[i]))
-      throw std::invalid_argument(what + " holds a " + (std::isnan(array.data[i]) ? "NaN" : "infinite") +
-                                  " value (flat index " + std::to_string(i) + " of shape " +
-                                  array.shape_string() + ")");
+      throw std::invalid_argument(what + " holds a " + (std::isnan(array.data[i]) ? "NaN" : "infinite") + " value (flat index " +
+                                  std::to_string(i) + " of shape " + array.shape_string() + ")");
 }
 
-Positions positions_from_array(const FloatArray& joints, int64_t joint_count, int64_t min_frames,
-                               const std::string& what) {
+Positions positions_from_array(const FloatArray& joints, int64_t joint_count, int64_t min_frames, const std::string& what) {
   require_per_joint_shape(joints, joint_count, 3, min_frames, what);
   Positions out(joints.dim(0), joints.dim(1));
   for (size_t i = 0; i < out.values.size(); ++i)

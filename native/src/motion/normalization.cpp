@@ -11,8 +11,7 @@ namespace flowmotion {
 namespace {
 
 // Throws unless mean and std are finite [D] vectors, std > 0, and features is [..., D].
-void require_statistics_fit(const FloatArray& features, const FloatArray& mean, const FloatArray& std,
-                            const std::string& what) {
+void require_statistics_fit(const FloatArray& features, const FloatArray& mean, const FloatArray& std, const std::string& what) {
   require_rank(mean, 1, "mean");
   require_rank(std, 1, "std");
   if (mean.numel() != std.numel())

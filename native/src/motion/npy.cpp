@@ -24,8 +24,8 @@ constexpr size_t kMaxVersion1HeaderSize = 65535;
 }
 
 struct ElementType {
-  char kind = 0;          // 'f' float, 'i' signed, 'u' unsigned, 'b' bool
-  size_t size = 0;        // bytes per element
+  char kind = 0;    // 'f' float, 'i' signed, 'u' unsigned, 'b' bool
+  size_t size = 0;  // bytes per element
   bool big_endian = false;
 };
 
@@ -149,22 +149,20 @@ class HeaderParser {
   }
 
   ElementType parse_element_type(const std::string& descr) const {
-    const std::string unsupported = "unsupported dtype '" + descr +
-                                    "' (supported: float16/32/64, integers and bool)";
+    const std::string unsupported = "unsupported dtype '" + descr + "' (supported: float16/32/64, integers and bool)";
     if (descr.size() < 3) fail(source_, unsupported);
     ElementType type;
     const char order = descr[0];
     type.kind = descr[1];
     const std::string digits = descr.substr(2);
     if (order != '<' && order != '>' && order != '|' && order != '=') fail(source_, unsupported);
-    if (digits.size() != 1 || !std::isdigit(static_cast<unsigned char>(digits[0])))
-      fail(source_, unsupported);
+    if (digits.size() != 1 || !std::isdigit(static_cast<unsigned char>(digits[0]))) fail(source_, unsupported);
     type.size = static_cast<size_t>(digits[0] - '0');
     type.big_endian = order == '>';
-    const bool size_ok = (type.kind == 'f' && (type.size == 2 || type.size == 4 || type.size == 8)) ||
-                         ((type.kind == 'i' || type.kind == 'u') &&
-                          (type.size == 1 || type.size == 2 || type.size == 4 || type.size == 8)) ||
-                         (type.kind == 'b' && type.size == 1);
+    const bool size_ok =
+        (type.kind == 'f' && (type.size == 2 || type.size == 4 || type.size == 8)) ||
+        ((type.kind == 'i' || type.kind == 'u') && (type.size == 1 || type.size == 2 || type.size == 4 || type.size == 8)) ||
+        (type.kind == 'b' && type.size == 1);
     if (!size_ok) fail(source_, unsupported);
     return type;
   }
@@ -189,12 +187,10 @@ float half_to_float(uint16_t half) {
   const int exponent = (half >> 10) & 0x1f;
   const int mantissa = half & 0x3ff;
   float magnitude;
-  if (exponent == 0)
-    magnitude = std::ldexp(static_cast<float>(mantissa), -24);
+  if (exponent == 0) magnitude = std::ldexp(static_cast<float>(mantissa), -24);
   else if (exponent == 0x1f)
     magnitude = mantissa ? std::numeric_limits<float>::quiet_NaN() : std::numeric_limits<float>::infinity();
-  else
-    magnitude = std::ldexp(static_cast<float>(mantissa + 0x400), exponent - 25);
+  else magnitude = std::ldexp(static_cast<float>(mantissa + 0x400), exponent - 25);
   return sign ? -magnitude : magnitude;
 }
 
@@ -277,11 +273,11 @@ FloatArray parse_npy(const char* bytes, size_t size, const std::string& source) 
   for (int64_t extent : header.shape)
     if (extent == 0) count = 0;
   if (count > max_count)
-    fail(source, "data is truncated: shape " + shape_string(header.shape) + " needs more than the " +
-                     std::to_string(available) + " bytes present");
+    fail(source, "data is truncated: shape " + shape_string(header.shape) + " needs more than the " + std::to_string(available) +
+                     " bytes present");
   if (count * header.type.size != available)
-    fail(source, "data has " + std::to_string(available - count * header.type.size) +
-                     " bytes more than shape " + shape_string(header.shape) + " needs");
+    fail(source, "data has " + std::to_string(available - count * header.type.size) + " bytes more than shape " +
+                     shape_string(header.shape) + " needs");
 
   FloatArray out;
   out.shape = header.shape;
@@ -289,8 +285,7 @@ FloatArray parse_npy(const char* bytes, size_t size, const std::string& source) 
   const unsigned char* payload = data + prelude + header_size;
   if (header.fortran_order && header.shape.size() > 1) {
     const std::vector<size_t> source_index = fortran_source_indices(header.shape, count);
-    for (size_t i = 0; i < count; ++i)
-      out.data[i] = load_element(payload + source_index[i] * header.type.size, header.type);
+    for (size_t i = 0; i < count; ++i) out.data[i] = load_element(payload + source_index[i] * header.type.size, header.type);
   } else {
     for (size_t i = 0; i < count; ++i) out.data[i] = load_element(payload + i * header.type.size, header.type);
   }
@@ -304,8 +299,7 @@ FloatArray read_npy(const std::string& path) {
 
 std::string encode_npy(const FloatArray& array) {
   if (shape_numel(array.shape) != array.numel())
-    throw std::invalid_argument("array of shape " + array.shape_string() + " holds " +
-                                std::to_string(array.numel()) + " values");
+    throw std::invalid_argument("array of shape " + array.shape_string() + " holds " + std::to_string(array.numel()) + " values");
   std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + array.shape_string() + ", }";
   const size_t length_size = kMagicSize + 2 + 2 + header.size() + 1 > kMaxVersion1HeaderSize ? 4 : 2;
   const size_t unpadded = kMagicSize + 2 + length_size + header.size() + 1;  // +1: the final '\n'
@@ -326,8 +320,6 @@ std::string encode_npy(const FloatArray& array) {
   return out;
 }
 
-void write_npy(const std::string& path, const FloatArray& array) {
-  detail::write_file_bytes(path, encode_npy(array), "NPY");
-}
+void write_npy(const std::string& path, const FloatArray& array) { detail::write_file_bytes(path, encode_npy(array), "NPY"); }
 
 }  // namespace flowmotion

@@ -121,8 +121,7 @@ SixD to_6d(const Quat& q) {
 Quat from_6d(const SixD& six) {
   const Vec3 x = normalized(Vec3{six[0], six[1], six[2]});
   const Vec3 z = normalized(cross(x, Vec3{six[3], six[4], six[5]}));
-  if (norm(x) == 0.0 || norm(z) == 0.0)
-    throw std::invalid_argument("6-D rotation has a zero column or two parallel columns");
+  if (norm(x) == 0.0 || norm(z) == 0.0) throw std::invalid_argument("6-D rotation has a zero column or two parallel columns");
   const Vec3 y = cross(z, x);
   return from_matrix({{{x.x, y.x, z.x}, {x.y, y.y, z.y}, {x.z, y.z, z.z}}});
 }
@@ -130,8 +129,7 @@ Quat from_6d(const SixD& six) {
 Quat from_euler(const std::array<double, 3>& angles_deg, const std::string& order) {
   const EulerOrder parsed = parse_order(order);
   Quat q;
-  for (int i = 0; i < 3; ++i)
-    q = q * from_axis_angle(unit_axis(parsed.axes[i]), angles_deg[i] / kDegreesPerRadian);
+  for (int i = 0; i < 3; ++i) q = q * from_axis_angle(unit_axis(parsed.axes[i]), angles_deg[i] / kDegreesPerRadian);
   return q;
 }
 

@@ -12,8 +12,7 @@ FloatArray gaussian_over_time(const FloatArray& motion, double sigma, int64_t ch
     throw std::invalid_argument("gaussian_over_time: motion must be [F, D] or [N, F, D], got " + motion.shape_string());
   if (!std::isfinite(sigma) || sigma < 0)
     throw std::invalid_argument("smoothing must be a finite number of frames >= 0, got " + std::to_string(sigma));
-  const int64_t N = motion.ndim() == 3 ? motion.dim(0) : 1, F = motion.dim(motion.ndim() - 2),
-                D = motion.dim(motion.ndim() - 1);
+  const int64_t N = motion.ndim() == 3 ? motion.dim(0) : 1, F = motion.dim(motion.ndim() - 2), D = motion.dim(motion.ndim() - 1);
   if (channels < 0 || channels > D)
     throw std::invalid_argument("gaussian_over_time: channels must be in 0.." + std::to_string(D) + ", got " +
                                 std::to_string(channels));

@@ -44,8 +44,7 @@ TEST(BodyModel, BoneLengthsAreTheUniformSkeletons) {
   pose[arm_channel(kLeft, kHandUp)] = 0.3;
   pose[leg_channel(kRight, kAnkleZ)] += 0.2;
   const JointPositions p = body.joints(pose);
-  for (int j = 1; j < kJointCount; ++j)
-    EXPECT_NEAR(bone(p, j, skeleton.parents[j]), norm(skeleton.target_offsets[j]), 1e-6) << j;
+  for (int j = 1; j < kJointCount; ++j) EXPECT_NEAR(bone(p, j, skeleton.parents[j]), norm(skeleton.target_offsets[j]), 1e-6) << j;
 }
 
 TEST(BodyModel, NeutralStanceFacesPlusZWithToesOnTheFloor) {

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <filesystem>
 
+#include "flowmotion/common/error.hpp"
 #include "flowmotion/corpus/bvh_import.hpp"
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/corpus/plausibility.hpp"
-#include "flowmotion/common/error.hpp"
 #include "flowmotion/motion/features.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 
@@ -16,9 +16,8 @@ namespace {
 
 const std::string kBvhDir = "/usr/share/assimp/models/BVH/";
 
-#define REQUIRE_BVH(name)                                                              \
-  if (!std::filesystem::exists(kBvhDir + name))                                        \
-  GTEST_SKIP() << kBvhDir << name << " not found (Debian package assimp-testmodels)"
+#define REQUIRE_BVH(name) \
+  if (!std::filesystem::exists(kBvhDir + name)) GTEST_SKIP() << kBvhDir << name << " not found (Debian package assimp-testmodels)"
 
 Vec3 at(const FloatArray& a, int64_t f, int64_t j) {
   const float* p = &a.data[static_cast<size_t>((f * a.dim(1) + j) * 3)];
@@ -65,10 +64,9 @@ TEST(BvhImport, JointsFollowTheBvhForwardKinematics) {
   const int step = static_cast<int>(std::lround(1.0 / (20.0 * motion.frame_time)));
   ASSERT_EQ(step, 6);
   ASSERT_EQ(joints.dim(0), (motion.frame_count() - 1) / step + 1);
-  const int hips = motion.find_joint("Hips"), knee = motion.find_joint("RightLeg"),
-            ankle = motion.find_joint("RightFoot"), up_leg = motion.find_joint("RightUpLeg");
-  const double source_leg = norm(at(world, 0, knee) - at(world, 0, up_leg)) +
-                            norm(at(world, 0, ankle) - at(world, 0, knee));
+  const int hips = motion.find_joint("Hips"), knee = motion.find_joint("RightLeg"), ankle = motion.find_joint("RightFoot"),
+            up_leg = motion.find_joint("RightUpLeg");
+  const double source_leg = norm(at(world, 0, knee) - at(world, 0, up_leg)) + norm(at(world, 0, ankle) - at(world, 0, knee));
   const Skeleton& s = humanml3d_skeleton();
   const double scale = (norm(s.target_offsets[5]) + norm(s.target_offsets[8])) / source_leg;
   // Floor shift: pelvis height in the import minus the scaled BVH pelvis height on frame 0.
@@ -88,8 +86,7 @@ TEST(BvhImport, ConvertedClipsRoundTripThroughTheFeatureFormat) {
   REQUIRE_BVH("01_01.bvh");
   for (const char* name : {"01_01.bvh", "01_03.bvh"}) {
     const BvhMotion motion = read_bvh(kBvhDir + name);
-    const FloatArray joints =
-        import_bvh_joints(motion, mapping_preset(detect_mapping_preset(motion, name)), 20.0, name);
+    const FloatArray joints = import_bvh_joints(motion, mapping_preset(detect_mapping_preset(motion, name)), 20.0, name);
     const Skeleton& s = humanml3d_skeleton();
     const FloatArray features = extract_features(joints, s);
     const FloatArray again = extract_features(recover_joints(features, s), s);

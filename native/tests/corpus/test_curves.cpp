@@ -9,9 +9,13 @@ namespace {
 
 // Central finite differences of f at t.
 template <class F>
-double first(const F& f, double t, double h = 1e-4) { return (f(t + h) - f(t - h)) / (2 * h); }
+double first(const F& f, double t, double h = 1e-4) {
+  return (f(t + h) - f(t - h)) / (2 * h);
+}
 template <class F>
-double second(const F& f, double t, double h = 1e-3) { return (f(t + h) - 2 * f(t) + f(t - h)) / (h * h); }
+double second(const F& f, double t, double h = 1e-3) {
+  return (f(t + h) - 2 * f(t) + f(t - h)) / (h * h);
+}
 
 TEST(Curves, SmootherstepHasClosedFormValuesAndFlatEnds) {
   EXPECT_DOUBLE_EQ(smootherstep(0.0), 0.0);

@@ -84,8 +84,8 @@ TEST_F(SmallCorpus, FilesHaveHumanML3DShapes) {
 }
 
 TEST_F(SmallCorpus, TextLinesFollowTheHumanML3DFormat) {
-  const std::set<std::string> tags = {"NOUN", "VERB", "AUX", "ADP", "DET", "ADJ", "ADV", "NUM",
-                                      "PRON", "CCONJ", "SCONJ", "PART", "INTJ"};
+  const std::set<std::string> tags = {"NOUN", "VERB", "AUX",   "ADP",   "DET",  "ADJ", "ADV",
+                                      "NUM",  "PRON", "CCONJ", "SCONJ", "PART", "INTJ"};
   for (int i = 0; i < kClips; ++i) {
     const auto lines = lines_of(read_file(dir_ / "texts" / (clip_id(i) + ".txt")));
     EXPECT_GE(lines.size(), 3u);
@@ -196,8 +196,7 @@ TEST(Generator, CaptionsAgreeWithTheLabels) {
       for (const std::string side : {"left", "right"}) {
         if (!has(tokens, side)) continue;
         ++checked_sides;
-        EXPECT_TRUE(any([&](const ActionLabel& a) { return a.side == side || a.direction == side; }))
-            << caption.text;
+        EXPECT_TRUE(any([&](const ActionLabel& a) { return a.side == side || a.direction == side; })) << caption.text;
       }
       for (const std::string direction : {"clockwise", "counterclockwise", "anticlockwise"}) {
         if (!has(tokens, direction)) continue;
@@ -250,8 +249,7 @@ TEST(Generator, EverySegmentStartsAndEndsAtRest) {
     const Style style = sample_style(body, rng);
     const BodyState start = initial_state(body, style);
     BuiltAction action;
-    for (int attempt = 0; attempt < 10 && !action.segment; ++attempt)
-      action = build_action(family, body, style, start, 9.0, rng);
+    for (int attempt = 0; attempt < 10 && !action.segment; ++attempt) action = build_action(family, body, style, start, 9.0, rng);
     ASSERT_TRUE(action.segment) << family;
     const Segment& s = *action.segment;
     const Pose at_start = s.evaluate(0.0), after = s.evaluate(h);
@@ -273,9 +271,8 @@ TEST(Generator, ClipPosesAreC2AcrossTransitions) {
   int boundaries = 0;
   for (int trial = 0; trial < 6; ++trial) {
     std::mt19937_64 rng(100 + trial);
-    const std::vector<std::string> families =
-        trial % 2 ? std::vector<std::string>{"walk_forward", "wave", "jump_in_place"}
-                  : std::vector<std::string>{"turn_in_place", "kick", "walk_backward"};
+    const std::vector<std::string> families = trial % 2 ? std::vector<std::string>{"walk_forward", "wave", "jump_in_place"}
+                                                        : std::vector<std::string>{"turn_in_place", "kick", "walk_backward"};
     const ClipMotion clip(body, families, rng);
     for (double t : clip.boundaries()) {
       ++boundaries;

@@ -34,7 +34,7 @@ TEST(Plausibility, StillFigureIsClean) {
 
 TEST(Plausibility, MeasuresPenetrationSlideAndNaN) {
   FloatArray joints = still_figure(20);
-  joints.data[(5 * 22 + 3) * 3 + 1] = -0.03f;  // spine1 below the floor in frame 5
+  joints.data[(5 * 22 + 3) * 3 + 1] = -0.03f;                                    // spine1 below the floor in frame 5
   for (int f = 0; f < 20; ++f) joints.data[(f * 22 + 10) * 3 + 2] = 0.001f * f;  // left toe slides 19 mm
   PlausibilityAccumulator acc(20.0);
   acc.add(joints);
@@ -65,12 +65,14 @@ TEST(Plausibility, FlagsAKneeBentBackwards) {
   for (int f = 0; f < 4; ++f) {
     auto set = [&](int j, float x, float y, float z) {
       float* p = &joints.data[(f * 22 + j) * 3];
-      p[0] = x; p[1] = y; p[2] = z;
+      p[0] = x;
+      p[1] = y;
+      p[2] = z;
     };
-    set(1, 0.1f, 0.9f, 0.0f);   // hip
-    set(4, 0.1f, 0.5f, -0.1f);  // knee behind the hip-ankle line
-    set(7, 0.1f, 0.08f, 0.0f);  // ankle
-    set(10, 0.1f, 0.0f, 0.14f); // toe forward
+    set(1, 0.1f, 0.9f, 0.0f);    // hip
+    set(4, 0.1f, 0.5f, -0.1f);   // knee behind the hip-ankle line
+    set(7, 0.1f, 0.08f, 0.0f);   // ankle
+    set(10, 0.1f, 0.0f, 0.14f);  // toe forward
   }
   PlausibilityAccumulator acc(20.0);
   acc.add(joints);

@@ -11,9 +11,9 @@
 
 #include "flowmotion/common/error.hpp"
 #include "flowmotion/evaluation/evaluator.hpp"
-#include "flowmotion/model/flow_model.hpp"
 #include "flowmotion/evaluation/metrics.hpp"
 #include "flowmotion/model/checkpoint_archive.hpp"
+#include "flowmotion/model/flow_model.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
@@ -45,15 +45,13 @@ Evaluator fresh_evaluator(const EvaluatorConfig& config = tiny_config()) {
   torch::manual_seed(7);
   const auto vocabulary = EvaluatorVocabulary::build({caption("a person walks", {"a", "person", "walk"}, {"DET", "NOUN", "VERB"}),
                                                       caption("a man jumps", {"a", "man", "jump"}, {"DET", "NOUN", "VERB"})});
-  return Evaluator(config, vocabulary, torch::full({config.motion_features}, 0.5f),
-                   torch::full({config.motion_features}, 2.0f));
+  return Evaluator(config, vocabulary, torch::full({config.motion_features}, 0.5f), torch::full({config.motion_features}, 2.0f));
 }
 
 FloatArray wave_motion(int64_t frames, float frequency, int64_t features = kFeatures) {
   FloatArray m({frames, features});
   for (int64_t f = 0; f < frames; ++f)
-    for (int64_t k = 0; k < features; ++k)
-      m.data[size_t(f * features + k)] = std::sin(frequency * float(f) + 0.3f * float(k));
+    for (int64_t k = 0; k < features; ++k) m.data[size_t(f * features + k)] = std::sin(frequency * float(f) + 0.3f * float(k));
   return m;
 }
 
@@ -67,8 +65,7 @@ std::string message_of(const std::function<void()>& action) {
 }
 
 // Rewrites a stored checkpoint's dictionary and saves it under `name`.
-fs::path rewrite(const fs::path& source, const fs::path& target,
-                 const std::function<void(c10::impl::GenericDict&)>& change) {
+fs::path rewrite(const fs::path& source, const fs::path& target, const std::function<void(c10::impl::GenericDict&)>& change) {
   std::ifstream in(source, std::ios::binary);
   const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   auto root = torch::pickle_load(bytes).toGenericDict();
@@ -88,10 +85,10 @@ fs::path write_retrieval_set(const fs::path& root, int clips = 32) {
   std::vector<std::string> ids;
   for (int c = 0; c < clips; ++c) {
     const int verb = c % 4, direction = (c / 4) % 4, speed = (c / 16) % 2;
-    const std::string words = "a/DET person/NOUN " + kVerbs[size_t(verb)] + "/VERB " + kDirections[size_t(direction)] +
-                              "/ADV " + kSpeeds[size_t(speed)] + "/ADV";
-    const std::string text = "a person " + kVerbs[size_t(verb)] + "s " + kDirections[size_t(direction)] + " " +
-                             kSpeeds[size_t(speed)];
+    const std::string words = "a/DET person/NOUN " + kVerbs[size_t(verb)] + "/VERB " + kDirections[size_t(direction)] + "/ADV " +
+                              kSpeeds[size_t(speed)] + "/ADV";
+    const std::string text =
+        "a person " + kVerbs[size_t(verb)] + "s " + kDirections[size_t(direction)] + " " + kSpeeds[size_t(speed)];
     ids.push_back("c" + std::to_string(c));
     data.add(ids.back(), c, 40, {text + "#" + words + "#0.0#0.0"}, [=](int, int64_t f, int64_t k) {
       const float amplitude = speed ? 1.5f : 0.5f;
@@ -138,9 +135,9 @@ TEST(EvaluatorTokens, CaptionsBecomeStartWordsEndWithUnknownsAsOther) {
   EXPECT_EQ(vocabulary.words()[0], "<pad>");
   EXPECT_EQ(vocabulary.words()[1], "<unk>");
   EXPECT_EQ(vocabulary.words()[4], "a");  // the most frequent word
-  auto [ids, pos, lengths] = evaluator.tokenize(
-      {caption("a person flies", {"a", "person", "fly"}, {"DET", "NOUN", "VERB"}),
-       caption("long", {"a", "b", "c", "d", "e", "f", "g", "h"}, {"X", "X", "X", "X", "X", "X", "X", "X"})});
+  auto [ids, pos, lengths] =
+      evaluator.tokenize({caption("a person flies", {"a", "person", "fly"}, {"DET", "NOUN", "VERB"}),
+                          caption("long", {"a", "b", "c", "d", "e", "f", "g", "h"}, {"X", "X", "X", "X", "X", "X", "X", "X"})});
   ASSERT_EQ(ids.sizes(), (torch::IntArrayRef{2, 8}));  // 6 words at most, plus <sos> and <eos>
   EXPECT_EQ(lengths[0].item<int64_t>(), 5);
   EXPECT_EQ(lengths[1].item<int64_t>(), 8);
@@ -178,8 +175,7 @@ TEST(Evaluator, EmbeddingsAreUnitRowsIndependentOfBatchAndContacts) {
 
 TEST(Evaluator, RejectsMotionsOfAnotherShape) {
   Evaluator evaluator = fresh_evaluator();
-  EXPECT_NE(message_of([&] { evaluator.embed_motions({wave_motion(40, 0.3f, 251)}); }).find("(40, 251)"),
-            std::string::npos);
+  EXPECT_NE(message_of([&] { evaluator.embed_motions({wave_motion(40, 0.3f, 251)}); }).find("(40, 251)"), std::string::npos);
   EXPECT_THROW(evaluator.embed_motions({wave_motion(3, 0.3f)}), std::invalid_argument);
   FloatArray broken = wave_motion(40, 0.3f);
   broken.data[5] = std::nanf("");
@@ -219,8 +215,8 @@ TEST(EvaluatorCheckpoint, MismatchesAreNamedErrors) {
   const auto version = rewrite(good, dir / "version.pt", [](auto& root) { root.insert_or_assign("version", int64_t(99)); });
   EXPECT_NE(message_of(load(version)).find("version 99"), std::string::npos) << message_of(load(version));
 
-  const auto generator = rewrite(good, dir / "generator.pt",
-                                 [](auto& root) { root.insert_or_assign("format", std::string(kCheckpointFormat)); });
+  const auto generator =
+      rewrite(good, dir / "generator.pt", [](auto& root) { root.insert_or_assign("format", std::string(kCheckpointFormat)); });
   EXPECT_NE(message_of(load(generator)).find("not a FlowMotion evaluator checkpoint"), std::string::npos);
 
   const auto shape = rewrite(good, dir / "shape.pt", [](auto& root) {
@@ -242,9 +238,9 @@ TEST(EvaluatorTraining, LossFallsAndRetrievalBeatsChance) {
   const auto options = tiny_training(write_retrieval_set(dir / "data"), dir / "eval.pt", 150);
   std::vector<double> losses;
   const auto result = train_evaluator(options, {[&](const TrainProgress& p) {
-    EXPECT_EQ(p.phase, "evaluator");
-    losses.push_back(p.loss);
-  }});
+                                        EXPECT_EQ(p.phase, "evaluator");
+                                        losses.push_back(p.loss);
+                                      }});
   ASSERT_EQ(losses.size(), 150u);
   EXPECT_EQ(result.step, 150);
   EXPECT_FALSE(result.cancelled);

@@ -6,14 +6,14 @@
 namespace mx = flowmotion::metrics;
 namespace ft = flowmotion::testing;
 using flowmotion::FloatArray;
-using flowmotion::Vec3;
 using flowmotion::kPi;
+using flowmotion::Vec3;
 using flowmotion::corpus::ActionLabel;
 
 namespace {
 
-ActionLabel label(std::string family, std::string side = "none", std::string direction = "none",
-                  int count = 0, double turn_degrees = 0.0) {
+ActionLabel label(std::string family, std::string side = "none", std::string direction = "none", int count = 0,
+                  double turn_degrees = 0.0) {
   ActionLabel a;
   a.family = std::move(family);
   a.side = std::move(side);
@@ -40,9 +40,7 @@ FloatArray walk(int64_t frames, double metres, double heading = 0.0) {
 }
 
 FloatArray turn(double degrees) {
-  return ft::motion(60, [=](int64_t f) {
-    return ft::Placement{{}, degrees * kPi / 180.0 * ft::ramp(f, 60, 10)};
-  });
+  return ft::motion(60, [=](int64_t f) { return ft::Placement{{}, degrees * kPi / 180.0 * ft::ramp(f, 60, 10)}; });
 }
 
 // `count` jumps of 15 cm, each after a moment standing: 20 frames a jump.
@@ -154,10 +152,8 @@ TEST(LabelAccuracy, KneelingKneeAndHoppingFoot) {
     p.pose[ft::kLeftToe].y += 0.2;
     return p;
   });
-  EXPECT_EQ(verdicts(hop, label("hop", "right", "none", 2)),
-            (Verdicts{{"side", true}, {"count", true}, {"jump", true}}));
-  EXPECT_EQ(verdicts(hop, label("hop", "left", "none", 2)),
-            (Verdicts{{"side", false}, {"count", true}, {"jump", true}}));
+  EXPECT_EQ(verdicts(hop, label("hop", "right", "none", 2)), (Verdicts{{"side", true}, {"count", true}, {"jump", true}}));
+  EXPECT_EQ(verdicts(hop, label("hop", "left", "none", 2)), (Verdicts{{"side", false}, {"count", true}, {"jump", true}}));
 }
 
 TEST(LabelAccuracy, StandingStill) {

@@ -17,9 +17,7 @@ mx::GaussianStatistics statistics(std::vector<double> mean, torch::Tensor covari
   return {torch::tensor(mean, torch::kFloat64), covariance.to(torch::kFloat64)};
 }
 
-torch::Tensor diagonal(std::vector<double> values) {
-  return torch::diag(torch::tensor(values, torch::kFloat64));
-}
+torch::Tensor diagonal(std::vector<double> values) { return torch::diag(torch::tensor(values, torch::kFloat64)); }
 
 // E|x - y| for independent x, y ~ N(0, sigma^2 I_D): sqrt(2) sigma E[chi_D], with
 // E[chi_D] = sqrt(2) Gamma((D + 1) / 2) / Gamma(D / 2).
@@ -42,9 +40,8 @@ TEST(Metrics, FrechetDistanceOfDiagonalGaussiansReducesToSums) {
   const std::vector<double> a{1.0, 2.0, 9.0, 0.25}, b{4.0, 2.0, 1.0, 1.0};
   double expected = 3.0 * 3.0 + 4.0 * 4.0;  // means differ by (3, 4, 0, 0)
   for (size_t i = 0; i < a.size(); ++i) expected += std::pow(std::sqrt(a[i]) - std::sqrt(b[i]), 2);
-  EXPECT_NEAR(mx::frechet_distance(statistics({0, 0, 0, 0}, diagonal(a)),
-                                   statistics({3, 4, 0, 0}, diagonal(b))),
-              expected, 1e-10);
+  EXPECT_NEAR(mx::frechet_distance(statistics({0, 0, 0, 0}, diagonal(a)), statistics({3, 4, 0, 0}, diagonal(b))), expected,
+              1e-10);
   // Rotating both covariances by the same orthogonal matrix leaves the distance unchanged.
   const auto q = std::get<0>(torch::linalg_qr(randn({4, 4}, 5)));
   EXPECT_NEAR(mx::frechet_distance(statistics({0, 0, 0, 0}, q.matmul(diagonal(a)).matmul(q.t())),
@@ -57,8 +54,7 @@ TEST(Metrics, FrechetDistanceOfNonCommutingCovariancesMatchesTheHandDerivedValue
   // and determinant 12, so the trace of its square root is sqrt(10 + 2 sqrt(12)).
   const auto s2 = torch::tensor({2.0, 1.0, 1.0, 2.0}, torch::kFloat64).view({2, 2});
   const double expected = 25.0 + 5.0 + 4.0 - 2.0 * std::sqrt(10.0 + 2.0 * std::sqrt(12.0));
-  EXPECT_NEAR(mx::frechet_distance(statistics({0, 0}, diagonal({1.0, 4.0})), statistics({3, 4}, s2)),
-              expected, 1e-12);
+  EXPECT_NEAR(mx::frechet_distance(statistics({0, 0}, diagonal({1.0, 4.0})), statistics({3, 4}, s2)), expected, 1e-12);
 }
 
 TEST(Metrics, FrechetDistanceOfSampledGaussiansApproachesTheClosedForm) {
@@ -153,9 +149,7 @@ TEST(Metrics, MeanAndIntervalUseThePopulationStandardDeviation) {
   EXPECT_THROW(mx::mean_and_interval({}), std::invalid_argument);
 }
 
-TEST(Metrics, KitJitterIsScaledByThePapersAlpha) {
-  EXPECT_NEAR(mx::scale_kit_jitter(1000.0), 0.73, 1e-12);
-}
+TEST(Metrics, KitJitterIsScaledByThePapersAlpha) { EXPECT_NEAR(mx::scale_kit_jitter(1000.0), 0.73, 1e-12); }
 
 TEST(Metrics, FidJOfFewMethodsDropsJitterOutliersByRobustZScore) {
   // Four inliers on a square: covariance (4/3) I. The fifth method's Jitter 100 lies far outside
@@ -182,12 +176,12 @@ TEST(Metrics, FidJOfManyMethodsDropsMahalanobisOutliers) {
   for (size_t i = 0; i < 9; ++i) EXPECT_FALSE(scores.outlier[i]) << i;
   EXPECT_TRUE(scores.outlier[9]);
   EXPECT_NEAR(scores.fid_j[0], std::sqrt(2.0 / 0.75), 1e-12);  // the grid point (-1, -1)
-  EXPECT_NEAR(scores.fid_j[4], 0.0, 1e-12);                     // (0, 0), the reference
+  EXPECT_NEAR(scores.fid_j[4], 0.0, 1e-12);                    // (0, 0), the reference
   EXPECT_NEAR(scores.fid_j[9], 100.0 / std::sqrt(0.75), 1e-9);
 }
 
 TEST(Metrics, FidJRejectsTooFewOrCollinearMethods) {
-  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {3, 0}}, {0, 0}), std::invalid_argument);  // 3 only
+  EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {3, 0}}, {0, 0}), std::invalid_argument);          // 3 only
   EXPECT_THROW(mx::fid_j({{0, 0}, {1, 1}, {2, 2}, {3, 3}}, {0, 0}), std::invalid_argument);  // on a line
   // Four methods, but the last one's Jitter is an outlier (median 1, MAD 1: z = 99 / 1.48), leaving 3.
   EXPECT_THROW(mx::fid_j({{0, 0}, {2, 0}, {0, 2}, {2, 100}}, {0, 0}), std::invalid_argument);

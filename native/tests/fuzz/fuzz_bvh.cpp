@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <string>
 
-#include "flowmotion/motion/bvh.hpp"
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/bvh.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

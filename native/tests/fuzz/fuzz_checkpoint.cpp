@@ -1,7 +1,8 @@
 // libFuzzer target for the checkpoint readers (the generator's and the evaluator's): any file must load
 // or raise FormatError. The readers take a path, so each input is written to a file in /dev/shm first.
 //   cmake -S . -B build-fuzz -DCMAKE_CXX_COMPILER=clang++ && cmake --build build-fuzz --target fuzz_checkpoint fuzz_seeds
-//   build-fuzz/native/tests/fuzz/fuzz_seeds seeds && build-fuzz/native/tests/fuzz/fuzz_checkpoint -max_total_time=60 seeds/checkpoint
+//   build-fuzz/native/tests/fuzz/fuzz_seeds seeds && build-fuzz/native/tests/fuzz/fuzz_checkpoint -max_total_time=60
+//   seeds/checkpoint
 #include <cstddef>
 #include <cstdint>
 

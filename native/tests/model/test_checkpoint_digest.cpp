@@ -109,8 +109,7 @@ TEST(CheckpointDigest, ATruncatedFileIsRefusedNamingTheFile) {
   bytes.resize(bytes.size() / 2);
   write_bytes(path, bytes);
   const std::string message = load_error(path);
-  EXPECT_NE(message.find(path.string() + ": not a FlowMotion checkpoint (unreadable archive"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find(path.string() + ": not a FlowMotion checkpoint (unreadable archive"), std::string::npos) << message;
 }
 
 // 1000 copies of a checkpoint, each with one byte at a random position replaced by another value:
@@ -141,8 +140,8 @@ TEST(CheckpointDigest, EveryFlippedByteIsRefusedOrChangesNothing) {
     ++unchanged;
     EXPECT_EQ(motion_of(std::move(loaded)), expected) << "byte " << at << " of " << bytes.size();
   }
-  std::cout << "1000 single-byte flips in a checkpoint of " << bytes.size() << " bytes: " << refused << " refused, "
-            << unchanged << " loaded with the same motion\n";
+  std::cout << "1000 single-byte flips in a checkpoint of " << bytes.size() << " bytes: " << refused << " refused, " << unchanged
+            << " loaded with the same motion\n";
   EXPECT_GT(refused, 0);
 }
 

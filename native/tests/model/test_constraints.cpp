@@ -6,10 +6,10 @@
 
 #include <cmath>
 
-#include "flowmotion/motion/body_parts.hpp"
 #include "flowmotion/model/constraints.hpp"
-#include "flowmotion/motion/features.hpp"
 #include "flowmotion/model/sampler.hpp"
+#include "flowmotion/motion/body_parts.hpp"
+#include "flowmotion/motion/features.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "synthetic_body.hpp"
 #include "test_support.hpp"
@@ -37,7 +37,9 @@ FloatArray walking_features(int64_t frames, double sideways = 0.0) {
   return extract_features(joints, kSkeleton);
 }
 
-torch::Tensor tensor_of(const FloatArray& a) { return torch::from_blob(const_cast<float*>(a.data.data()), {a.dim(0), a.dim(1)}).clone(); }
+torch::Tensor tensor_of(const FloatArray& a) {
+  return torch::from_blob(const_cast<float*>(a.data.data()), {a.dim(0), a.dim(1)}).clone();
+}
 
 FloatArray array_of(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous();
@@ -104,9 +106,10 @@ TEST(Constraints, KeyframesAreMetExactlyInTheWorldAndFadeOutBeyondTheirReach) {
   // The pose away from the keys is the motion's own; frame 0 stays where the motion starts.
   const FloatArray before = world_joints(x, Placement{});
   EXPECT_LT(distance(joint_at(joints, 0, 0), joint_at(before, 0, 0)), 1e-6);
-  const auto relative = [](const FloatArray& j, int64_t f, int joint, int c) { return joint_at(j, f, joint)[c] - joint_at(j, f, 0)[c]; };
-  for (int c = 0; c < 3; c += 2)
-    EXPECT_NEAR(relative(joints, 50, body::kHead, c), relative(before, 50, body::kHead, c), 1e-4);
+  const auto relative = [](const FloatArray& j, int64_t f, int joint, int c) {
+    return joint_at(j, f, joint)[c] - joint_at(j, f, 0)[c];
+  };
+  for (int c = 0; c < 3; c += 2) EXPECT_NEAR(relative(joints, 50, body::kHead, c), relative(before, 50, body::kHead, c), 1e-4);
   // Smooth: no frame-to-frame step of the pelvis much larger than the walk's own 5 cm.
   for (int64_t f = 1; f < F; ++f) EXPECT_LT(distance(joint_at(joints, f, 0), joint_at(joints, f - 1, 0)), 0.08) << f;
 }
@@ -155,7 +158,8 @@ TEST(Constraints, AContinuationStartsWithTheMotionsLastFramesWhereTheyStood) {
   const torch::Tensor next = p.project(tensor_of(walking_features(50)) * 0.5);  // another motion to carry on
   const FloatArray before = world_joints(tensor_of(previous), origin), after = world_joints(next, p.placement());
   for (int64_t k = 0; k < K; ++k)
-    for (int j = 0; j < 22; ++j) EXPECT_LT(distance(joint_at(after, k, j), joint_at(before, first + k, j)), 1e-4) << k << " " << j;
+    for (int j = 0; j < 22; ++j)
+      EXPECT_LT(distance(joint_at(after, k, j), joint_at(before, first + k, j)), 1e-4) << k << " " << j;
 }
 
 TEST(Constraints, ATimedPathIsFollowedFrameByFrameAndSetsTheFacingWhereItHasHeadings) {
@@ -207,7 +211,8 @@ TEST(Constraints, ALoopsLastFrameIsItsFirstFacingTheSameWayAndInPlaceItComesBack
   const FloatArray turned = recover_joints(array_of(looped), kSkeleton), own = recover_joints(array_of(x), kSkeleton);
   const FloatArray last = pose_of(turned, F - 1), first = pose_of(turned, 0);
   EXPECT_NEAR(facing_yaw(last.data.data(), kSkeleton), facing_yaw(first.data.data(), kSkeleton), 0.02);
-  EXPECT_GT(std::abs(facing_yaw(pose_of(own, F - 1).data.data(), kSkeleton) - facing_yaw(pose_of(own, 0).data.data(), kSkeleton)), 0.1);
+  EXPECT_GT(std::abs(facing_yaw(pose_of(own, F - 1).data.data(), kSkeleton) - facing_yaw(pose_of(own, 0).data.data(), kSkeleton)),
+            0.1);
   c.loop_in_place = true;
   const ConstraintProjection in_place = projection(c, F);
   const FloatArray joints = world_joints(in_place.project(x), in_place.placement());
@@ -248,7 +253,9 @@ TEST(Constraints, UnderAKeptRootTheNetworkIsShownItsOwnPredictionOfTheKeptParts)
   const std::vector<bool> mask = joint_feature_mask(body_part_joints("lower_body", kSkeleton), kSkeleton);
   const torch::Tensor generated = on_root_of(projected, predicted, kSkeleton);  // the rest, on the prediction's root
   for (int64_t d = 0; d < 263; ++d)
-    EXPECT_TRUE(torch::allclose(shown.select(1, d), (mask[static_cast<size_t>(d)] ? predicted : generated).select(1, d), 1e-5, 1e-6)) << d;
+    EXPECT_TRUE(
+        torch::allclose(shown.select(1, d), (mask[static_cast<size_t>(d)] ? predicted : generated).select(1, d), 1e-5, 1e-6))
+        << d;
   // The kept parts are the output's all the same.
   EXPECT_FALSE(torch::allclose(shown, projected, 1e-3, 1e-3));
 }
@@ -257,12 +264,13 @@ TEST(Constraints, AMotionOnAnothersRootTakesItsRootAndMovesEveryJointWithIt) {
   const torch::Tensor walk = tensor_of(walking_features(30)), other = tensor_of(walking_features(30, 0.03)) * 0.5;
   const torch::Tensor moved = on_root_of(walk, other, kSkeleton);
   const FeatureLayout& l = kSkeleton.layout;
-  EXPECT_TRUE(torch::equal(moved.slice(1, 0, 3), other.slice(1, 0, 3)));                  // root velocities
+  EXPECT_TRUE(torch::equal(moved.slice(1, 0, 3), other.slice(1, 0, 3)));                       // root velocities
   EXPECT_TRUE(torch::equal(moved.slice(1, 3, l.velocities), walk.slice(1, 3, l.velocities)));  // height, ric, rotations
   const torch::Tensor change = other.slice(1, l.velocities, l.velocities + 3) - walk.slice(1, l.velocities, l.velocities + 3);
   for (int j = 0; j < 22; ++j)
     EXPECT_TRUE(torch::allclose(moved.slice(1, l.velocities + 3 * j, l.velocities + 3 * j + 3),
-                                walk.slice(1, l.velocities + 3 * j, l.velocities + 3 * j + 3) + change, 1e-5, 1e-6)) << j;
+                                walk.slice(1, l.velocities + 3 * j, l.velocities + 3 * j + 3) + change, 1e-5, 1e-6))
+        << j;
 }
 
 TEST(Constraints, ATooFastPathWarnsWithBothSpeeds) {

@@ -5,9 +5,9 @@
 #include <map>
 #include <set>
 
+#include "flowmotion/common/error.hpp"
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/model/dataset.hpp"
-#include "flowmotion/common/error.hpp"
 #include "flowmotion/motion/npy.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
@@ -35,8 +35,8 @@ float normalised(float raw) { return (raw - kMean) / kStd; }
 TinyDataset standard(const fs::path& root) {
   TinyDataset data(root, 263);
   data.add("A", 1, 60, {whole("a person walks"), whole("someone walks forward")});
-  data.add("B", 2, 100, {whole("a person jumps"), "a person waves#a/DET person/NOUN wave/VERB#1.0#3.5",
-                          "a person bows#a/DET#0.0#1.0"});
+  data.add("B", 2, 100,
+           {whole("a person jumps"), "a person waves#a/DET person/NOUN wave/VERB#1.0#3.5", "a person bows#a/DET#0.0#1.0"});
   data.add("C", 3, 30, {whole("too short")});
   data.add("D", 4, 250, {whole("too long"), "a person kicks#a/DET#0.5#8.0"});
   data.add("E", 5, 198, {whole("a person runs")});
@@ -140,7 +140,9 @@ TEST(Dataset, StillPaddingHoldsTheFirstAndLastPosesStill) {
       EXPECT_EQ(batch.valid[b].sum().item<int64_t>(), length);
       const int clip = clip_of.at(batch.ids[size_t(b)]);
       // A segment's frames are consecutive in the clip: find where they start in the sample.
-      const auto clip_frame = [&](int64_t f) { return std::lround(motion[b][f][layout.root_height] * kStd + kMean) - clip * 1000; };
+      const auto clip_frame = [&](int64_t f) {
+        return std::lround(motion[b][f][layout.root_height] * kStd + kMean) - clip * 1000;
+      };
       int64_t lead = 0;
       while (lead + 1 < length && clip_frame(lead + 1) == clip_frame(lead)) ++lead;
       const int64_t segment = dataset.item(batch.items[size_t(b)]).frames;
@@ -163,7 +165,8 @@ TEST(Dataset, StillPaddingHoldsTheFirstAndLastPosesStill) {
         ASSERT_NEAR(motion[b][f][layout.linear_velocity], held ? normalised(0) : normalised(raw_value(clip, source, 1)), 1e-4);
         ASSERT_NEAR(motion[b][f][layout.velocities + 4],
                     held ? normalised(0) : normalised(raw_value(clip, source, layout.velocities + 4)), 1e-4);
-        ASSERT_NEAR(motion[b][f][layout.contacts], held ? normalised(1) : normalised(raw_value(clip, source, layout.contacts)), 1e-4);
+        ASSERT_NEAR(motion[b][f][layout.contacts], held ? normalised(1) : normalised(raw_value(clip, source, layout.contacts)),
+                    1e-4);
       }
     }
   }

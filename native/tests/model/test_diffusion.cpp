@@ -5,14 +5,13 @@
 #include <cmath>
 #include <map>
 
-#include "flowmotion/model/diffusion.hpp"
 #include "flowmotion/common/numbers.hpp"
+#include "flowmotion/model/diffusion.hpp"
 
 namespace df = flowmotion::diffusion;
 using flowmotion::kPi;
 
 namespace {
-
 
 // The cosine schedule's closed form, written out again: abar(t) = f(t/T) / f(0).
 double closed_form_alpha_bar(int t, int T) {
@@ -208,10 +207,12 @@ TEST(DiffusionSampling, DdpmWithAPerfectPredictorHasTheForwardMarginalsAndEndsAt
   const df::Schedule full = df::Schedule::cosine();
   const torch::Tensor small = torch::randn({2, 3, 4}, torch::kFloat64);
   const df::CleanPredictor small_perfect = [&](const torch::Tensor&, int) { return small; };
-  const torch::Tensor landed = df::sample_ddpm(full, small_perfect, 3 * torch::randn({2, 3, 4}, torch::kFloat64),
-                                               [] { return torch::randn({2, 3, 4}, torch::kFloat64); });
+  const torch::Tensor landed = df::sample_ddpm(full, small_perfect, 3 * torch::randn({2, 3, 4}, torch::kFloat64), [] {
+    return torch::randn({2, 3, 4}, torch::kFloat64);
+  });
   EXPECT_LT(max_abs(landed - small), 1e-9);
-  EXPECT_THROW(df::sample_ddpm(full, small_perfect, small, [&] { return small; }, [](int, int) { return false; }),
+  EXPECT_THROW(df::sample_ddpm(
+                   full, small_perfect, small, [&] { return small; }, [](int, int) { return false; }),
                flowmotion::flow::Cancelled);
 }
 

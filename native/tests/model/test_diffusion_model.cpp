@@ -91,17 +91,15 @@ TEST(DiffusionModel, LossFallsAndBothSolversGenerateSeededFiniteMotions) {
 
 TEST(DiffusionModel, GuidanceOneEqualsThePlainConditionalModel) {
   const diffusion::Schedule schedule = diffusion::Schedule::cosine();
-  expect_guidance_ends(tiny_diffusion(flowmotion::testing::scratch_dir(), 5), "ddim",
-                       [&](const Branch& branch, torch::Tensor x) {
-                         // DDIM written out on the steps 1000, 750, 500, 250, 0.
-                         for (int t = 1000; t > 0; t -= 250) {
-                           const torch::Tensor g = branch(x, t / 1000.0);
-                           const double abar_t = schedule.alpha_bar(t), abar_r = schedule.alpha_bar(t - 250);
-                           x = std::sqrt(abar_r) * g +
-                               std::sqrt(1 - abar_r) * (x - std::sqrt(abar_t) * g) / std::sqrt(1 - abar_t);
-                         }
-                         return x;
-                       });
+  expect_guidance_ends(tiny_diffusion(flowmotion::testing::scratch_dir(), 5), "ddim", [&](const Branch& branch, torch::Tensor x) {
+    // DDIM written out on the steps 1000, 750, 500, 250, 0.
+    for (int t = 1000; t > 0; t -= 250) {
+      const torch::Tensor g = branch(x, t / 1000.0);
+      const double abar_t = schedule.alpha_bar(t), abar_r = schedule.alpha_bar(t - 250);
+      x = std::sqrt(abar_r) * g + std::sqrt(1 - abar_r) * (x - std::sqrt(abar_t) * g) / std::sqrt(1 - abar_t);
+    }
+    return x;
+  });
 }
 
 TEST(DiffusionModel, SolversOfTheOtherKindOfModelFailClearly) {
@@ -118,14 +116,12 @@ TEST(DiffusionModel, SolversOfTheOtherKindOfModelFailClearly) {
   sample.steps = 2;
   for (const char* solver : {"euler", "midpoint", "heun"}) {
     sample.solver = solver;
-    EXPECT_NE(error_of(diffusion_sampler, sample).find("this diffusion checkpoint samples with ddpm or ddim"),
-              std::string::npos)
+    EXPECT_NE(error_of(diffusion_sampler, sample).find("this diffusion checkpoint samples with ddpm or ddim"), std::string::npos)
         << error_of(diffusion_sampler, sample);
   }
   for (const char* solver : {"ddpm", "ddim"}) {
     sample.solver = solver;
-    EXPECT_NE(error_of(flow_sampler, sample).find("objective is 'target': use euler, midpoint or heun"),
-              std::string::npos)
+    EXPECT_NE(error_of(flow_sampler, sample).find("objective is 'target': use euler, midpoint or heun"), std::string::npos)
         << error_of(flow_sampler, sample);
   }
   sample.solver = "rk4";

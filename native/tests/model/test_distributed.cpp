@@ -115,8 +115,7 @@ TEST(DataParallel, UnreachableMasterIsNamed) {
     DataParallel group(options, {});
     FAIL() << "joined a group without a master";
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("rank 1 cannot reach the master (rank 0) at 127.0.0.1:"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("rank 1 cannot reach the master (rank 0) at 127.0.0.1:"), std::string::npos) << e.what();
   }
 }
 

@@ -46,15 +46,14 @@ TEST(Flow, MaskedSquaredErrorAveragesOverValidFramesOnly) {
   // Two clips of 3 frames, 2 features; clip 1 has one padded frame holding a huge error.
   auto prediction = torch::zeros({2, 3, 2}, torch::kFloat64);
   auto target = torch::zeros({2, 3, 2}, torch::kFloat64);
-  target[0][0][0] = 1.0;  // squared error 1
-  target[0][2][1] = 2.0;  // 4
-  target[1][1][0] = 3.0;  // 9
+  target[0][0][0] = 1.0;    // squared error 1
+  target[0][2][1] = 2.0;    // 4
+  target[1][1][0] = 3.0;    // 9
   target[1][2][0] = 100.0;  // padded: ignored
   const auto valid = torch::tensor({1, 1, 1, 1, 1, 0}, torch::kBool).view({2, 3});
   // (1 + 4 + 9) / 5 valid frames.
   EXPECT_NEAR(fl::masked_squared_error(prediction, target, valid).item<double>(), 14.0 / 5.0, 1e-12);
-  EXPECT_THROW(fl::masked_squared_error(prediction, target, torch::zeros({2, 3}, torch::kBool)),
-               std::invalid_argument);
+  EXPECT_THROW(fl::masked_squared_error(prediction, target, torch::zeros({2, 3}, torch::kBool)), std::invalid_argument);
 }
 
 TEST(Flow, VelocityFromTargetAtKnownPoints) {
@@ -92,8 +91,10 @@ TEST(Flow, SamplingWithAPerfectTargetReachesItExactly) {
 TEST(Flow, SolversConvergeAtTheirOrder) {
   // Halving the step divides the error by 2^order: 2 for Euler, 4 for midpoint and Heun.
   const double rate = -1.3;
-  const struct { fl::Solver solver; double order; } cases[] = {
-      {fl::Solver::euler, 1.0}, {fl::Solver::midpoint, 2.0}, {fl::Solver::heun, 2.0}};
+  const struct {
+    fl::Solver solver;
+    double order;
+  } cases[] = {{fl::Solver::euler, 1.0}, {fl::Solver::midpoint, 2.0}, {fl::Solver::heun, 2.0}};
   for (const auto& c : cases) {
     const double coarse = error_at_one(c.solver, fl::time_grid(40), rate);
     const double fine = error_at_one(c.solver, fl::time_grid(80), rate);
@@ -147,6 +148,5 @@ TEST(Flow, BadArgumentsAreRejected) {
   EXPECT_EQ(fl::parse_solver("heun"), fl::Solver::heun);
   const auto start = torch::ones({1, 1, 1});
   EXPECT_THROW(fl::integrate(exponential_field(1), start, {0.0}, fl::Solver::euler), std::invalid_argument);
-  EXPECT_THROW(fl::integrate(exponential_field(1), start, {0.0, 0.5, 0.5}, fl::Solver::euler),
-               std::invalid_argument);
+  EXPECT_THROW(fl::integrate(exponential_field(1), start, {0.0, 0.5, 0.5}, fl::Solver::euler), std::invalid_argument);
 }

@@ -88,8 +88,8 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
   options.word_tokens = word_tokens;
   std::vector<double> losses;
   const auto result = train(options, {[&](const TrainProgress& p) {
-                                        if (p.phase == "generator") losses.push_back(p.loss);
-                                      }});
+                              if (p.phase == "generator") losses.push_back(p.loss);
+                            }});
   ASSERT_EQ(result.step, kSteps);
   ASSERT_EQ(losses.size(), size_t(kSteps));
   double early = 0, late = 0;
@@ -119,8 +119,7 @@ void overfit_then_sample(Objective objective, Precision precision = Precision::f
     if (objective == Objective::target) EXPECT_LT(own, 0.4) << "caption " << c;
   }
 
-  if (objective == Objective::target && precision == Precision::float32 && !word_tokens)
-    compose_two_captions(sampler, samples);
+  if (objective == Objective::target && precision == Precision::float32 && !word_tokens) compose_two_captions(sampler, samples);
 
   // Deterministic per seed, different across seeds.
   const Samples again = generate(sampler, kCaptions, sample);
@@ -186,9 +185,7 @@ TEST(Generator, TargetObjectiveLossFallsAndSamplingReproducesTheClips) { overfit
 
 TEST(Generator, VelocityObjectiveLossFallsAndSamplingReproducesTheClips) { overfit_then_sample(Objective::velocity); }
 
-TEST(Generator, BFloat16TrainingReproducesTheClipsAsFloat32Does) {
-  overfit_then_sample(Objective::target, Precision::bfloat16);
-}
+TEST(Generator, BFloat16TrainingReproducesTheClipsAsFloat32Does) { overfit_then_sample(Objective::target, Precision::bfloat16); }
 
 TEST(Generator, BFloat16TrainingKeepsFloat32WeightsAndRejectsPadding) {
   const fs::path dir = flowmotion::testing::scratch_dir();
@@ -203,12 +200,13 @@ TEST(Generator, BFloat16TrainingKeepsFloat32WeightsAndRejectsPadding) {
   const torch::Tensor text = model.text_encoder->encode({"a person walks"}).embeddings;
   const torch::Tensor padded_valid = torch::ones({1, 8}, torch::kBool).index_put_({0, 7}, false);
   const torch::Tensor padded = half->forward(x, torch::full({1}, 0.5), text, padded_valid).to(torch::kFloat32);
-  const torch::Tensor cropped = half->forward(x.slice(1, 0, 7), torch::full({1}, 0.5), text,
-                                              torch::ones({1, 7}, torch::kBool)).to(torch::kFloat32);
+  const torch::Tensor cropped =
+      half->forward(x.slice(1, 0, 7), torch::full({1}, 0.5), text, torch::ones({1, 7}, torch::kBool)).to(torch::kFloat32);
   EXPECT_LT((padded.slice(1, 0, 7) - cropped).abs().max().item<float>(), 0.05f);
   x[0][7].fill_(100.0);
-  EXPECT_TRUE(half->forward(x, torch::full({1}, 0.5), text, padded_valid).slice(1, 0, 7).equal(
-      padded.slice(1, 0, 7).to(torch::kBFloat16)));
+  EXPECT_TRUE(half->forward(x, torch::full({1}, 0.5), text, padded_valid)
+                  .slice(1, 0, 7)
+                  .equal(padded.slice(1, 0, 7).to(torch::kBFloat16)));
   EXPECT_THROW(parse_precision("float16"), std::invalid_argument);
 }
 
@@ -274,8 +272,7 @@ TEST(Generator, AWarmStartCopiesTheSharedWeightsAndAddsWordTokens) {
   GenerationRequest sample;
   sample.frames = {12};
   sample.steps = 2;
-  EXPECT_EQ(shape(generate(Sampler::load(warm.out), {kCaptions[0]}, sample)),
-            (std::vector<int64_t>{1, 12, 263}));
+  EXPECT_EQ(shape(generate(Sampler::load(warm.out), {kCaptions[0]}, sample)), (std::vector<int64_t>{1, 12, 263}));
   auto both = warm;
   both.resume = warm.out;
   EXPECT_THROW(train(both), std::invalid_argument);

@@ -126,8 +126,7 @@ TEST(LengthEstimator, FittedToADatasetItEstimatesEachCaptionsLengthAndTravelsInT
   narrow.add("c0", 0, 40, {flowmotion::testing::whole(kCaptions[0])}, clip_value);
   narrow.add("c1", 1, 48, {flowmotion::testing::whole(kCaptions[1])}, clip_value);
   narrow.split("train", {"c0", "c1"});
-  EXPECT_THROW(fit_checkpoint_lengths(model.string(), (dir / "narrow").string(), (dir / "x.pt").string()),
-               std::invalid_argument);
+  EXPECT_THROW(fit_checkpoint_lengths(model.string(), (dir / "narrow").string(), (dir / "x.pt").string()), std::invalid_argument);
 }
 
 TEST(LengthEstimator, ComposedWindowsFollowTheClausesEstimates) {

@@ -13,12 +13,26 @@ namespace {
 // Words in the corpus's own style, so that the shipped lexicon has its targets to read words as.
 const Vocabulary& corpus_like() {
   static const Vocabulary vocabulary = Vocabulary::build({
-      "a person walks forward", "a person is walking", "a person runs ahead quickly", "a man is running",
-      "a woman squats", "a person jumps", "a person stays still", "a person stands still", "the person is staying still",
-      "a person walks in a circle clockwise", "a person walks in a circle counterclockwise",
-      "a person walks in a circle anticlockwise", "a person turns left", "a person turns right",
-      "a person stands in place", "a person waves with the left hand", "a person walks backward",
-      "a person raises the right arm up", "a person lowers the arm down", "a person steps out",
+      "a person walks forward",
+      "a person is walking",
+      "a person runs ahead quickly",
+      "a man is running",
+      "a woman squats",
+      "a person jumps",
+      "a person stays still",
+      "a person stands still",
+      "the person is staying still",
+      "a person walks in a circle clockwise",
+      "a person walks in a circle counterclockwise",
+      "a person walks in a circle anticlockwise",
+      "a person turns left",
+      "a person turns right",
+      "a person stands in place",
+      "a person waves with the left hand",
+      "a person walks backward",
+      "a person raises the right arm up",
+      "a person lowers the arm down",
+      "a person steps out",
   });
   return vocabulary;
 }
@@ -123,10 +137,14 @@ TEST(Lexicon, EditDistanceCountsInsertionsDeletionsSubstitutionsAndSwaps) {
 
 TEST(Lexicon, ShippedTableReadsWordsOutsideTheVocabularyByMeaning) {
   const std::vector<std::pair<std::string, std::string>> meant = {
-      {"a person dashes ahead", "a person runs ahead"},     {"a person ambles forward", "a person walks forward"},
-      {"a person strides forward", "a person walks forward"}, {"a person tiptoes forward", "a person walks forward"},
-      {"a person scurries ahead", "a person runs ahead"},   {"a woman hunkers", "a woman squats"},
-      {"a person bounces", "a person jumps"},               {"a guy walked forward", "a man walks forward"},
+      {"a person dashes ahead", "a person runs ahead"},
+      {"a person ambles forward", "a person walks forward"},
+      {"a person strides forward", "a person walks forward"},
+      {"a person tiptoes forward", "a person walks forward"},
+      {"a person scurries ahead", "a person runs ahead"},
+      {"a woman hunkers", "a woman squats"},
+      {"a person bounces", "a person jumps"},
+      {"a guy walked forward", "a man walks forward"},
       {"a person ran ahead rapidly", "a person runs ahead quickly"},
   };
   for (const auto& [text, corpus_words] : meant) {
@@ -163,10 +181,23 @@ TEST(Lexicon, ShippedTableReadsTheCorpussPhrasesInTheirOtherForms) {
 TEST(Lexicon, ShippedTableNeverReadsAWordAsItsOpposite) {
   // Each pair: a vocabulary holding only the first word, and the second (and its typos) to read.
   const std::vector<std::pair<std::string, std::string>> opposite_pairs = {
-      {"with", "without"},  {"left", "right"}, {"clockwise", "counterclockwise"}, {"clockwise", "anticlockwise"},
-      {"forward", "backward"}, {"forwards", "backwards"}, {"in", "out"}, {"up", "down"}, {"slowly", "quickly"},
-      {"without", "with"},  {"right", "left"}, {"counterclockwise", "clockwise"}, {"backward", "forward"},
-      {"out", "in"},         {"down", "up"},  {"raises", "lowers"},   {"sits", "stands"},
+      {"with", "without"},
+      {"left", "right"},
+      {"clockwise", "counterclockwise"},
+      {"clockwise", "anticlockwise"},
+      {"forward", "backward"},
+      {"forwards", "backwards"},
+      {"in", "out"},
+      {"up", "down"},
+      {"slowly", "quickly"},
+      {"without", "with"},
+      {"right", "left"},
+      {"counterclockwise", "clockwise"},
+      {"backward", "forward"},
+      {"out", "in"},
+      {"down", "up"},
+      {"raises", "lowers"},
+      {"sits", "stands"},
   };
   for (const auto& [known, opposite] : opposite_pairs) {
     const Vocabulary vocabulary = Vocabulary::build({"a person " + known});
@@ -188,9 +219,9 @@ TEST(Lexicon, ShippedTableNeverReadsAWordAsItsOpposite) {
 }
 
 TEST(Lexicon, EveryWordIsKnownMappedOrReportedNeverDroppedSilently) {
-  for (const std::string text : {"a guy dashes ahead then does a cartwheel without moving",
-                                 "someone stands on the spot and waves with the lefft hand",
-                                 "a zombie shambles forward and drinks from a cup"}) {
+  for (const std::string text :
+       {"a guy dashes ahead then does a cartwheel without moving", "someone stands on the spot and waves with the lefft hand",
+        "a zombie shambles forward and drinks from a cup"}) {
     const auto words = corpus_like().words_of(text);
     const auto [read_words, warnings] = read(text);
     std::string said;

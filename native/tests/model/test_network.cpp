@@ -68,8 +68,8 @@ TEST(Network, OutputShapeAndPaddingDoesNotLeakIntoValidFrames) {
   EXPECT_LT((out2[0] - out[0]).abs().max().item<float>(), 1e-6f);
 
   // A padded clip equals the same clip run alone at its true length.
-  const auto alone = net->forward(x[1].slice(0, 0, 6).unsqueeze(0), t.slice(0, 1, 2), text.slice(0, 1, 2),
-                                  torch::ones({1, 6}, torch::kBool));
+  const auto alone =
+      net->forward(x[1].slice(0, 0, 6).unsqueeze(0), t.slice(0, 1, 2), text.slice(0, 1, 2), torch::ones({1, 6}, torch::kBool));
   EXPECT_LT((alone[0] - out[1].slice(0, 0, 6)).abs().max().item<float>(), 1e-5f);
 }
 
@@ -82,8 +82,7 @@ TEST(Network, OutputDependsOnTimeAndText) {
   const auto text = torch::randn({1, 5});
   const auto base = net->forward(x, torch::tensor({0.3f}), text, valid);
   EXPECT_GT((net->forward(x, torch::tensor({0.6f}), text, valid) - base).abs().max().item<float>(), 1e-4f);
-  EXPECT_GT((net->forward(x, torch::tensor({0.3f}), torch::zeros({1, 5}), valid) - base).abs().max().item<float>(),
-            1e-4f);
+  EXPECT_GT((net->forward(x, torch::tensor({0.3f}), torch::zeros({1, 5}), valid) - base).abs().max().item<float>(), 1e-4f);
 }
 
 TEST(Network, BadConfigurationsAndInputsAreRejected) {
@@ -93,11 +92,10 @@ TEST(Network, BadConfigurationsAndInputsAreRejected) {
   EXPECT_THROW(NetworkConfig::preset("huge"), std::invalid_argument);
   MotionTransformer net(tiny());
   const auto valid = torch::ones({1, 8}, torch::kBool);
-  EXPECT_THROW(net->forward(torch::randn({1, 8, 6}), torch::zeros({1}), torch::zeros({1, 5}), valid),
-               std::invalid_argument);
-  EXPECT_THROW(net->forward(torch::randn({1, 41, 7}), torch::zeros({1}), torch::zeros({1, 5}),
-                            torch::ones({1, 41}, torch::kBool)),
-               std::invalid_argument);
+  EXPECT_THROW(net->forward(torch::randn({1, 8, 6}), torch::zeros({1}), torch::zeros({1, 5}), valid), std::invalid_argument);
+  EXPECT_THROW(
+      net->forward(torch::randn({1, 41, 7}), torch::zeros({1}), torch::zeros({1, 5}), torch::ones({1, 41}, torch::kBool)),
+      std::invalid_argument);
 }
 
 TEST(Network, MaskedEncoderEqualsLibTorchsEncoderWithItsKeyPaddingMask) {

@@ -7,9 +7,9 @@ using flowmotion::split_into_clauses;
 using Clauses = std::vector<std::string>;
 
 TEST(PromptClauses, OneActionStaysAsWritten) {
-  for (const std::string prompt : {"a person jumps up and down twice.", "A man walks backwards and forwards",
-                                   "the person waves with the left and the right hand", "then jumps",
-                                   "someone is walking in a clockwise circle"})
+  for (const std::string prompt :
+       {"a person jumps up and down twice.", "A man walks backwards and forwards",
+        "the person waves with the left and the right hand", "then jumps", "someone is walking in a clockwise circle"})
     EXPECT_EQ(split_into_clauses(prompt), Clauses{prompt}) << prompt;
 }
 
@@ -30,10 +30,8 @@ TEST(PromptClauses, TheCorpusJoinsSplitAndEveryClauseGetsTheSubject) {
 
 TEST(PromptClauses, UsersWaysOfJoiningSplitToo) {
   EXPECT_EQ(split_into_clauses("walk forward then jump"), (Clauses{"walk forward", "jump"}));
-  EXPECT_EQ(split_into_clauses("a woman waves, and then finally sits down."),
-            (Clauses{"a woman waves", "a woman sits down"}));
-  EXPECT_EQ(split_into_clauses("a person runs; afterwards the man stretches"),
-            (Clauses{"a person runs", "the man stretches"}));
+  EXPECT_EQ(split_into_clauses("a woman waves, and then finally sits down."), (Clauses{"a woman waves", "a woman sits down"}));
+  EXPECT_EQ(split_into_clauses("a person runs; afterwards the man stretches"), (Clauses{"a person runs", "the man stretches"}));
   EXPECT_EQ(split_into_clauses("First, a man bows, then he claps twice"), (Clauses{"a man bows", "he claps twice"}));
 }
 

@@ -25,9 +25,7 @@ TEST(Runtime, ZeroThreadsMeansEveryCore) {
   set_threads(before);
 }
 
-TEST(Runtime, NegativeThreadCountIsRejected) {
-  EXPECT_THROW(set_threads(-2), std::invalid_argument);
-}
+TEST(Runtime, NegativeThreadCountIsRejected) { EXPECT_THROW(set_threads(-2), std::invalid_argument); }
 
 }  // namespace
 }  // namespace flowmotion

@@ -90,8 +90,7 @@ TEST(Tokenizer, HyphenatedWordsAreReadJoinedWhereTheVocabularyKnowsThemSo) {
             (std::vector<std::string>{"walks", "in", "a", "circle", "counterclockwise"}));
   EXPECT_EQ(vocabulary.encode("a circle counter-clockwise", 10).ids, vocabulary.encode("a circle counterclockwise", 10).ids);
   // "righthand" is not a known word, so the parts stay apart; lone and doubled hyphens separate words.
-  EXPECT_EQ(vocabulary.words_of("right-hand up - walks--in"),
-            (std::vector<std::string>{"right", "hand", "up", "walks", "in"}));
+  EXPECT_EQ(vocabulary.words_of("right-hand up - walks--in"), (std::vector<std::string>{"right", "hand", "up", "walks", "in"}));
   EXPECT_THROW(vocabulary.encode(" - ", 10), std::invalid_argument);
 }
 

@@ -20,8 +20,8 @@ inline FlowModel tiny_flow_model() {
   model.config.text.embedding = 8;
   model.config.text.max_tokens = 8;
   model.config.text.dropout = 0.0;
-  model.text_encoder = std::make_shared<BuiltinTextEncoder>(
-      Vocabulary::from_words({"<pad>", "<unk>", "a", "person", "walks"}), model.config.text);
+  model.text_encoder =
+      std::make_shared<BuiltinTextEncoder>(Vocabulary::from_words({"<pad>", "<unk>", "a", "person", "walks"}), model.config.text);
   model.config.network.text_features = model.text_encoder->dim();
   model.config.network.word_features = model.text_encoder->word_dim();
   model.config.network.width = 16;

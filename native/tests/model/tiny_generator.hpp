@@ -107,8 +107,7 @@ using ConditionalSampling = std::function<torch::Tensor(const Branch& branch, to
 // sampler (12 frames, 4 steps of `solver`, seed 9) gives what `sampling` computes with the conditional
 // branch alone from the same noise; with guidance 0 the prompt (its embedding and any word tokens) no
 // longer matters.
-inline void expect_guidance_ends(const TrainOptions& options, const std::string& solver,
-                                 const ConditionalSampling& sampling) {
+inline void expect_guidance_ends(const TrainOptions& options, const std::string& solver, const ConditionalSampling& sampling) {
   train(options);
   Sampler sampler = Sampler::load(options.out);
   GenerationRequest sample;
@@ -136,8 +135,12 @@ inline void expect_guidance_ends(const TrainOptions& options, const std::string&
   EXPECT_LT((sample_tensor(guided, 0) - expected).abs().max().item<float>(), 1e-4f);
 
   sample.guidance = 0.0;
-  EXPECT_LT((sample_tensor(generate(sampler, {kCaptions[0]}, sample), 0) -
-             sample_tensor(generate(sampler, {kCaptions[2]}, sample), 0)).abs().max().item<float>(), 1e-5f);
+  EXPECT_LT(
+      (sample_tensor(generate(sampler, {kCaptions[0]}, sample), 0) - sample_tensor(generate(sampler, {kCaptions[2]}, sample), 0))
+          .abs()
+          .max()
+          .item<float>(),
+      1e-5f);
 }
 
 }  // namespace flowmotion::testing::tiny

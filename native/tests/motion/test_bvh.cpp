@@ -6,8 +6,8 @@
 #include <random>
 #include <string>
 
-#include "flowmotion/motion/bvh.hpp"
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/motion/bvh.hpp"
 #include "flowmotion/motion/npy.hpp"
 #include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
@@ -90,7 +90,9 @@ FloatArray synthetic_motion(const Skeleton& skeleton, int frames, double stretch
     for (int j = 0; j < count; ++j)
       for (int axis = 0; axis < 3; ++axis)
         joints.data[static_cast<size_t>((f * count + j) * 3 + axis)] =
-            static_cast<float>(axis == 0 ? p[static_cast<size_t>(j)].x : axis == 1 ? p[static_cast<size_t>(j)].y : p[static_cast<size_t>(j)].z);
+            static_cast<float>(axis == 0   ? p[static_cast<size_t>(j)].x
+                               : axis == 1 ? p[static_cast<size_t>(j)].y
+                                           : p[static_cast<size_t>(j)].z);
   }
   return joints;
 }
@@ -103,7 +105,7 @@ const char kTwoJointsHeader[] =
     "{\n"
     "  OFFSET 0 0 0\n"
     "  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
-    "  JOINT Upper Arm\n"                       // line 6: names may hold spaces
+    "  JOINT Upper Arm\n"  // line 6: names may hold spaces
     "  {\n"
     "    OFFSET 0 0 1\n"
     "    CHANNELS 2 Xrotation Zrotation\n"
@@ -275,8 +277,8 @@ TEST(Bvh, FileErrorsNameThePath) {
 TEST(Bvh, RandomlyDamagedFilesGiveFormatErrorsOnly) {
   std::mt19937 random(99);
   const std::string seed = std::string(kTwoJointsHeader) + "1 2 3 0 0 0 0 0\n1 2 3 90 90 0 0 0\n";
-  const std::vector<std::string> words = {"{", "}", "JOINT", "ROOT", "End", "Site", "OFFSET", "CHANNELS", "7",
-                                          "-1", "Xrotation", "MOTION", "Frames:", "\n", " ", "1e400", "x"};
+  const std::vector<std::string> words = {"{",  "}",         "JOINT",  "ROOT",    "End", "Site", "OFFSET", "CHANNELS", "7",
+                                          "-1", "Xrotation", "MOTION", "Frames:", "\n",  " ",    "1e400",  "x"};
   int format_errors = 0;
   constexpr int kMutations = 3000;
   for (int round = 0; round < kMutations; ++round) {
@@ -285,10 +287,18 @@ TEST(Bvh, RandomlyDamagedFilesGiveFormatErrorsOnly) {
     for (int e = 0; e < edits && !text.empty(); ++e) {
       const size_t at = random() % text.size();
       switch (random() % 4) {
-        case 0: text.erase(at, 1 + random() % 12); break;
-        case 1: text.insert(at, words[random() % words.size()]); break;
-        case 2: text[at] = static_cast<char>(random()); break;
-        default: text.resize(at); break;
+        case 0:
+          text.erase(at, 1 + random() % 12);
+          break;
+        case 1:
+          text.insert(at, words[random() % words.size()]);
+          break;
+        case 2:
+          text[at] = static_cast<char>(random());
+          break;
+        default:
+          text.resize(at);
+          break;
       }
     }
     try {
@@ -339,7 +349,9 @@ TEST(BvhRig, RestPoseHasNoRotationAndATurnedRestPoseOnlyTurnsTheRoot) {
                                                  rotate(turn, skeleton.target_offsets[static_cast<size_t>(j)]);
         for (int axis = 0; axis < 3; ++axis)
           joints.data[static_cast<size_t>((f * 22 + j) * 3 + axis)] =
-              static_cast<float>(axis == 0 ? p[static_cast<size_t>(j)].x : axis == 1 ? p[static_cast<size_t>(j)].y : p[static_cast<size_t>(j)].z);
+              static_cast<float>(axis == 0   ? p[static_cast<size_t>(j)].x
+                                 : axis == 1 ? p[static_cast<size_t>(j)].y
+                                             : p[static_cast<size_t>(j)].z);
       }
     const BvhMotion rig = bvh_from_joints(joints, 20.0, "humanml3d");
     const int64_t channels = rig.channel_count();
@@ -437,8 +449,8 @@ TEST(BvhRig, OnlyBonesStretchingBeyondATenthOfAPercentGetPositionChannels) {
   const FloatArray rigid = synthetic_motion(skeleton, 60, 0.0);
   EXPECT_TRUE(translating_joints(bvh_from_joints(rigid, 20.0, "humanml3d")).empty());
   // The knee's bone stretches by 3%, the elbow's by 0.04% (its length stays within 0.1% of its mean).
-  const FloatArray joints = stretch_bone(stretch_bone(rigid, skeleton, index("left_knee"), 0.03), skeleton,
-                                         index("right_elbow"), 0.0004);
+  const FloatArray joints =
+      stretch_bone(stretch_bone(rigid, skeleton, index("left_knee"), 0.03), skeleton, index("right_elbow"), 0.0004);
   const BvhMotion rig = bvh_from_joints(joints, 20.0, "humanml3d");
   EXPECT_EQ(translating_joints(rig), std::vector<std::string>{"left_knee"});
   // What is left is the elbow's deviation from its mean length, under 2 x 0.04% of 0.27 m.

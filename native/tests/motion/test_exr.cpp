@@ -45,8 +45,8 @@ float channel_value(const std::string& path, const char* channel, int column, in
   const int width = window.max.x - window.min.x + 1, height = window.max.y - window.min.y + 1;
   std::vector<float> plane(static_cast<size_t>(width * height));
   Imf::FrameBuffer frame_buffer;
-  frame_buffer.insert(channel, Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(plane.data()), sizeof(float),
-                                          sizeof(float) * width));
+  frame_buffer.insert(channel,
+                      Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(plane.data()), sizeof(float), sizeof(float) * width));
   file.setFrameBuffer(frame_buffer);
   file.readPixels(window.min.y, window.max.y);
   return plane[static_cast<size_t>(row * width + column)];
@@ -99,9 +99,8 @@ TEST(Exr, ExrheaderShowsTheAttributes) {
   if (header.find("file format version") == std::string::npos)
     GTEST_SKIP() << "exrheader (Debian package openexr) is not available: " << header;
   for (const char* expected : {"fps (type float): 20", "skeleton (type string): \"humanml3d\"",
-                               "prompt (type string): \"a person walks forward and waves\"", "jointNames",
-                               "\"joint_21\"", "R, 32-bit floating-point", "rotW, 32-bit floating-point",
-                               "zip, multi-scanline blocks"})
+                               "prompt (type string): \"a person walks forward and waves\"", "jointNames", "\"joint_21\"",
+                               "R, 32-bit floating-point", "rotW, 32-bit floating-point", "zip, multi-scanline blocks"})
     EXPECT_NE(header.find(expected), std::string::npos) << "missing '" << expected << "' in:\n" << header;
 }
 
@@ -127,9 +126,8 @@ TEST(Exr, RejectsBadMotions) {
 
 // `motion` written to `path`, then `size` bytes of `value` put `skip` bytes after each of `markers` in
 // the file -> what reading it raises (FormatError's message, or "no error").
-std::string error_reading_patched(const std::string& path, const ExrMotion& motion,
-                                  const std::vector<std::string>& markers, size_t skip, const void* value,
-                                  size_t size) {
+std::string error_reading_patched(const std::string& path, const ExrMotion& motion, const std::vector<std::string>& markers,
+                                  size_t skip, const void* value, size_t size) {
   write_exr(path, motion);
   std::ifstream in(path, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -155,8 +153,7 @@ TEST(Exr, AHeaderClaimingMorePixelsThanTheFileCanHoldIsRefused) {
   const int32_t window[4] = {0, 0, 4000000 - 1, 2};  // min x, min y, max x, max y (little-endian, as EXR)
   const std::string message = error_reading_patched(
       (testing::scratch_dir() / "wide.exr").string(), motion,
-      {std::string("dataWindow\0box2i\0", 17), std::string("displayWindow\0box2i\0", 20)}, 4, window,
-      sizeof window);
+      {std::string("dataWindow\0box2i\0", 17), std::string("displayWindow\0box2i\0", 20)}, 4, window, sizeof window);
   EXPECT_NE(message.find("data window of 4000000 x 3 pixels is more than a file of"), std::string::npos) << message;
 }
 

@@ -100,9 +100,10 @@ TEST(FeaturesReference, ExtractionEqualsEveryReferenceCase) {
     const FloatArray joints_ref = read_npy(base + ".joints_ref.npy");
     const double recovered = max_difference(recover_joints(features, humanml3d()), joints_ref);
     const double recovered_ref = max_difference(recover_joints(expected, humanml3d()), joints_ref);
-    std::printf("case %s: continuous max error %.3g, contacts agreeing %.4f, recovery of ours %.3g m, "
-                "recovery of features_ref %.3g m\n",
-                name.c_str(), continuous, agreement, recovered, recovered_ref);
+    std::printf(
+        "case %s: continuous max error %.3g, contacts agreeing %.4f, recovery of ours %.3g m, "
+        "recovery of features_ref %.3g m\n",
+        name.c_str(), continuous, agreement, recovered, recovered_ref);
     EXPECT_LT(continuous, 1e-4) << name;
     EXPECT_GE(agreement, 0.99) << name;
     EXPECT_LT(recovered, 1e-4) << name;
@@ -128,8 +129,8 @@ TEST(FeaturesReference, ReferenceClipHasTheTargetBoneLengthsInEveryFrame) {
     for (int j = 1; j < s.joint_count(); ++j) {
       const float* a = &joints.data[static_cast<size_t>((f * 22 + j) * 3)];
       const float* b = &joints.data[static_cast<size_t>((f * 22 + s.parents[static_cast<size_t>(j)]) * 3)];
-      const double length = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                                      (a[2] - b[2]) * (a[2] - b[2]));
+      const double length =
+          std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
       ASSERT_NEAR(length, norm(s.target_offsets[static_cast<size_t>(j)]), 2e-6) << "frame " << f << " joint " << j;
     }
 }
@@ -162,10 +163,10 @@ Positions canonical_motion(const Skeleton& s, int64_t frames, double frame0_yaw_
     for (int j = 1; j < s.joint_count(); ++j) {
       const size_t k = static_cast<size_t>(3 * j);
       const double grow = facing_joint[static_cast<size_t>(j)] ? std::min(1.0, t) : 1.0;
-      local.at(f, j) = from_euler({grow * amplitudes[k] * std::sin(2.0 * t + phases[k]),
-                                   grow * amplitudes[k + 1] * std::sin(3.0 * t + phases[k + 1]),
-                                   grow * amplitudes[k + 2] * std::sin(1.5 * t + phases[k + 2])},
-                                  "XYZ");
+      local.at(f, j) = from_euler(
+          {grow * amplitudes[k] * std::sin(2.0 * t + phases[k]), grow * amplitudes[k + 1] * std::sin(3.0 * t + phases[k + 1]),
+           grow * amplitudes[k + 2] * std::sin(1.5 * t + phases[k + 2])},
+          "XYZ");
     }
     const double scale = norm(s.target_offsets[static_cast<size_t>(s.leg_joints[0])]);
     root[static_cast<size_t>(f)] = Vec3{0.3 * t * t, 2.0 + 0.05 * std::sin(5.0 * t), 1.1 * t} * scale;
@@ -195,10 +196,8 @@ struct RoundTripCase {
 
 TEST(FeaturesRoundTrip, RecoveryReturnsTheUniformFlooredFrontFacingJoints) {
   const std::vector<RoundTripCase> cases = {
-      {"humanml3d", 0.0, 1.0, 0.0, {0, 0, 0}},
-      {"humanml3d", 0.0, 1.3, 120.0, {2.0, 0.7, -3.0}},
-      {"humanml3d", 0.0, 0.8, -75.0, {-1.0, -0.4, 0.5}},
-      {"kit", 180.0, 1.0, 0.0, {0, 0, 0}},
+      {"humanml3d", 0.0, 1.0, 0.0, {0, 0, 0}},           {"humanml3d", 0.0, 1.3, 120.0, {2.0, 0.7, -3.0}},
+      {"humanml3d", 0.0, 0.8, -75.0, {-1.0, -0.4, 0.5}}, {"kit", 180.0, 1.0, 0.0, {0, 0, 0}},
       {"kit", 180.0, 1.2, 40.0, {300.0, 50.0, -800.0}},
   };
   for (const RoundTripCase& c : cases) {

@@ -75,7 +75,8 @@ TEST(Normalization, StatisticsAreTheMeanAndTheGroupedStd) {
     EXPECT_NEAR(stats.mean.data[static_cast<size_t>(i)], expected_mean, 1e-4) << i;
     if (i % 2) {
       const double m = expected_mean;
-      per_entry_std[static_cast<size_t>(i)] = std::sqrt(((x - m) * (x - m) + (x + 1 - m) * (x + 1 - m) + 3 * (x + m) * (x + m)) / 5);
+      per_entry_std[static_cast<size_t>(i)] =
+          std::sqrt(((x - m) * (x - m) + (x + 1 - m) * (x + 1 - m) + 3 * (x + m) * (x + m)) / 5);
     } else {
       per_entry_std[static_cast<size_t>(i)] = std::sqrt(2.24);
     }

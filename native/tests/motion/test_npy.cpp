@@ -38,8 +38,7 @@ std::string bytes_of(std::initializer_list<T> values, bool big_endian = false) {
     std::memcpy(raw, &value, sizeof(T));
     if (big_endian)
       for (size_t i = sizeof(T); i-- > 0;) out.push_back(raw[i]);
-    else
-      out.append(raw, sizeof(T));
+    else out.append(raw, sizeof(T));
   }
   return out;
 }
@@ -64,28 +63,23 @@ TEST(Npy, ReadsLittleEndianFloat32) {
 
 TEST(Npy, ConvertsFloat64FortranOrderToCOrderFloat32) {
   // Fortran order lists the 2x3 matrix [[1,2,3],[4,5,6]] column by column.
-  const auto array = parse(hand_made_npy("{'fortran_order': True, 'shape': (2, 3), 'descr': '<f8'}",
-                                         bytes_of<double>({1, 4, 2, 5, 3, 6})));
+  const auto array =
+      parse(hand_made_npy("{'fortran_order': True, 'shape': (2, 3), 'descr': '<f8'}", bytes_of<double>({1, 4, 2, 5, 3, 6})));
   EXPECT_EQ(array.shape, (std::vector<int64_t>{2, 3}));
   EXPECT_EQ(array.data, (std::vector<float>{1, 2, 3, 4, 5, 6}));
 }
 
 TEST(Npy, ReadsBigEndianAndIntegerAndBoolAndHalfDtypes) {
-  EXPECT_EQ(parse(hand_made_npy("{'descr': '>i2', 'fortran_order': False, 'shape': (3,), }",
-                                bytes_of<int16_t>({-300, 7, 32767}, true)))
-                .data,
-            (std::vector<float>{-300, 7, 32767}));
-  EXPECT_EQ(parse(hand_made_npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2,), }",
-                                bytes_of<uint8_t>({255, 3})))
-                .data,
+  EXPECT_EQ(
+      parse(hand_made_npy("{'descr': '>i2', 'fortran_order': False, 'shape': (3,), }", bytes_of<int16_t>({-300, 7, 32767}, true)))
+          .data,
+      (std::vector<float>{-300, 7, 32767}));
+  EXPECT_EQ(parse(hand_made_npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2,), }", bytes_of<uint8_t>({255, 3}))).data,
             (std::vector<float>{255, 3}));
-  EXPECT_EQ(parse(hand_made_npy("{'descr': '<i8', 'fortran_order': False, 'shape': (2,), }",
-                                bytes_of<int64_t>({-5, 1LL << 40})))
-                .data,
-            (std::vector<float>{-5, static_cast<float>(1LL << 40)}));
-  EXPECT_EQ(parse(hand_made_npy("{'descr': '|b1', 'fortran_order': False, 'shape': (2,), }",
-                                bytes_of<uint8_t>({1, 0})))
-                .data,
+  EXPECT_EQ(
+      parse(hand_made_npy("{'descr': '<i8', 'fortran_order': False, 'shape': (2,), }", bytes_of<int64_t>({-5, 1LL << 40}))).data,
+      (std::vector<float>{-5, static_cast<float>(1LL << 40)}));
+  EXPECT_EQ(parse(hand_made_npy("{'descr': '|b1', 'fortran_order': False, 'shape': (2,), }", bytes_of<uint8_t>({1, 0}))).data,
             (std::vector<float>{1, 0}));
   // binary16: 0x3C00 = 1, 0xC000 = -2, 0x3800 = 0.5, 0x0001 = 2^-24 (smallest subnormal).
   EXPECT_EQ(parse(hand_made_npy("{'descr': '<f2', 'fortran_order': False, 'shape': (4,), }",
@@ -95,8 +89,8 @@ TEST(Npy, ReadsBigEndianAndIntegerAndBoolAndHalfDtypes) {
 }
 
 TEST(Npy, ReadsVersion2ScalarsAndEmptyArrays) {
-  const auto scalar = parse(hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (), }",
-                                          bytes_of<float>({42.0f}), 2));
+  const auto scalar =
+      parse(hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (), }", bytes_of<float>({42.0f}), 2));
   EXPECT_TRUE(scalar.shape.empty());
   EXPECT_EQ(scalar.data, std::vector<float>{42.0f});
   const auto empty = parse(hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 22, 3), }", ""));
@@ -116,8 +110,7 @@ TEST(Npy, RejectsMalformedFilesSayingWhatIsWrong) {
       {hand_made_npy("{'descr': '<f4', 'shape': (2,), }", two_floats), "lacks the key 'fortran_order'"},
       {hand_made_npy("{'descr': '|O', 'fortran_order': False, 'shape': (2,), }", two_floats), "unsupported dtype '|O'"},
       {hand_made_npy("{'descr': '<U4', 'fortran_order': False, 'shape': (2,), }", two_floats), "unsupported dtype '<U4'"},
-      {hand_made_npy("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (2,), }", two_floats),
-       "quoted string"},
+      {hand_made_npy("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (2,), }", two_floats), "quoted string"},
       {hand_made_npy("{'descr': '<f4', 'fortran_order': Maybe, 'shape': (2,), }", two_floats), "True or False"},
       {hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, x), }", two_floats), "dimension"},
       {hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'extra': 1}", two_floats),
@@ -125,8 +118,7 @@ TEST(Npy, RejectsMalformedFilesSayingWhatIsWrong) {
       {hand_made_npy("{'descr' '<f4'}", ""), "expected ':'"},
       {hand_made_npy(good_header, two_floats.substr(0, 7)), "truncated"},
       {hand_made_npy(good_header, two_floats + "x"), "1 bytes more"},
-      {hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999, 99999999999, 9999999), }",
-                     two_floats),
+      {hand_made_npy("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999, 99999999999, 9999999), }", two_floats),
        "truncated"},
       {hand_made_npy(good_header, two_floats).substr(0, 9), "header length"},
       {hand_made_npy(good_header, two_floats).substr(0, 30), "header claims"},
@@ -142,8 +134,7 @@ TEST(Npy, WritesAlignedVersion1HeadersThatReadBack) {
   const auto dir = testing::scratch_dir();
   std::mt19937 random(7);
   std::normal_distribution<float> value;
-  for (const std::vector<int64_t>& shape :
-       {std::vector<int64_t>{}, {0}, {5}, {170, 22, 3}, {2, 0, 4}, {1, 1, 1, 1, 263}}) {
+  for (const std::vector<int64_t>& shape : {std::vector<int64_t>{}, {0}, {5}, {170, 22, 3}, {2, 0, 4}, {1, 1, 1, 1, 263}}) {
     FloatArray array(shape);
     for (float& v : array.data) v = value(random);
     const std::string bytes = encode_npy(array);
@@ -221,11 +212,21 @@ TEST(Npy, RandomlyDamagedFilesGiveFormatErrorsOnly) {
     for (int e = 0; e < edits && !bytes.empty(); ++e) {
       const size_t at = random() % bytes.size();
       switch (random() % 5) {
-        case 0: bytes[at] = static_cast<char>(bytes[at] ^ (1 << (random() % 8))); break;
-        case 1: bytes[at] = static_cast<char>(random()); break;
-        case 2: bytes.resize(at); break;
-        case 3: bytes.insert(at, 1, header_alphabet[random() % header_alphabet.size()]); break;
-        default: bytes.erase(at, 1 + random() % 8); break;
+        case 0:
+          bytes[at] = static_cast<char>(bytes[at] ^ (1 << (random() % 8)));
+          break;
+        case 1:
+          bytes[at] = static_cast<char>(random());
+          break;
+        case 2:
+          bytes.resize(at);
+          break;
+        case 3:
+          bytes.insert(at, 1, header_alphabet[random() % header_alphabet.size()]);
+          break;
+        default:
+          bytes.erase(at, 1 + random() % 8);
+          break;
       }
     }
     try {

@@ -1,5 +1,5 @@
-#include "flowmotion/motion/quaternion.hpp"
 #include "flowmotion/common/numbers.hpp"
+#include "flowmotion/motion/quaternion.hpp"
 
 #include <gtest/gtest.h>
 
@@ -156,8 +156,8 @@ TEST(Quaternion, SixDIsTheFirstTwoMatrixColumns) {
 TEST(Quaternion, EulerMatchesHandBuiltAxisRotationsInEveryOrder) {
   const std::array<double, 3> angles = {30.0, -50.0, 75.0};
   for (const std::string& order : kOrders) {
-    const Mat3 expected = multiply(multiply(axis_matrix(order[0], angles[0]), axis_matrix(order[1], angles[1])),
-                                   axis_matrix(order[2], angles[2]));
+    const Mat3 expected =
+        multiply(multiply(axis_matrix(order[0], angles[0]), axis_matrix(order[1], angles[1])), axis_matrix(order[2], angles[2]));
     const Mat3 got = to_matrix(from_euler(angles, order));
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[r][c], expected[r][c], 1e-12) << order;

@@ -5,15 +5,14 @@
 #include <random>
 #include <stdexcept>
 
-#include "flowmotion/motion/temporal_filter.hpp"
 #include "flowmotion/common/numbers.hpp"
+#include "flowmotion/motion/temporal_filter.hpp"
 
 using flowmotion::FloatArray;
 using flowmotion::gaussian_over_time;
 using flowmotion::kPi;
 
 namespace {
-
 
 // [F, D] with channel d's value at frame f given by `value`.
 template <typename Value>

@@ -6,7 +6,7 @@
 
 namespace flowmotion {
 
-inline constexpr std::array<const char*, 11> kNumberWords = {"zero", "one", "two", "three", "four", "five",
-                                                             "six",  "seven", "eight", "nine", "ten"};
+inline constexpr std::array<const char*, 11> kNumberWords = {"zero", "one",   "two",   "three", "four", "five",
+                                                             "six",  "seven", "eight", "nine",  "ten"};
 
 }  // namespace flowmotion

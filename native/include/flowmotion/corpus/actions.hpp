@@ -26,7 +26,7 @@ struct BuiltAction {
 // Samples the family's parameters and builds its segment, starting at `start`, lasting at most
 // `max_seconds`; returns an empty segment when the family cannot fit. Unknown names throw
 // std::invalid_argument.
-BuiltAction build_action(const std::string& family, const BodyModel& body, const Style& style,
-                         const BodyState& start, double max_seconds, std::mt19937_64& rng);
+BuiltAction build_action(const std::string& family, const BodyModel& body, const Style& style, const BodyState& start,
+                         double max_seconds, std::mt19937_64& rng);
 
 }  // namespace flowmotion::corpus

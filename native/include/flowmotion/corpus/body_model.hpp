@@ -21,18 +21,26 @@ constexpr int kRight = 1;
 inline double side_sign(int side) { return side == kLeft ? 1.0 : -1.0; }
 
 enum Channel : int {
-  kRootX, kRootY, kRootZ,           // pelvis joint, world
-  kHeading,                         // yaw of the body, radians
-  kPelvisPitch, kPelvisRoll, kPelvisYaw,  // relative to the heading; pitch > 0 tilts forward
-  kSpinePitch, kSpineRoll, kSpineYaw,     // spread over spine1..3; roll > 0 leans to the right
-  kNeckPitch, kNeckYaw, kNeckRoll,        // head relative to the chest
-  kArmBase,                               // per arm (left, then right), kArmChannels each:
-  kArmChannels = 4,                       //   hand out, up, forward from the shoulder (chest
-                                          //   frame, "out" towards the arm's side), elbow out
-  kLegBase = kArmBase + 2 * kArmChannels, // per leg (left, then right), kLegChannels each:
-  kLegChannels = 7,                       //   ankle x, y, z (world), foot pitch (> 0 heel up),
-                                          //   foot yaw (world), knee out (radians), contact
-                                          //   (1 planted .. 0 free; weights the reach limit)
+  kRootX,
+  kRootY,
+  kRootZ,    // pelvis joint, world
+  kHeading,  // yaw of the body, radians
+  kPelvisPitch,
+  kPelvisRoll,
+  kPelvisYaw,  // relative to the heading; pitch > 0 tilts forward
+  kSpinePitch,
+  kSpineRoll,
+  kSpineYaw,  // spread over spine1..3; roll > 0 leans to the right
+  kNeckPitch,
+  kNeckYaw,
+  kNeckRoll,                               // head relative to the chest
+  kArmBase,                                // per arm (left, then right), kArmChannels each:
+  kArmChannels = 4,                        //   hand out, up, forward from the shoulder (chest
+                                           //   frame, "out" towards the arm's side), elbow out
+  kLegBase = kArmBase + 2 * kArmChannels,  // per leg (left, then right), kLegChannels each:
+  kLegChannels = 7,                        //   ankle x, y, z (world), foot pitch (> 0 heel up),
+                                           //   foot yaw (world), knee out (radians), contact
+                                           //   (1 planted .. 0 free; weights the reach limit)
   kChannelCount = kLegBase + 2 * kLegChannels
 };
 enum ArmChannel : int { kHandOut, kHandUp, kHandForward, kElbowOut };
@@ -80,7 +88,6 @@ Quat roll_rotation(double angle);   // about +Z: > 0 tilts +Y towards -X
 // `root` towards `target`, bending towards `pole`. The end joint is written to `end`: the target,
 // or, when it is out of reach, the nearest point that the chain reaches with a softly limited
 // extension (the chain never locks straight, which keeps it smooth).
-Vec3 two_bone_ik(const Vec3& root, const Vec3& target, const Vec3& pole, double upper,
-                 double lower, Vec3* end);
+Vec3 two_bone_ik(const Vec3& root, const Vec3& target, const Vec3& pole, double upper, double lower, Vec3* end);
 
 }  // namespace flowmotion::corpus

@@ -38,7 +38,6 @@ JointMapping read_mapping(const std::string& path);
 // joints: [F', 22, 3] at `fps` (linear resampling of the BVH's world positions; F' covers the
 // take's duration), metres. Joint names match exactly or after a "prefix:" (mixamorig:Hips).
 // Throws FormatError naming `source` and the joint when the mapping names a joint the file lacks.
-FloatArray import_bvh_joints(const BvhMotion& motion, const JointMapping& mapping, double fps,
-                             const std::string& source);
+FloatArray import_bvh_joints(const BvhMotion& motion, const JointMapping& mapping, double fps, const std::string& source);
 
 }  // namespace flowmotion::corpus

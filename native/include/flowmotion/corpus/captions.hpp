@@ -18,7 +18,7 @@ struct Token {
 };
 
 struct Caption {
-  std::string text;  // the sentence as written
+  std::string text;           // the sentence as written
   std::vector<Token> tokens;  // its words (no punctuation)
 };
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/actions.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion::corpus {
 

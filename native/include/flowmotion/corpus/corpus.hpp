@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/captions.hpp"
 #include "flowmotion/corpus/labels.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion::corpus {
 

@@ -10,13 +10,13 @@ namespace flowmotion::corpus {
 
 // One action of a clip, in the order it happens.
 struct ActionLabel {
-  std::string family;               // one of family_names()
-  std::string side = "none";        // limb used: left, right, both, none
-  std::string direction = "none";   // forward, backward, left, right, clockwise,
-                                    // counterclockwise, around, none
-  std::string speed = "none";       // slow, normal, fast, none
-  int count = 0;                    // repetitions; 0 when the action is not counted
-  double turn_degrees = 0.0;        // heading change, > 0 to the left
+  std::string family;              // one of family_names()
+  std::string side = "none";       // limb used: left, right, both, none
+  std::string direction = "none";  // forward, backward, left, right, clockwise,
+                                   // counterclockwise, around, none
+  std::string speed = "none";      // slow, normal, fast, none
+  int count = 0;                   // repetitions; 0 when the action is not counted
+  double turn_degrees = 0.0;       // heading change, > 0 to the left
   double start_seconds = 0.0, end_seconds = 0.0;
 };
 

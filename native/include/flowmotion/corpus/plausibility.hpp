@@ -18,14 +18,14 @@ constexpr double kSlideTolerance = 0.01;  // per stance phase
 struct PlausibilityReport {
   int clips = 0;
   int64_t frames = 0;
-  int clips_with_nan = 0;               // in joints or features
-  double max_floor_penetration = 0.0;   // metres below y = 0, over every joint and frame
-  double frames_below_floor = 0.0;      // share of frames with a joint deeper than kFloorTolerance
+  int clips_with_nan = 0;              // in joints or features
+  double max_floor_penetration = 0.0;  // metres below y = 0, over every joint and frame
+  double frames_below_floor = 0.0;     // share of frames with a joint deeper than kFloorTolerance
   int64_t stance_phases = 0;
   double slide_mean = 0.0, slide_p95 = 0.0, slide_max = 0.0;  // metres per stance phase
-  double slides_over_tolerance = 0.0;   // share of stance phases sliding more than kSlideTolerance
-  double frames_beyond_limits = 0.0;    // share of frames with a joint angle beyond human limits
-  double jitter = 0.0;                  // mean jerk magnitude, m/s^3 (frames-weighted over clips)
+  double slides_over_tolerance = 0.0;                         // share of stance phases sliding more than kSlideTolerance
+  double frames_beyond_limits = 0.0;                          // share of frames with a joint angle beyond human limits
+  double jitter = 0.0;                                        // mean jerk magnitude, m/s^3 (frames-weighted over clips)
 };
 
 // Accumulates clips one at a time. joints: [F, 22, 3] in metres, Y up, floor at 0.

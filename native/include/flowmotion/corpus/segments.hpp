@@ -19,31 +19,30 @@ struct Style {
   double stance_half_width = 0.11;  // ankle distance from the midline, metres
   double toe_out = 0.12;            // foot yaw outwards, radians
   double knee_out = 0.05;
-  double spine_pitch = 0.04;        // forward slouch, radians
+  double spine_pitch = 0.04;  // forward slouch, radians
   double neck_pitch = 0.05;
   std::array<Vec3, 2> hand_rest{};  // hand from shoulder (out, up, forward), chest frame
   std::array<double, 2> elbow_out{{0.35, 0.35}};
-  double tempo = 1.0;               // > 1 is faster
-  double amplitude = 1.0;           // scales gesture and swing amplitudes
+  double tempo = 1.0;                           // > 1 is faster
+  double amplitude = 1.0;                       // scales gesture and swing amplitudes
   std::array<double, 2> arm_swing{{1.0, 1.0}};  // per-side arm swing (small asymmetry)
-  double pelvis_height = 0.93;      // standing, from the body model and stance width
+  double pelvis_height = 0.93;                  // standing, from the body model and stance width
 };
 
 Style sample_style(const BodyModel& body, std::mt19937_64& rng);
 
 // Where the body stands at a segment boundary (at rest, both feet flat on the floor).
 struct BodyState {
-  Vec3 root_ground;              // pelvis projected to the floor
+  Vec3 root_ground;  // pelvis projected to the floor
   double heading = 0.0;
-  std::array<Vec3, 2> toe{};     // toe joints, on the floor
+  std::array<Vec3, 2> toe{};  // toe joints, on the floor
   std::array<double, 2> foot_yaw{};
 };
 
 // Standing neutrally at the origin facing +Z.
 BodyState initial_state(const BodyModel& body, const Style& style);
 // The toe position of a foot in neutral stance for a body at `root_ground` with `heading`.
-Vec3 neutral_toe(const BodyModel& body, const Style& style, int side, const Vec3& root_ground,
-                 double heading);
+Vec3 neutral_toe(const BodyModel& body, const Style& style, int side, const Vec3& root_ground, double heading);
 // The neutral standing pose for `state`.
 Pose neutral_pose(const BodyModel& body, const Style& style, const BodyState& state);
 
@@ -62,9 +61,9 @@ class Segment {
 // A footstep-planned gait. Speed and heading are curves over the segment's time; steps alternate
 // feet at a fixed frequency, each landing where the pelvis will be at the middle of its stance.
 struct GaitSpec {
-  KeyCurve speed;             // m/s along the travel direction
-  KeyCurve heading_offset;    // radians added to the start heading
-  double travel_angle = 0.0;  // travel direction relative to the heading (0 forward, pi back)
+  KeyCurve speed;               // m/s along the travel direction
+  KeyCurve heading_offset;      // radians added to the start heading
+  double travel_angle = 0.0;    // travel direction relative to the heading (0 forward, pi back)
   double step_frequency = 1.8;  // steps per second
   double swing_steps = 0.8;     // swing duration in steps: < 1 walking, > 1 running (flight)
   int steps = 6;
@@ -93,8 +92,7 @@ struct GaitSpec {
 // The segment's duration is set by the gait: start_delay + (steps - 1 + swing) / frequency + settle.
 double gait_duration(const GaitSpec& gait);
 
-std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& style,
-                                         const BodyState& start, const GaitSpec& gait);
+std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& style, const BodyState& start, const GaitSpec& gait);
 
 // Keyframed action: curves of channel offsets from the neutral pose of the start state. Root and
 // feet offsets are in the start body frame (x left, z forward). A curve left empty means no
@@ -111,7 +109,6 @@ struct KeyframedSpec {
   std::array<KeyCurve, 2> foot_pitch;
 };
 
-std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style,
-                                        const BodyState& start, KeyframedSpec spec);
+std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec);
 
 }  // namespace flowmotion::corpus

@@ -22,9 +22,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "flowmotion/motion/array.hpp"
 #include "flowmotion/model/dataset.hpp"
 #include "flowmotion/model/trainer.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 
@@ -47,10 +47,10 @@ struct EvaluatorConfig {
   int64_t text_hidden = 64;
   int64_t movement_width = 64;
   int64_t motion_hidden = 64;
-  int64_t embedding = 512;        // the shared space
-  int64_t max_words = 20;         // Guo's max_text_len; longer captions are truncated
-  double dropout = 0.2;           // in the movement encoder, as Guo's
-  void validate() const;          // throws std::invalid_argument naming the field
+  int64_t embedding = 512;  // the shared space
+  int64_t max_words = 20;   // Guo's max_text_len; longer captions are truncated
+  double dropout = 0.2;     // in the movement encoder, as Guo's
+  void validate() const;    // throws std::invalid_argument naming the field
   bool operator==(const EvaluatorConfig& other) const;
 };
 
@@ -115,8 +115,8 @@ class Evaluator {
 
   // Without gradients, in evaluation mode, in chunks. Throws std::invalid_argument for a caption
   // without words, a motion whose shape is not [F >= 4, D] or that is not finite.
-  torch::Tensor embed_texts(const std::vector<Caption>& captions);        // -> [N, E]
-  torch::Tensor embed_motions(const std::vector<FloatArray>& features);   // [F_i, D] -> [N, E]
+  torch::Tensor embed_texts(const std::vector<Caption>& captions);       // -> [N, E]
+  torch::Tensor embed_motions(const std::vector<FloatArray>& features);  // [F_i, D] -> [N, E]
 
   // Token tensors of the captions: <sos> words <eos>, padded. -> ids, pos [N, L], lengths [N].
   std::tuple<torch::Tensor, torch::Tensor, torch::Tensor> tokenize(const std::vector<Caption>& captions) const;
@@ -139,14 +139,14 @@ class Evaluator {
 
 struct EvaluatorTrainOptions {
   std::string data_dir;
-  std::string out;  // evaluator checkpoint to write
+  std::string out;         // evaluator checkpoint to write
   EvaluatorConfig config;  // motion_features is set from the data
   int64_t steps = 2000;
   int64_t batch_size = 64;
   double learning_rate = 1e-3;
   double temperature = 0.1;  // of the InfoNCE logits
   uint64_t seed = 0;
-  int threads = 0;  // 0: every core
+  int threads = 0;        // 0: every core
   void validate() const;  // throws std::invalid_argument naming the option
 };
 

@@ -28,8 +28,8 @@
 #include <string>
 #include <vector>
 
-#include "flowmotion/motion/array.hpp"
 #include "flowmotion/corpus/labels.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion::metrics {
 
@@ -47,8 +47,7 @@ struct LabelCheck {
 
 // Checks the attributes of `action` on joints [F, 22, 3] that should perform it (F >= 2). A family
 // with nothing to check gives no checks.
-std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::ActionLabel& action,
-                                     int action_index = 0);
+std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::ActionLabel& action, int action_index = 0);
 
 // Checks every action of a clip on its window of the motion: the label's [start, end) seconds
 // scaled by the motion's length over the labelled clip's (a generated motion may be shorter or

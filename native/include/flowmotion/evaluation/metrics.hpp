@@ -15,14 +15,14 @@
 namespace flowmotion::metrics {
 
 // The protocol's constants.
-constexpr int64_t kMatchingBatchSize = 32;    // R-precision and MM-Dist batches
-constexpr int kRPrecisionTopK = 3;            // top 1, 2 and 3
+constexpr int64_t kMatchingBatchSize = 32;  // R-precision and MM-Dist batches
+constexpr int kRPrecisionTopK = 3;          // top 1, 2 and 3
 constexpr int64_t kDiversityPairs = 300;
-constexpr int64_t kMultimodalityPairs = 10;   // pairs per prompt
+constexpr int64_t kMultimodalityPairs = 10;  // pairs per prompt
 constexpr int64_t kMultimodalityPrompts = 100;
 constexpr int64_t kMultimodalityGenerations = 30;
 constexpr int kReplications = 20;
-constexpr double kIntervalZ = 1.96;           // 95% normal interval
+constexpr double kIntervalZ = 1.96;  // 95% normal interval
 // The FlowMotion paper's scale for KIT-ML jitter (KIT-ML positions are in millimetres).
 constexpr double kKitJitterScale = 0.00073;
 
@@ -57,8 +57,8 @@ struct MatchingScores {
 // texts, motions: [N, D] matched by row, N >= batch_size. The order is shuffled with `seed` before
 // cutting it into batches, as the protocol's shuffled data loader does. Ties in distance count in
 // the text's favour.
-MatchingScores matching_scores(const torch::Tensor& texts, const torch::Tensor& motions,
-                               uint64_t seed, int64_t batch_size = kMatchingBatchSize);
+MatchingScores matching_scores(const torch::Tensor& texts, const torch::Tensor& motions, uint64_t seed,
+                               int64_t batch_size = kMatchingBatchSize);
 
 // Mean Euclidean distance over `pairs` random pairs: two index lists, each drawn without
 // replacement from the N embeddings (so a pair may be one embedding twice, as in the protocol).
@@ -69,8 +69,7 @@ double diversity(const torch::Tensor& embeddings, uint64_t seed, int64_t pairs =
 // generations; the mean Euclidean distance over all prompts' pairs. (The protocol's code draws one
 // pair of lists for all prompts; drawing per prompt has the same expectation.)
 // generations: [P, G, D], G >= pairs.
-double multimodality(const torch::Tensor& generations, uint64_t seed,
-                     int64_t pairs = kMultimodalityPairs);
+double multimodality(const torch::Tensor& generations, uint64_t seed, int64_t pairs = kMultimodalityPairs);
 
 // Mean and 95% interval half-width over replications: 1.96 std / sqrt(n) with the population
 // standard deviation (denominator n), as the protocol's code reports it.
@@ -101,8 +100,8 @@ struct FidJitterPoint {
 enum class OutlierRule { mahalanobis, robust_z };
 
 struct FidJScores {
-  std::vector<double> fid_j;   // one per method, in the given order
-  std::vector<bool> outlier;   // left out of the covariance
+  std::vector<double> fid_j;  // one per method, in the given order
+  std::vector<bool> outlier;  // left out of the covariance
   OutlierRule rule = OutlierRule::robust_z;
 };
 

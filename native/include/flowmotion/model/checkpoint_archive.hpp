@@ -89,10 +89,8 @@ template <class Config>
 Dict config_dict(const Config& config, const std::vector<ConfigField<Config>>& fields) {
   Dict d = new_dict();
   for (const auto& field : fields) {
-    if (field.integer)
-      d.insert(field.name, config.*field.integer);
-    else
-      d.insert(field.name, config.*field.real);
+    if (field.integer) d.insert(field.name, config.*field.integer);
+    else d.insert(field.name, config.*field.real);
   }
   return d;
 }
@@ -100,12 +98,9 @@ template <class Config>
 Config read_config(const Reader& stored, const std::vector<ConfigField<Config>>& fields) {
   Config config;
   for (const auto& field : fields) {
-    if (field.optional && !stored.has(field.name))
-      config.*field.integer = field.absent;
-    else if (field.integer)
-      config.*field.integer = stored.integer(field.name);
-    else
-      config.*field.real = stored.real(field.name);
+    if (field.optional && !stored.has(field.name)) config.*field.integer = field.absent;
+    else if (field.integer) config.*field.integer = stored.integer(field.name);
+    else config.*field.real = stored.real(field.name);
   }
   return config;
 }

@@ -78,8 +78,8 @@ struct ConstraintWarnings {
 // unknown body parts. `fastest` (metres a second) is the speed beyond which a path draws a warning.
 class ConstraintProjection {
  public:
-  ConstraintProjection(const Constraints& constraints, int64_t frames, const Skeleton& skeleton, double fps,
-                       double fastest, ConstraintWarnings& warnings);
+  ConstraintProjection(const Constraints& constraints, int64_t frames, const Skeleton& skeleton, double fps, double fastest,
+                       ConstraintWarnings& warnings);
 
   // Where the canonical coordinates lie in the world (for a path without headings, as of the last
   // projection: the body turns so that the way its prompt travels runs along the path).
@@ -106,7 +106,7 @@ class ConstraintProjection {
   };
   struct PoseTarget {
     int64_t frame;
-    int joint;      // >= 1
+    int joint;       // >= 1
     double x, y, z;  // canonical
   };
   torch::Tensor meet_loop(torch::Tensor x) const;
@@ -130,12 +130,12 @@ class ConstraintProjection {
   int64_t start_frames_ = 0;  // frames [0, start_frames_) are the start's
   bool start_from_features_ = false;
   bool root_kept_ = false;
-  torch::Tensor rebase_spread_;  // [3, D]: kept parts on another root, their velocities re-based
-  torch::Tensor kept_mask_;      // [F, D]: 1 at the kept parts' features, where they hold the root
-  std::vector<Anchor> headings_;  // value: {a} in the format's half-angle
+  torch::Tensor rebase_spread_;     // [3, D]: kept parts on another root, their velocities re-based
+  torch::Tensor kept_mask_;         // [F, D]: 1 at the kept parts' features, where they hold the root
+  std::vector<Anchor> headings_;    // value: {a} in the format's half-angle
   std::vector<Anchor> roots_;       // value: {x, z} canonical
   std::vector<Anchor> path_roots_;  // a timed path's, frame by frame, before path_turn_
-  std::vector<Anchor> heights_;   // value: {y}
+  std::vector<Anchor> heights_;     // value: {y}
   std::vector<PoseTarget> poses_;
   // An untimed path, canonical: the pelvis covers it at the predicted motion's own speed profile.
   std::vector<std::pair<double, double>> untimed_path_;

@@ -22,7 +22,7 @@ namespace flowmotion {
 
 struct DatasetFormat {
   std::string name;
-  int64_t features = 0;    // D
+  int64_t features = 0;  // D
   double fps = 0;
   int64_t min_frames = 0;  // shortest segment kept
   int64_t max_frames = 0;  // longest segment kept
@@ -60,19 +60,19 @@ struct Caption {
 // One trainable segment: a clip, or a captioned time window of it.
 struct DatasetItem {
   std::string id;
-  size_t clip = 0;      // index into the loaded clips
-  int64_t start = 0;    // first frame of the segment in the clip
-  int64_t frames = 0;   // segment length
+  size_t clip = 0;     // index into the loaded clips
+  int64_t start = 0;   // first frame of the segment in the clip
+  int64_t frames = 0;  // segment length
   std::vector<Caption> captions;
 };
 
 struct Batch {
-  torch::Tensor motion;              // [B, F, D] normalised features, zero past each length
-  torch::Tensor valid;               // [B, F] bool, true for real frames
-  std::vector<int64_t> lengths;      // B frame counts (F = the largest)
+  torch::Tensor motion;               // [B, F, D] normalised features, zero past each length
+  torch::Tensor valid;                // [B, F] bool, true for real frames
+  std::vector<int64_t> lengths;       // B frame counts (F = the largest)
   std::vector<std::string> captions;  // B captions, one drawn per sample
   std::vector<std::string> ids;
-  std::vector<size_t> items;           // B indices of the items drawn
+  std::vector<size_t> items;            // B indices of the items drawn
   std::vector<size_t> caption_indices;  // B: which caption of its item each sample drew
 };
 
@@ -86,7 +86,7 @@ class MotionDataset {
   const DatasetFormat& format() const { return format_; }
   size_t size() const { return items_.size(); }
   const DatasetItem& item(size_t index) const { return items_.at(index); }
-  const FloatArray& mean() const { return mean_; }  // (D,)
+  const FloatArray& mean() const { return mean_; }    // (D,)
   const FloatArray& std_dev() const { return std_; }  // (D,)
   // "path: reason" for every clip file left out as broken.
   const std::vector<std::string>& problems() const { return problems_; }

@@ -43,16 +43,16 @@ class Schedule {
   // A schedule of given beta_1 .. beta_T, each in (0, 1). Throws std::invalid_argument otherwise.
   static Schedule from_betas(const std::vector<double>& betas);
 
-  int steps() const { return static_cast<int>(beta_.size()) - 1; }  // T
-  double beta(int t) const;              // t in 1 .. T
-  double alpha_bar(int t) const;         // t in 0 .. T; alpha_bar(0) = 1
+  int steps() const { return static_cast<int>(beta_.size()) - 1; }      // T
+  double beta(int t) const;                                             // t in 1 .. T
+  double alpha_bar(int t) const;                                        // t in 0 .. T; alpha_bar(0) = 1
   const std::vector<double>& alpha_bars() const { return alpha_bar_; }  // [T + 1], index t
-  double posterior_variance(int t) const;  // beta_tilde_t, t in 1 .. T
+  double posterior_variance(int t) const;                               // beta_tilde_t, t in 1 .. T
   struct MeanCoefficients {
     double clean;  // c1_t, multiplies x1
     double noisy;  // c2_t, multiplies x_t
   };
-  MeanCoefficients posterior_mean_coefficients(int t) const;  // t in 1 .. T
+  MeanCoefficients posterior_mean_coefficients(int t) const;                     // t in 1 .. T
   double network_time(int t) const { return static_cast<double>(t) / steps(); }  // t / T
 
  private:
@@ -61,16 +61,14 @@ class Schedule {
 };
 
 // x_t = sqrt(abar_t) x1 + sqrt(1 - abar_t) noise.  x1, noise: [B, F, D]; t: [B] int64 in 1 .. T -> [B, F, D].
-torch::Tensor q_sample(const Schedule& schedule, const torch::Tensor& x1, const torch::Tensor& t,
-                       const torch::Tensor& noise);
+torch::Tensor q_sample(const Schedule& schedule, const torch::Tensor& x1, const torch::Tensor& t, const torch::Tensor& noise);
 
 // Posterior mean c1_t x1 + c2_t x_t at one step t shared by the batch.  x1, x_t: [B, F, D] -> [B, F, D].
 torch::Tensor posterior_mean(const Schedule& schedule, const torch::Tensor& x1, const torch::Tensor& x_t, int t);
 
 // One DDIM (eta = 0) step from step t to the earlier step r (0 <= r < t) given the prediction G of x1.
 // prediction, x_t: [B, F, D] -> x_r [B, F, D].
-torch::Tensor ddim_step(const Schedule& schedule, const torch::Tensor& prediction, const torch::Tensor& x_t, int t,
-                        int r);
+torch::Tensor ddim_step(const Schedule& schedule, const torch::Tensor& prediction, const torch::Tensor& x_t, int t, int r);
 
 // DDIM's steps T = tau_K > ... > tau_1 > tau_0 = 0 for K = `steps`, evenly spaced: tau_i = round(i T / K).
 // K + 1 values. Throws std::invalid_argument unless 1 <= steps <= T.
@@ -99,7 +97,7 @@ torch::Tensor sample_ddpm(const Schedule& schedule, const CleanPredictor& predic
 
 // Deterministic DDIM sampling from x_T = start over ddim_timesteps(T, steps); `after_step(done, steps)`
 // as for sample_ddpm.
-torch::Tensor sample_ddim(const Schedule& schedule, const CleanPredictor& predict, const torch::Tensor& start,
-                          int steps, const flow::StepCallback& after_step = {});
+torch::Tensor sample_ddim(const Schedule& schedule, const CleanPredictor& predict, const torch::Tensor& start, int steps,
+                          const flow::StepCallback& after_step = {});
 
 }  // namespace flowmotion::diffusion

@@ -17,8 +17,7 @@
 namespace flowmotion::flow {
 
 // x_t = (1 - (1 - s) t) x0 + t x1.  x0, x1: [B, F, D]; t: [B] -> [B, F, D].
-torch::Tensor interpolate(const torch::Tensor& x0, const torch::Tensor& x1, const torch::Tensor& t,
-                          double sigma_min);
+torch::Tensor interpolate(const torch::Tensor& x0, const torch::Tensor& x1, const torch::Tensor& t, double sigma_min);
 
 // The path's velocity x1 - (1 - s) x0 (independent of t).  x0, x1: [B, F, D] -> [B, F, D].
 torch::Tensor velocity_target(const torch::Tensor& x0, const torch::Tensor& x1, double sigma_min);
@@ -26,13 +25,12 @@ torch::Tensor velocity_target(const torch::Tensor& x0, const torch::Tensor& x1, 
 // Squared error summed over features, averaged over the valid frames of the whole batch:
 //   sum_{b,f valid} ||prediction[b,f] - target[b,f]||^2 / #valid.
 // prediction, target: [B, F, D]; valid: [B, F] bool -> scalar. Throws when no frame is valid.
-torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch::Tensor& target,
-                                   const torch::Tensor& valid);
+torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid);
 
 // Velocity of a target prediction G at (x_t, t): (G - (1 - s) x_t) / (1 - (1 - s) t).
 // G, x_t: [B, F, D]; t: [B]. Undefined at t = 1 when s = 0 (the solvers never evaluate it there).
-torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t,
-                                   const torch::Tensor& t, double sigma_min);
+torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const torch::Tensor& x_t, const torch::Tensor& t,
+                                   double sigma_min);
 
 // Its inverse, the clean motion a velocity points at: x1 = (1 - (1 - s) t) v + (1 - s) x_t, exact on
 // the path; how the velocity objective's predictions are projected onto constraints.
@@ -78,8 +76,8 @@ std::vector<double> time_grid(int steps, double exponent = 1.0);
 // points or one that does not increase. `after_step(done, total)` runs after each interval; when it
 // returns false the integration stops and throws Cancelled.
 using StepCallback = std::function<bool(int done, int total)>;
-torch::Tensor integrate(const VelocityField& field, const torch::Tensor& start,
-                        const std::vector<double>& grid, Solver solver, const StepCallback& after_step = {});
+torch::Tensor integrate(const VelocityField& field, const torch::Tensor& start, const std::vector<double>& grid, Solver solver,
+                        const StepCallback& after_step = {});
 
 class Cancelled : public std::runtime_error {
  public:

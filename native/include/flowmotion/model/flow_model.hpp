@@ -39,9 +39,9 @@ struct FlowModelConfig {
 
 struct FlowModel {
   FlowModelConfig config;
-  MotionTransformer network{nullptr};    // the weights to generate with (the EMA ones when kept)
+  MotionTransformer network{nullptr};  // the weights to generate with (the EMA ones when kept)
   std::shared_ptr<BuiltinTextEncoder> text_encoder;
-  torch::Tensor mean, std_dev;           // [D] the dataset's statistics
+  torch::Tensor mean, std_dev;  // [D] the dataset's statistics
   // Fitted after training (flowmotion fit-lengths) on the text encoder's embeddings; checkpoints
   // without one generate at the length asked for and compose on equal windows.
   LengthEstimator length_estimator;
@@ -49,9 +49,9 @@ struct FlowModel {
 
 // The trainer's state beyond the generation weights, so a resumed run continues bit-identically.
 struct TrainingState {
-  int64_t step = 0;                          // completed steps
+  int64_t step = 0;  // completed steps
   uint64_t seed = 0;
-  std::vector<torch::Tensor> raw_weights;    // the optimised weights when `network` holds their EMA
+  std::vector<torch::Tensor> raw_weights;              // the optimised weights when `network` holds their EMA
   std::vector<torch::Tensor> adam_first, adam_second;  // AdamW moments, in parameter order
   std::vector<int64_t> adam_steps;
 };

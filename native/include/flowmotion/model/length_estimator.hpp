@@ -68,7 +68,7 @@ struct LengthFitReport {
 // (which may be `checkpoint`). Throws what load_checkpoint and MotionDataset::load throw, and
 // std::invalid_argument when the dataset's features differ from the model's or the train split has
 // fewer than 2 single-action captions.
-LengthFitReport fit_checkpoint_lengths(const std::string& checkpoint, const std::string& data_dir,
-                                       const std::string& out, double ridge = kDefaultLengthRidge);
+LengthFitReport fit_checkpoint_lengths(const std::string& checkpoint, const std::string& data_dir, const std::string& out,
+                                       double ridge = kDefaultLengthRidge);
 
 }  // namespace flowmotion

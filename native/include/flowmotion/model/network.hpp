@@ -35,7 +35,7 @@ struct NetworkConfig {
   int64_t heads = 4;
   int64_t feedforward = 1024;
   double dropout = 0.1;
-  int64_t max_frames = 1024;      // longest motion the positional encoding covers
+  int64_t max_frames = 1024;  // longest motion the positional encoding covers
 
   // "paper" (d 512, 8 layers, 4 heads, ff 1024), "big" (d 512, 8 layers, 16 heads, ff 2048),
   // "cpu" (d 256, 4 layers, 4 heads, ff 1024). Feature widths keep their defaults.
@@ -55,9 +55,8 @@ struct MotionTransformerImpl : torch::nn::Module {
   // valid: [B, F] bool, true for real frames; with word_features > 0 also words: [B, L, W] and
   // word_valid: [B, L] bool (no valid word = empty condition) -> [B, F, D], in the weights' floating
   // type (inputs are converted to it).
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
-                        const torch::Tensor& valid, const torch::Tensor& words = {},
-                        const torch::Tensor& word_valid = {});
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text, const torch::Tensor& valid,
+                        const torch::Tensor& words = {}, const torch::Tensor& word_valid = {});
 
   const NetworkConfig& config() const { return config_; }
 
@@ -66,10 +65,10 @@ struct MotionTransformerImpl : torch::nn::Module {
   torch::Tensor embed_time(const torch::Tensor& t);
 
   NetworkConfig config_;
-  torch::nn::Linear input_projection{nullptr};   // D -> d
-  torch::nn::Linear text_projection{nullptr};    // E -> d
-  torch::nn::Linear word_projection{nullptr};    // W -> d, when word_features > 0
-  torch::nn::Sequential time_mlp{nullptr};       // d -> d -> d
+  torch::nn::Linear input_projection{nullptr};  // D -> d
+  torch::nn::Linear text_projection{nullptr};   // E -> d
+  torch::nn::Linear word_projection{nullptr};   // W -> d, when word_features > 0
+  torch::nn::Sequential time_mlp{nullptr};      // d -> d -> d
   torch::nn::Dropout input_dropout{nullptr};
   torch::nn::TransformerEncoder encoder{nullptr};
   torch::nn::Linear output_projection{nullptr};  // d -> D
@@ -81,8 +80,8 @@ TORCH_MODULE(MotionTransformer);
 // attention mask per sample and head. LibTorch 1.13 takes only one [S, S] mask for the whole batch,
 // and its key-padding mask has no bfloat16 kernel.  x: [S, B, d]; mask: [B * heads, S, S] added to the
 // attention logits (-inf: not attended), or undefined -> [S, B, d].
-torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x,
-                               const torch::Tensor& mask, int64_t heads);
+torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x, const torch::Tensor& mask,
+                               int64_t heads);
 
 // Transformer sinusoids (Vaswani et al. 2017): even channels sin(p w_k), odd channels cos(p w_k),
 // w_k = 10000^(-2k/d).  positions: [N] -> [N, d] float32; d even.

@@ -6,8 +6,8 @@
 namespace flowmotion {
 
 struct BlasInfo {
-  std::string library;   // resolved path of the loaded BLAS shared object, "" if none found
-  std::string kind;      // "openblas", "reference", "mkl", "blis" or "unknown"
+  std::string library;  // resolved path of the loaded BLAS shared object, "" if none found
+  std::string kind;     // "openblas", "reference", "mkl", "blis" or "unknown"
   bool is_reference() const { return kind == "reference"; }
 };
 

@@ -23,11 +23,11 @@
 #include <utility>
 #include <vector>
 
-#include "flowmotion/motion/array.hpp"
 #include "flowmotion/model/constraints.hpp"
-#include "flowmotion/model/flow.hpp"
 #include "flowmotion/model/diffusion.hpp"
+#include "flowmotion/model/flow.hpp"
 #include "flowmotion/model/flow_model.hpp"
+#include "flowmotion/motion/array.hpp"
 
 namespace flowmotion {
 
@@ -108,7 +108,7 @@ struct GenerationRequest {
 struct ClauseWindow {
   int64_t begin = 0, end = 0;
   int64_t part_begin = 0, part_end = 0;  // the clause's own part, between the cuts either side
-  std::vector<float> weight;  // [end - begin]
+  std::vector<float> weight;             // [end - begin]
 };
 
 // The windows of a motion of `frames` frames composed of as many clauses as `shares` has entries:

@@ -27,10 +27,10 @@ namespace flowmotion {
 
 // Precision (network.hpp) of the forward and backward passes. bfloat16 keeps float32 master weights,
 // optimiser state and loss, and runs the network on a bfloat16 copy of the weights refreshed every
-// step, so the weights' updates keep float32 precision (its speed-up is measured in docs/training.md). Each bfloat16 batch is cut to its shortest sample's
-// length (crop_to_shortest): the default model was trained so, from when the network could not yet
-// mask padding in bfloat16; it can now (encode_with_mask), but changing the crop would change what
-// the recipe reproduces. Runs with still padding mask instead: cropping would cut the padding off.
+// step, so the weights' updates keep float32 precision (its speed-up is measured in docs/training.md). Each bfloat16 batch is cut
+// to its shortest sample's length (crop_to_shortest): the default model was trained so, from when the network could not yet mask
+// padding in bfloat16; it can now (encode_with_mask), but changing the crop would change what the recipe reproduces. Runs with
+// still padding mask instead: cropping would cut the padding off.
 struct TrainOptions {
   std::string data_dir;
   std::string out;     // checkpoint path
@@ -51,15 +51,15 @@ struct TrainOptions {
   double sigma_min = 0.0;
   TextEncoderConfig text;
   PretrainOptions text_pretrain;
-  int64_t steps = 10000;       // total, counting the steps of a resumed run
+  int64_t steps = 10000;  // total, counting the steps of a resumed run
   int64_t batch_size = 64;
   double learning_rate = 1e-4;
   // The last decay_steps steps lower the learning rate linearly towards 0 (learning_rate_at); 0: a
   // constant rate. Runs resumed to the same `steps` with the same decay follow the same schedule.
   int64_t decay_steps = 0;
   double weight_decay = 0.0;
-  double clip_norm = 1.0;      // <= 0: no clipping
-  double ema_decay = 0.0;      // 0: no EMA
+  double clip_norm = 1.0;  // <= 0: no clipping
+  double ema_decay = 0.0;  // 0: no EMA
   double condition_dropout = 0.1;
   // Probability of lengthening a sample by holding its first and last poses still
   // (MotionDataset::batch), so that the clip's length stops telling how many times its action repeats.
@@ -68,7 +68,7 @@ struct TrainOptions {
   int64_t checkpoint_every = 1000;
   int64_t log_every = 10;
   uint64_t seed = 0;
-  int threads = 0;             // 0: every core (of each rank)
+  int threads = 0;                 // 0: every core (of each rank)
   DistributedOptions distributed;  // world_size 1: this process alone
 
   // Throws std::invalid_argument naming the option that is out of range.

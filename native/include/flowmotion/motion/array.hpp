@@ -13,7 +13,7 @@ struct FloatArray {
   std::vector<float> data;
 
   FloatArray() = default;
-  explicit FloatArray(std::vector<int64_t> shape_);  // zero-filled
+  explicit FloatArray(std::vector<int64_t> shape_);                   // zero-filled
   FloatArray(std::vector<int64_t> shape_, std::vector<float> data_);  // checks sizes agree
 
   int64_t ndim() const { return static_cast<int64_t>(shape.size()); }

@@ -22,8 +22,8 @@ struct ExrMotion {
   FloatArray joints;     // [F, N, 3]
   FloatArray rotations;  // [F, N, 4] (w, x, y, z), or empty (no shape) when absent
   float fps = 20.0f;
-  std::string skeleton;                  // e.g. "humanml3d"; may be empty
-  std::vector<std::string> joint_names;  // N names, or empty
+  std::string skeleton;                           // e.g. "humanml3d"; may be empty
+  std::vector<std::string> joint_names;           // N names, or empty
   std::map<std::string, std::string> attributes;  // free text, e.g. {"prompt": "a person walks"}
 };
 

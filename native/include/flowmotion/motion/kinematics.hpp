@@ -16,8 +16,8 @@ namespace flowmotion {
 Rotations inverse_kinematics(const Positions& positions, const Skeleton& skeleton, bool smooth);
 
 // local: [F, J], root_positions: F points, offsets: J vectors -> positions [F, J].
-Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& root_positions,
-                             const Skeleton& skeleton, const std::vector<Vec3>& offsets);
+Positions forward_kinematics(const Rotations& local, const std::vector<Vec3>& root_positions, const Skeleton& skeleton,
+                             const std::vector<Vec3>& offsets);
 
 // The facing direction of every frame as IK uses it: normalise((0,1,0) x across), across from the
 // face joints with the reference's mixed signs; Gaussian-filtered along time when smooth.
@@ -27,7 +27,7 @@ std::vector<Vec3> facing_directions(const Positions& positions, const Skeleton& 
 FloatArray inverse_kinematics(const FloatArray& joints, const Skeleton& skeleton, bool smooth);
 // local [F, J, 4], root_positions [F, 3], offsets J vectors (empty: the skeleton's target offsets)
 // -> [F, J, 3].
-FloatArray forward_kinematics(const FloatArray& local, const FloatArray& root_positions,
-                              const Skeleton& skeleton, const std::vector<Vec3>& offsets = {});
+FloatArray forward_kinematics(const FloatArray& local, const FloatArray& root_positions, const Skeleton& skeleton,
+                              const std::vector<Vec3>& offsets = {});
 
 }  // namespace flowmotion

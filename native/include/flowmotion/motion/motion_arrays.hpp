@@ -34,15 +34,14 @@ void require_rank(const FloatArray& array, int64_t rank, const std::string& what
 void require_finite(const FloatArray& array, const std::string& what);
 
 // joints: [F, joint_count, 3], finite, F >= min_frames (joint_count < 0 accepts any count).
-Positions positions_from_array(const FloatArray& joints, int64_t joint_count, int64_t min_frames,
-                               const std::string& what);
+Positions positions_from_array(const FloatArray& joints, int64_t joint_count, int64_t min_frames, const std::string& what);
 // rotations: [F, joint_count, 4] (w, x, y, z), finite, non-zero; normalised on the way in.
 Rotations rotations_from_array(const FloatArray& rotations, int64_t joint_count, const std::string& what);
 // points: [F, 3] -> F points.
 std::vector<Vec3> points_from_array(const FloatArray& points, const std::string& what);
 
-FloatArray to_array(const Positions& positions);   // [F, J, 3]
-FloatArray to_array(const Rotations& rotations);   // [F, J, 4]
+FloatArray to_array(const Positions& positions);       // [F, J, 3]
+FloatArray to_array(const Rotations& rotations);       // [F, J, 4]
 FloatArray to_array(const std::vector<Vec3>& points);  // [F, 3]
 
 }  // namespace flowmotion

@@ -42,10 +42,10 @@ struct Skeleton {
   // Joints whose positions define the facing direction, in the roles the reference assigns them:
   // right hip, left hip, right shoulder, left shoulder.
   std::array<int, 4> face_joints{};
-  std::array<int, 2> leg_joints{};       // the two bones whose lengths set the uniform-skeleton scale
-  std::array<int, 2> left_foot{};        // (ankle, toe): contacts [0:2]
-  std::array<int, 2> right_foot{};       // (ankle, toe): contacts [2:4]
-  double contact_threshold = 0.0;        // squared displacement per frame, in the skeleton's units
+  std::array<int, 2> leg_joints{};  // the two bones whose lengths set the uniform-skeleton scale
+  std::array<int, 2> left_foot{};   // (ankle, toe): contacts [0:2]
+  std::array<int, 2> right_foot{};  // (ankle, toe): contacts [2:4]
+  double contact_threshold = 0.0;   // squared displacement per frame, in the skeleton's units
   double fps = 0.0;
   FeatureLayout layout{0};
   std::vector<std::pair<int, int>> std_groups;  // [begin, end) feature ranges sharing one Std
@@ -53,9 +53,7 @@ struct Skeleton {
   int joint_count() const { return static_cast<int>(joint_names.size()); }
   int feature_dim() const { return layout.dim; }
   // The four contact joints in feature order: left ankle, left toe, right ankle, right toe.
-  std::array<int, 4> contact_joints() const {
-    return {left_foot[0], left_foot[1], right_foot[0], right_foot[1]};
-  }
+  std::array<int, 4> contact_joints() const { return {left_foot[0], left_foot[1], right_foot[0], right_foot[1]}; }
 };
 
 const Skeleton& humanml3d_skeleton();

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "flowmotion/common/numbers.hpp"
 #include "flowmotion/motion/quaternion.hpp"
 #include "flowmotion/motion/skeleton.hpp"
-#include "flowmotion/common/numbers.hpp"
 
 namespace flowmotion::metrics {
 namespace {
@@ -17,11 +17,10 @@ const Skeleton& skeleton() { return humanml3d_skeleton(); }
 
 void require_joints(const FloatArray& joints, int64_t min_frames) {
   if (joints.ndim() != 3 || joints.dim(1) != skeleton().joint_count() || joints.dim(2) != 3)
-    throw std::invalid_argument("joints must be [F, 22, 3] on the HumanML3D skeleton, got " +
-                                joints.shape_string());
+    throw std::invalid_argument("joints must be [F, 22, 3] on the HumanML3D skeleton, got " + joints.shape_string());
   if (joints.dim(0) < min_frames)
-    throw std::invalid_argument("joints need at least " + std::to_string(min_frames) +
-                                " frames, got " + std::to_string(joints.dim(0)));
+    throw std::invalid_argument("joints need at least " + std::to_string(min_frames) + " frames, got " +
+                                std::to_string(joints.dim(0)));
   if (!std::all_of(joints.data.begin(), joints.data.end(), [](float v) { return std::isfinite(v); }))
     throw std::invalid_argument("joints hold NaN or infinite values");
 }
@@ -36,8 +35,7 @@ Vec3 horizontal(const Vec3& v) { return {v.x, 0.0, v.z}; }
 // Unit horizontal facing of frame f (zero when the across vector is vertical or degenerate).
 Vec3 facing(const FloatArray& joints, int64_t f) {
   const auto& face = skeleton().face_joints;  // right hip, left hip, right shoulder, left shoulder
-  const Vec3 across = (at(joints, f, face[0]) - at(joints, f, face[1])) +
-                      (at(joints, f, face[2]) - at(joints, f, face[3]));
+  const Vec3 across = (at(joints, f, face[0]) - at(joints, f, face[1])) + (at(joints, f, face[2]) - at(joints, f, face[3]));
   return normalized(horizontal(cross({0.0, 1.0, 0.0}, across)));
 }
 
@@ -90,12 +88,9 @@ SideActivity decide_side(double left, double right) {
   result.left = left;
   result.right = right;
   const double stronger = std::max(left, right), weaker = std::min(left, right);
-  if (stronger < kMinLimbActivity)
-    result.side = "none";
-  else if (weaker >= kBothSidesRatio * stronger)
-    result.side = "both";
-  else
-    result.side = left > right ? "left" : "right";
+  if (stronger < kMinLimbActivity) result.side = "none";
+  else if (weaker >= kBothSidesRatio * stronger) result.side = "both";
+  else result.side = left > right ? "left" : "right";
   return result;
 }
 
@@ -107,12 +102,9 @@ Travel measure_travel(const FloatArray& joints) {
   travel.forward = dot(d, forward);
   travel.left = dot(d, left);
   travel.distance = norm(d);
-  if (travel.distance < kMinTravelDistance)
-    travel.direction = "none";
-  else if (std::abs(travel.forward) >= std::abs(travel.left))
-    travel.direction = travel.forward > 0 ? "forward" : "backward";
-  else
-    travel.direction = travel.left > 0 ? "left" : "right";
+  if (travel.distance < kMinTravelDistance) travel.direction = "none";
+  else if (std::abs(travel.forward) >= std::abs(travel.left)) travel.direction = travel.forward > 0 ? "forward" : "backward";
+  else travel.direction = travel.left > 0 ? "left" : "right";
   return travel;
 }
 

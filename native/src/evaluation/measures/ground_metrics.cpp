@@ -8,15 +8,13 @@
 namespace flowmotion::metrics {
 namespace {
 
-void require_joints(const FloatArray& joints, const Skeleton& skeleton, int64_t min_frames,
-                    const char* what) {
+void require_joints(const FloatArray& joints, const Skeleton& skeleton, int64_t min_frames, const char* what) {
   if (joints.ndim() != 3 || joints.dim(1) != skeleton.joint_count() || joints.dim(2) != 3)
-    throw std::invalid_argument(std::string(what) + ": joints must be [F, " +
-                                std::to_string(skeleton.joint_count()) + ", 3] for the " +
-                                skeleton.name + " skeleton, got " + joints.shape_string());
+    throw std::invalid_argument(std::string(what) + ": joints must be [F, " + std::to_string(skeleton.joint_count()) +
+                                ", 3] for the " + skeleton.name + " skeleton, got " + joints.shape_string());
   if (joints.dim(0) < min_frames)
-    throw std::invalid_argument(std::string(what) + ": needs at least " + std::to_string(min_frames) +
-                                " frames, got " + std::to_string(joints.dim(0)));
+    throw std::invalid_argument(std::string(what) + ": needs at least " + std::to_string(min_frames) + " frames, got " +
+                                std::to_string(joints.dim(0)));
   if (!std::all_of(joints.data.begin(), joints.data.end(), [](float v) { return std::isfinite(v); }))
     throw std::invalid_argument(std::string(what) + ": joints hold NaN or infinite values");
 }
@@ -36,8 +34,8 @@ double foot_skating_ratio(const FloatArray& joints, const Skeleton& skeleton) {
   for (int64_t f = 0; f < steps; ++f) {
     bool skating = false;
     for (int j : skeleton.contact_joints()) {
-      const bool in_contact = coordinate(joints, f, j, 1) < kSkatingContactHeight &&
-                              coordinate(joints, f + 1, j, 1) < kSkatingContactHeight;
+      const bool in_contact =
+          coordinate(joints, f, j, 1) < kSkatingContactHeight && coordinate(joints, f + 1, j, 1) < kSkatingContactHeight;
       const double dx = coordinate(joints, f + 1, j, 0) - coordinate(joints, f, j, 0);
       const double dz = coordinate(joints, f + 1, j, 2) - coordinate(joints, f, j, 2);
       skating = skating || (in_contact && std::hypot(dx, dz) > step_limit);

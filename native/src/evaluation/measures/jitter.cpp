@@ -14,8 +14,7 @@ constexpr int64_t kMinJitterFrames = 4;
 }  // namespace
 
 double mean_jitter(const FloatArray& joints, double fps) {
-  if (!std::isfinite(fps) || fps <= 0.0)
-    throw std::invalid_argument("fps must be a positive number, got " + std::to_string(fps));
+  if (!std::isfinite(fps) || fps <= 0.0) throw std::invalid_argument("fps must be a positive number, got " + std::to_string(fps));
   const Positions p = positions_from_array(joints, -1, kMinJitterFrames, "joints");
   if (p.joints == 0) throw std::invalid_argument("joints must hold at least one joint, got shape " + joints.shape_string());
   const double fps_cubed = fps * fps * fps;

@@ -7,8 +7,8 @@
 
 namespace mx = flowmotion::metrics;
 using flowmotion::FloatArray;
-using flowmotion::Vec3;
 using flowmotion::kPi;
+using flowmotion::Vec3;
 
 using namespace flowmotion::testing;  // the synthetic body: Placement, motion, ramp, joint indices
 
@@ -16,9 +16,7 @@ TEST(ActionMeasures, TravelIsMeasuredAgainstTheInitialFacing) {
   const double heading = 60.0 * kPi / 180.0;
   const Vec3 forward{std::sin(heading), 0, std::cos(heading)}, left{std::cos(heading), 0, -std::sin(heading)};
   const auto travel_along = [&](Vec3 direction, double metres) {
-    return mx::measure_travel(motion(40, [&](int64_t f) {
-      return Placement{direction * (metres * f / 39.0), heading};
-    }));
+    return mx::measure_travel(motion(40, [&](int64_t f) { return Placement{direction * (metres * f / 39.0), heading}; }));
   };
   const auto ahead = travel_along(forward, 1.5);
   EXPECT_EQ(ahead.direction, "forward");
@@ -55,8 +53,7 @@ TEST(ActionMeasures, CircleDirectionSeenFromAbove) {
     // End headings are means over 5 frames: phi of frames 0..4 and 76..80, 2 pi 76 / 80 apart.
     EXPECT_NEAR(mx::heading_change_degrees(joints), mirror * 360.0 * 76.0 / 80.0, 1e-3);
   }
-  EXPECT_EQ(mx::circle_direction(motion(40, [](int64_t f) { return Placement{{0, 0, 0.05 * f}}; })),
-            "none");
+  EXPECT_EQ(mx::circle_direction(motion(40, [](int64_t f) { return Placement{{0, 0, 0.05 * f}}; })), "none");
 }
 
 TEST(ActionMeasures, TheMovingHandOrLegIsFoundInTheBodyFrame) {
@@ -126,7 +123,7 @@ TEST(ActionMeasures, JumpHeightIsTheRiseOfTheLowestFoot) {
     Placement p;
     const size_t lifted = (f / 10) % 2 ? 7 : 8;  // left or right ankle
     p.pose[lifted].y += 0.1;
-    p.pose[lifted + 3].y += 0.1;                 // with its toe
+    p.pose[lifted + 3].y += 0.1;  // with its toe
     return p;
   });
   EXPECT_NEAR(mx::jump_height(steps), 0.0, 1e-6);
@@ -142,10 +139,7 @@ TEST(ActionMeasures, JointSpeeds) {
   EXPECT_DOUBLE_EQ(mx::peak_joint_speed(flick, kLeftWrist), 0.0);
   EXPECT_DOUBLE_EQ(mx::mean_joint_speed(motion(10, [](int64_t) { return Placement{}; })), 0.0);
   // 5 cm a frame at 20 fps.
-  EXPECT_NEAR(mx::mean_joint_speed(motion(10, [](int64_t f) { return Placement{{0.05 * f, 0, 0}}; })),
-              1.0, 1e-5);
+  EXPECT_NEAR(mx::mean_joint_speed(motion(10, [](int64_t f) { return Placement{{0.05 * f, 0, 0}}; })), 1.0, 1e-5);
 }
 
-TEST(ActionMeasures, RejectOtherSkeletons) {
-  EXPECT_THROW(mx::measure_travel(FloatArray({10, 21, 3})), std::invalid_argument);
-}
+TEST(ActionMeasures, RejectOtherSkeletons) { EXPECT_THROW(mx::measure_travel(FloatArray({10, 21, 3})), std::invalid_argument); }

@@ -33,9 +33,7 @@ void set_height(FloatArray& joints, int64_t frame, int joint, double y) {
 
 }  // namespace
 
-TEST(GroundMetrics, PlantedFeetDoNotSkate) {
-  EXPECT_DOUBLE_EQ(mx::foot_skating_ratio(body(40, 0.02, 0.0), skeleton()), 0.0);
-}
+TEST(GroundMetrics, PlantedFeetDoNotSkate) { EXPECT_DOUBLE_EQ(mx::foot_skating_ratio(body(40, 0.02, 0.0), skeleton()), 0.0); }
 
 TEST(GroundMetrics, FeetSlidingOnTheFloorSkateEveryFrame) {
   // 3 cm a frame at 20 fps is 0.6 m/s, above the 0.5 m/s limit.
