@@ -11,10 +11,11 @@ bl_info = {
     "category": "Animation",
 }
 
-from . import api, operators, panel, preferences, properties  # noqa: E402, F401  (after bl_info; api: the Python API)
+# After bl_info; api: the Python API.
+from . import api, live_preview, operators, panel, preferences, properties  # noqa: E402, F401
 
 # Registration order: properties before the classes that use them; unregistered in reverse.
-_MODULES = (properties, preferences, operators, panel)
+_MODULES = (properties, preferences, live_preview, operators, panel)
 
 
 def register():

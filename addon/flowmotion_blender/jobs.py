@@ -50,10 +50,13 @@ class GenerationJob:
     the generator's warnings, or error; cancelled when cancel() was called (its motions are then
     discarded). cancel_token: an object with cancel() that the generator watches
     (flowmotion.CancelToken); None for a job run in place. set_threads: called on the generating
-    thread first (flowmotion.runtime.set_threads with the configured count)."""
+    thread first (flowmotion.runtime.set_threads with the configured count). activity: what the status
+    line calls the job ("preview" for the live preview, which Esc does not stop)."""
 
-    def __init__(self, generator, request: GenerationRequest, cancel_token=None, set_threads: Callable = None):
+    def __init__(self, generator, request: GenerationRequest, cancel_token=None, set_threads: Callable = None,
+                 activity: str = "generating"):
         self.generator, self.request, self._token = generator, request, cancel_token
+        self.activity = activity
         self._set_threads = set_threads  # OpenMP's thread count belongs to the thread that generates
         self.motions, self.error, self.warnings = None, None, []
         self._steps = (0, max(request.steps, 1))  # (done, total), written by the worker thread
@@ -136,8 +139,8 @@ class GenerationJob:
         done, total = self._steps
         passes = self.request.passes
         of = f" (pass {min(self._pass + 1, passes)} of {passes})" if passes > 1 else ""
-        return (f"FlowMotion: generating, step {done} of {total}{of} ({100.0 * self.progress():.0f}%), "
-                "Esc to cancel")
+        escape = ", Esc to cancel" if self.activity == "generating" else ""
+        return f"FlowMotion: {self.activity}, step {done} of {total}{of} ({100.0 * self.progress():.0f}%){escape}"
 
     def cancel(self) -> None:
         self._cancelled.set()
@@ -181,6 +184,9 @@ class ModelLoad:
     @property
     def done(self) -> bool:
         return self.finished > 0.0
+
+    def wait(self, timeout: float = None) -> None:
+        self._thread.join(timeout)
 
     def status_line(self) -> str:
         return (f"FlowMotion: loading the model ({time.perf_counter() - self.started:.0f} s; first generation "

@@ -219,6 +219,14 @@ def directed_request(context, values, generator):
                                  skeleton=package.source_skeleton(_engine_folder(context)))
 
 
+def generation_job(context, generator, request, activity: str = "generating") -> jobs.GenerationJob:
+    """A job (not started) generating request on a worker thread with the configured thread count."""
+    folder = _engine_folder(context)
+    runtime, threads = package.import_flowmotion(folder).runtime, preferences.thread_count(preferences.get(context))
+    return jobs.GenerationJob(generator, request, package.cancel_token(folder),
+                              set_threads=lambda: runtime.set_threads(threads), activity=activity)
+
+
 def _plural(count: int, word: str) -> str:
     return f"{count} {word}" + ("" if count == 1 else "s")
 
@@ -237,6 +245,9 @@ class _Generating:
 
     def _check(self, context):
         """The settings, checked before anything is loaded or generated -> (values, notes)."""
+        from . import live_preview  # imports this module
+
+        live_preview.before_generate(context)
         context.window_manager.flowmotion_job.warnings = ""
         values = self._values(context)
         if not values.prompt and not (values.use_timeline and len(values.timeline)):
@@ -246,11 +257,7 @@ class _Generating:
     def _generation(self, context, values, generator):
         """The generation job for values (not started) -> (job, notes of the directing plan)."""
         request, self._plan, notes = directed_request(context, values, generator)
-        folder = _engine_folder(context)
-        runtime, threads = package.import_flowmotion(folder).runtime, preferences.thread_count(preferences.get(context))
-        job = jobs.GenerationJob(generator, request, package.cancel_token(folder),
-                                 set_threads=lambda: runtime.set_threads(threads))
-        return job, notes
+        return generation_job(context, generator, request), notes
 
     def _finish(self, context, job, values, notes):
         motions = job.result()

@@ -180,6 +180,15 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
         row = layout.row()
         row.active = False
         wrapped_label(row, expected_time_label(settings), width)
+        preview = context.window_manager.flowmotion_preview
+        row = layout.row(align=True)
+        row.prop(preview, "live", icon="HIDE_OFF" if preview.live else "HIDE_ON")
+        if preview.live:
+            row.prop(preview, "on_rig", text="", icon="OUTLINER_OB_ARMATURE")
+            if preview.status:
+                column = layout.row()
+                column.active = False
+                wrapped_label(column, preview.status, width)
         if state.running:
             layout.prop(state, "progress", text="Progress", slider=True)
             layout.operator("flowmotion.cancel", icon="CANCEL")
