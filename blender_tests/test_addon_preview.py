@@ -154,3 +154,20 @@ def test_generate_works_while_the_preview_is_on_and_the_rig_gets_its_own_action_
     assert shown(preview) == ("a person jumps", [rig.name])
     state.live = False  # the rig gets its take back
     assert rig.animation_data.action == take and preview.ACTION_NAME not in bpy.data.actions
+
+
+def test_moving_a_point_of_the_path_previews_the_directed_motion_again(preview, skeleton):
+    rig, _ = add_rig("mixamo", skeleton)
+    bpy.ops.curve.primitive_bezier_curve_add(location=(0.0, 0.0, 0.0))
+    curve = bpy.context.active_object
+    bpy.context.view_layer.objects.active = rig
+    settings = bpy.context.scene.flowmotion
+    settings.target, settings.path_object, settings.prompt = rig, curve, "a person walks"
+    clock = Clock(preview)
+    first = clock.rest()
+    assert "path" in first.request.options and shown(preview) == ("a person walks", [preview.OBJECT_NAME])
+    assert clock.tick(1.0) is None
+    curve.data.splines[0].bezier_points[1].co.x += 0.5
+    second = clock.rest()
+    assert second is not first and not second.cancelled
+    assert not (first.request.options["path"] == second.request.options["path"]).all()
