@@ -1,5 +1,7 @@
 #include "flowmotion/model/network.hpp"
 
+#include <ATen/Parallel.h>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -14,6 +16,31 @@ constexpr double kSinusoidBase = 10000.0;
 
 void require_positive(int64_t value, const char* name) {
   if (value < 1) throw std::invalid_argument(std::string("network ") + name + " must be positive, got " + std::to_string(value));
+}
+
+// a b per batch entry: [N, n, k] x [N, k, m] -> [N, n, m]. Without gradients, float32 entries are
+// shared out among the threads, one single-threaded BLAS product each: bmm hands each small product
+// to all threads in turn, and their wake-ups cost more than the products (OpenBLAS's OpenMP build
+// runs on one thread inside a parallel region). bfloat16's bmm is one oneDNN call already.
+torch::Tensor batched_product(const torch::Tensor& a, const torch::Tensor& b) {
+  if (torch::GradMode::is_enabled() || a.scalar_type() != torch::kFloat32) return torch::bmm(a, b);
+  torch::Tensor out = torch::empty({a.size(0), a.size(1), b.size(2)}, a.options());
+  at::parallel_for(0, a.size(0), 1, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      torch::Tensor entry = out[i];
+      torch::mm_out(entry, a[i], b[i]);
+    }
+  });
+  return out;
+}
+
+// norm(x). Without gradients a bfloat16 x is normalised in float32 and rounded back: LibTorch 1.13's
+// bfloat16 layer norm is about ten times slower than its float32 one.
+torch::Tensor layer_normalised(torch::nn::LayerNorm& norm, const torch::Tensor& x) {
+  if (torch::GradMode::is_enabled() || x.scalar_type() != torch::kBFloat16) return norm->forward(x);
+  return torch::layer_norm(x.to(torch::kFloat32), norm->options.normalized_shape(), norm->weight.to(torch::kFloat32),
+                           norm->bias.to(torch::kFloat32), norm->options.eps())
+      .to(x.scalar_type());
 }
 
 }  // namespace
@@ -44,15 +71,15 @@ torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const tor
     const std::vector<torch::Tensor> qkv =
         torch::linear(h, attention.in_proj_weight, attention.in_proj_bias).chunk(3, -1);  // 3 x [S, B, d]
     const torch::Tensor q = split_heads(qkv[0]) / std::sqrt(static_cast<double>(head_width));
-    torch::Tensor logits = torch::bmm(q, split_heads(qkv[1]).transpose(1, 2));  // [B * heads, S, S]
+    torch::Tensor logits = batched_product(q, split_heads(qkv[1]).transpose(1, 2));  // [B * heads, S, S]
     if (mask.defined()) logits = logits + mask;
     const torch::Tensor weights = fn::dropout(fn::softmax(logits, fn::SoftmaxFuncOptions(-1)),
                                               fn::DropoutFuncOptions().p(attention.options.dropout()).training(training));
     const torch::Tensor attended =
-        attention.out_proj->forward(torch::bmm(weights, split_heads(qkv[2])).transpose(0, 1).contiguous().view({S, B, d}));
-    h = layer.norm1->forward(h + layer.dropout1->forward(attended));
+        attention.out_proj->forward(batched_product(weights, split_heads(qkv[2])).transpose(0, 1).contiguous().view({S, B, d}));
+    h = layer_normalised(layer.norm1, h + layer.dropout1->forward(attended));
     const torch::Tensor fed = layer.linear2->forward(layer.dropout->forward(torch::gelu(layer.linear1->forward(h))));
-    h = layer.norm2->forward(h + layer.dropout2->forward(fed));
+    h = layer_normalised(layer.norm2, h + layer.dropout2->forward(fed));
   }
   return h;
 }
@@ -134,20 +161,15 @@ torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
       sinusoidal_encoding(t.to(torch::kFloat32) * kTimeScale, config_.width).to(input_projection->weight.scalar_type()));
 }
 
-torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
-                                             const torch::Tensor& valid, const torch::Tensor& words,
-                                             const torch::Tensor& word_valid) {
-  if (x.dim() != 3 || x.size(2) != config_.motion_features)
-    throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) + "]");
-  const int64_t batch = x.size(0), frames = x.size(1);
-  if (frames > config_.max_frames)
-    throw std::invalid_argument("motion of " + std::to_string(frames) + " frames exceeds the network's " +
-                                std::to_string(config_.max_frames));
-  if (t.dim() != 1 || t.size(0) != batch) throw std::invalid_argument("network times must be [B]");
-  if (text.dim() != 2 || text.size(0) != batch || text.size(1) != config_.text_features)
+void MotionTransformerImpl::check_condition_inputs(const torch::Tensor& text, const torch::Tensor& valid,
+                                                   const torch::Tensor& words, const torch::Tensor& word_valid) const {
+  if (text.dim() != 2 || text.size(1) != config_.text_features)
     throw std::invalid_argument("network text embedding must be [B, " + std::to_string(config_.text_features) + "]");
-  if (valid.dim() != 2 || valid.size(0) != batch || valid.size(1) != frames)
-    throw std::invalid_argument("network mask must be [B, F]");
+  const int64_t batch = text.size(0);
+  if (valid.dim() != 2 || valid.size(0) != batch) throw std::invalid_argument("network mask must be [B, F]");
+  if (valid.size(1) > config_.max_frames)
+    throw std::invalid_argument("motion of " + std::to_string(valid.size(1)) + " frames exceeds the network's " +
+                                std::to_string(config_.max_frames));
   const bool with_words = config_.word_features > 0;
   if (with_words != words.defined())
     throw std::invalid_argument(with_words ? "this network is conditioned on word features: pass words and word_valid"
@@ -157,39 +179,64 @@ torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch
        word_valid.dim() != 2 || word_valid.size(0) != batch || word_valid.size(1) != words.size(1)))
     throw std::invalid_argument("network word features must be [B, L, " + std::to_string(config_.word_features) +
                                 "] with a [B, L] mask");
-  const int64_t word_count = with_words ? words.size(1) : 0;
+}
 
+torch::Tensor MotionTransformerImpl::attention_mask(const torch::Tensor& valid, const torch::Tensor& word_valid) const {
+  // The condition token is always attended to; padded frames and missing words never are.
+  const int64_t batch = valid.size(0);
+  std::vector<torch::Tensor> ignored_parts = {torch::zeros({batch, 1}, valid.options().dtype(torch::kBool))};
+  if (config_.word_features > 0) ignored_parts.push_back(word_valid.to(torch::kBool).logical_not());
+  ignored_parts.push_back(valid.logical_not());
+  const torch::Tensor ignored = torch::cat(ignored_parts, 1);  // [B, S]
+  if (!ignored.any().item<bool>()) return {};
+  const int64_t S = ignored.size(1);
+  return torch::zeros({batch, S}, torch::kFloat32)
+      .masked_fill(ignored, -std::numeric_limits<float>::infinity())
+      .to(input_projection->weight.scalar_type())
+      .unsqueeze(1)
+      .expand({batch, S, S})
+      .repeat_interleave(config_.heads, 0);  // [B * heads, S, S]
+}
+
+NetworkCondition MotionTransformerImpl::condition(const torch::Tensor& text, const torch::Tensor& valid,
+                                                  const torch::Tensor& words, const torch::Tensor& word_valid) {
+  check_condition_inputs(text, valid, words, word_valid);
   // Inputs follow the weights' type, so a bfloat16 copy of the network computes in bfloat16.
   const auto dtype = input_projection->weight.scalar_type();
-  const torch::Tensor condition = text_projection->forward(text.to(dtype)) + embed_time(t);  // [B, d]
+  NetworkCondition condition;
+  condition.text = text_projection->forward(text.to(dtype));
+  if (config_.word_features > 0) condition.words = word_projection->forward(words.to(dtype));
+  condition.attention_mask = attention_mask(valid, word_valid);
+  condition.frames = valid.size(1);
+  return condition;
+}
+
+torch::Tensor MotionTransformerImpl::denoise(const torch::Tensor& x, const torch::Tensor& t, const NetworkCondition& condition) {
+  const int64_t batch = condition.text.size(0), frames = condition.frames;
+  if (x.dim() != 3 || x.size(0) != batch || x.size(1) != frames || x.size(2) != config_.motion_features)
+    throw std::invalid_argument("network input must be [B, F, " + std::to_string(config_.motion_features) +
+                                "], B and F those of its mask");
+  if (t.dim() != 1 || t.size(0) != batch) throw std::invalid_argument("network times must be [B]");
+  const auto dtype = input_projection->weight.scalar_type();
+  const torch::Tensor condition_token = condition.text + embed_time(t);  // [B, d]
   // Sequence: the condition token and the frames at positions 0..F; word tokens in between carry the
   // text encoder's own positions.
   const torch::Tensor frame_tokens =
       input_projection->forward(x.to(dtype)) + positions_.slice(0, 1, frames + 1).unsqueeze(0).to(dtype);  // [B, F, d]
-  std::vector<torch::Tensor> parts = {(condition + positions_[0].to(dtype)).unsqueeze(1)};
-  if (with_words) parts.push_back(word_projection->forward(words.to(dtype)));  // [B, L, d]
+  std::vector<torch::Tensor> parts = {(condition_token + positions_[0].to(dtype)).unsqueeze(1)};
+  if (condition.words.defined()) parts.push_back(condition.words);  // [B, L, d]
   parts.push_back(frame_tokens);
   const torch::Tensor tokens = input_dropout->forward(torch::cat(parts, 1));  // [B, 1+L+F, d]
-
-  // The condition token is always attended to; padded frames and missing words never are.
-  const auto bool_options = valid.options().dtype(torch::kBool);
-  std::vector<torch::Tensor> ignored_parts = {torch::zeros({batch, 1}, bool_options)};
-  if (with_words) ignored_parts.push_back(word_valid.to(torch::kBool).logical_not());
-  ignored_parts.push_back(valid.logical_not());
-  const torch::Tensor ignored = torch::cat(ignored_parts, 1);  // [B, S]
-  torch::Tensor attention_mask;
-  if (ignored.any().item<bool>()) {
-    const int64_t S = ignored.size(1);
-    attention_mask = torch::zeros({batch, S}, torch::kFloat32)
-                         .masked_fill(ignored, -std::numeric_limits<float>::infinity())
-                         .to(dtype)
-                         .unsqueeze(1)
-                         .expand({batch, S, S})
-                         .repeat_interleave(config_.heads, 0);  // [B * heads, S, S]
-  }
+  const int64_t word_count = condition.words.defined() ? condition.words.size(1) : 0;
   // LibTorch's encoder is sequence-first: [S, B, d].
-  const torch::Tensor encoded = encode_with_mask(encoder, tokens.transpose(0, 1), attention_mask, config_.heads);
+  const torch::Tensor encoded = encode_with_mask(encoder, tokens.transpose(0, 1), condition.attention_mask, config_.heads);
   return output_projection->forward(encoded.slice(0, 1 + word_count).transpose(0, 1));  // [B, F, D]
+}
+
+torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
+                                             const torch::Tensor& valid, const torch::Tensor& words,
+                                             const torch::Tensor& word_valid) {
+  return denoise(x, t, condition(text, valid, words, word_valid));
 }
 
 void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to) {

@@ -535,6 +535,10 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
   const torch::Tensor both_valid = torch::cat({valid, valid});  // [2R, W]
   const bool with_words = net.word_features > 0;
+  MotionTransformer& network_in_use = network(request.precision);
+  // What the conditions give every step (projections, attention mask), computed once.
+  const NetworkCondition both_condition = network_in_use->condition(
+      both_text, both_valid, with_words ? both_words : torch::Tensor(), with_words ? both_word_valid : torch::Tensor());
 
   // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
   // depend on what it is batched with; its windows take their frames of it, so overlaps share noise.
@@ -555,12 +559,9 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   };
 
   // The network's guided output at network time `time` in [0, 1].  x: [R, W, D] -> [R, W, D] float32.
-  MotionTransformer& network_in_use = network(request.precision);
   const auto guided = [&](const torch::Tensor& x, double time) {
-    const torch::Tensor x2 = torch::cat({x, x}), t2 = torch::full({2 * R}, time);
-    const torch::Tensor both = (with_words ? network_in_use->forward(x2, t2, both_text, both_valid, both_words, both_word_valid)
-                                           : network_in_use->forward(x2, t2, both_text, both_valid))
-                                   .to(torch::kFloat32);
+    const torch::Tensor both =
+        network_in_use->denoise(torch::cat({x, x}), torch::full({2 * R}, time), both_condition).to(torch::kFloat32);
     const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
     return unconditional + request.guidance * (conditional - unconditional);
   };

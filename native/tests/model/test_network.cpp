@@ -165,3 +165,53 @@ TEST(Network, WarmStartCopiesTheParametersBothNetworksShare) {
     if (item.key().rfind("word_projection", 0) != 0) EXPECT_TRUE(item.value().equal(from[item.key()])) << item.key();
   EXPECT_TRUE(worded->named_parameters()["word_projection.weight"].equal(fresh_words));
 }
+
+namespace {
+
+// A network with word tokens and a batch with a padded clip and a missing word: every mask path runs.
+struct WordedBatch {
+  torch::Tensor x = torch::randn({2, 8, 7}), t = torch::tensor({0.2f, 0.7f}), text = torch::randn({2, 5});
+  torch::Tensor valid = torch::ones({2, 8}, torch::kBool).index_put_({1, torch::indexing::Slice(5)}, false);
+  torch::Tensor words = torch::randn({2, 3, 6});
+  torch::Tensor word_valid = torch::ones({2, 3}, torch::kBool).index_put_({0, 2}, false);
+};
+
+MotionTransformer worded_network() {
+  auto config = tiny();
+  config.word_features = 6;
+  MotionTransformer net(config);
+  net->eval();
+  return net;
+}
+
+}  // namespace
+
+TEST(Network, ConditionComputedOnceDenoisesAsForwardDoes) {
+  torch::manual_seed(5);
+  MotionTransformer net = worded_network();
+  const WordedBatch b;
+  const flowmotion::NetworkCondition condition = net->condition(b.text, b.valid, b.words, b.word_valid);
+  EXPECT_TRUE(net->denoise(b.x, b.t, condition).equal(net->forward(b.x, b.t, b.text, b.valid, b.words, b.word_valid)));
+  const torch::Tensor later = torch::tensor({0.9f, 0.95f});
+  EXPECT_TRUE(net->denoise(b.x, later, condition).equal(net->forward(b.x, later, b.text, b.valid, b.words, b.word_valid)));
+  EXPECT_THROW(net->denoise(b.x.slice(1, 0, 7), b.t, condition), std::invalid_argument);  // frames other than the mask's
+  EXPECT_THROW(net->denoise(b.x, b.t.slice(0, 0, 1), condition), std::invalid_argument);
+}
+
+TEST(Network, WithoutGradientsTheSameFunctionComesOut) {
+  torch::manual_seed(6);
+  MotionTransformer net = worded_network();
+  const WordedBatch b;
+  const auto evaluate = [&](MotionTransformer& network, bool record_gradients) {
+    torch::AutoGradMode mode(record_gradients);
+    return network->forward(b.x, b.t, b.text, b.valid, b.words, b.word_valid).to(torch::kFloat32);
+  };
+  const torch::Tensor recorded = evaluate(net, true);
+  EXPECT_LT((evaluate(net, false) - recorded).abs().max().item<float>(), 1e-5f);
+  MotionTransformer half = flowmotion::converted_copy(net, torch::kBFloat16);
+  const torch::Tensor half_recorded = evaluate(half, true);
+  // Both bfloat16 paths stay within bfloat16's rounding of the float32 output, and of each other.
+  const float scale = recorded.abs().max().item<float>();
+  EXPECT_LT((half_recorded - recorded).abs().max().item<float>(), 0.05f * scale);
+  EXPECT_LT((evaluate(half, false) - half_recorded).abs().max().item<float>(), 0.05f * scale);
+}

@@ -48,21 +48,44 @@ struct NetworkConfig {
   bool operator==(const NetworkConfig& other) const;
 };
 
+// What a batch's conditions and frame masks contribute to every evaluation, the same at every solver
+// step, so a sampler computes it once: the projected text embedding and words, and the attention mask.
+// In the weights' floating type.
+struct NetworkCondition {
+  torch::Tensor text;            // [B, d] text_projection(text)
+  torch::Tensor words;           // [B, L, d] word_projection(words); undefined without word features
+  torch::Tensor attention_mask;  // [B * heads, S, S], S = 1 + L + F, added to the logits; undefined: none masked
+  int64_t frames = 0;            // F
+};
+
 struct MotionTransformerImpl : torch::nn::Module {
   explicit MotionTransformerImpl(const NetworkConfig& config);
 
   // x: [B, F, D] noisy motion; t: [B] times in [0, 1]; text: [B, E] (zeros = empty condition);
   // valid: [B, F] bool, true for real frames; with word_features > 0 also words: [B, L, W] and
   // word_valid: [B, L] bool (no valid word = empty condition) -> [B, F, D], in the weights' floating
-  // type (inputs are converted to it).
+  // type (inputs are converted to it).  forward(x, t, ...) = denoise(x, t, condition(...)).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text, const torch::Tensor& valid,
                         const torch::Tensor& words = {}, const torch::Tensor& word_valid = {});
+
+  // The part of forward that does not depend on x or t; arguments as forward's. Throws
+  // std::invalid_argument for shapes that do not fit the configuration or each other.
+  NetworkCondition condition(const torch::Tensor& text, const torch::Tensor& valid, const torch::Tensor& words = {},
+                             const torch::Tensor& word_valid = {});
+
+  // The rest: x: [B, F, D], t: [B] with the B and F of `condition` -> [B, F, D].
+  torch::Tensor denoise(const torch::Tensor& x, const torch::Tensor& t, const NetworkCondition& condition);
 
   const NetworkConfig& config() const { return config_; }
 
  private:
   // [B] times -> [B, d].
   torch::Tensor embed_time(const torch::Tensor& t);
+  // Throws std::invalid_argument unless text, valid, words and word_valid fit the configuration and each other.
+  void check_condition_inputs(const torch::Tensor& text, const torch::Tensor& valid, const torch::Tensor& words,
+                              const torch::Tensor& word_valid) const;
+  // [B, F] frame mask and [B, L] word mask -> the additive [B * heads, S, S] mask; undefined when nothing is masked.
+  torch::Tensor attention_mask(const torch::Tensor& valid, const torch::Tensor& word_valid) const;
 
   NetworkConfig config_;
   torch::nn::Linear input_projection{nullptr};  // D -> d
@@ -79,7 +102,9 @@ TORCH_MODULE(MotionTransformer);
 // LibTorch's post-norm Transformer encoder (its layers' own weights, GELU) computed with an additive
 // attention mask per sample and head. LibTorch 1.13 takes only one [S, S] mask for the whole batch,
 // and its key-padding mask has no bfloat16 kernel.  x: [S, B, d]; mask: [B * heads, S, S] added to the
-// attention logits (-inf: not attended), or undefined -> [S, B, d].
+// attention logits (-inf: not attended), or undefined -> [S, B, d]. Without gradients (generation) it
+// computes the same function faster, on other kernels: float32's attention products spread over the
+// threads by head, bfloat16's layer norms in float32.
 torch::Tensor encode_with_mask(torch::nn::TransformerEncoder& encoder, const torch::Tensor& x, const torch::Tensor& mask,
                                int64_t heads);
 
