@@ -35,6 +35,7 @@ CAPTION_CHOICES = 5  # captions per clip in the procedural corpus
 SHORTEST, LONGEST = 60, 120  # frames of the clips taken: 3 to 6 s at 20 fps
 NEAR = 5  # frames either side of a constrained frame whose Jitter is compared (0.5 s in all)
 FAR_OFF = 0.5  # metres: a controlled frame with a joint farther off than this counts as missed
+JITTER_BAR = 1.3  # Jitter near constrained frames over elsewhere: the share of motions above this is printed
 CHAIN = 6  # prompts in a chained timeline
 CHAIN_SECONDS = 7.0  # each, so that the chain lasts 42 s
 ARM_FAMILIES = {"wave", "clap", "punch", "throw", "raise_arms"}
@@ -250,6 +251,9 @@ def main() -> None:
 
     # A chain of CHAIN prompts as one timeline, CHAIN_SECONDS each.
     chain = Row(f"timeline of {CHAIN} prompts, {CHAIN * CHAIN_SECONDS:g} s")
+    # The control: the same Jitter ratio at each segment's middle, where no join is, so that a join is
+    # compared with any other frame of the same motions (a segment's own action can be jittery).
+    middles = Row("the same timelines, at each segment's middle (no join)")
     for c in range(0, len(clips) - CHAIN + 1, CHAIN):
         members = clips[c:c + CHAIN]
         start = time.perf_counter()
@@ -259,6 +263,9 @@ def main() -> None:
         chain.motion_seconds += motion.seconds
         joins = [round(k * CHAIN_SECONDS * fps) for k in range(1, CHAIN)]
         chain.ratios += [_near_over_elsewhere(motion.joints, [join], fps) for join in joins]
+        middles.motions.append(motion)
+        middles.ratios += [_near_over_elsewhere(motion.joints, [(begin + end) // 2], fps)
+                           for begin, end in zip([0] + joins, joins + [motion.features.shape[0]])]
         # Each segment's own label checks, on its frames recovered from its own start.
         for begin, end, clip_id in zip([0] + joins, joins + [motion.features.shape[0]], members):
             labels = corpus.labels(clip_id)
@@ -269,6 +276,7 @@ def main() -> None:
                 action["end_seconds"] *= stretch
             labelled(chain, flowmotion.features.recover_joints(motion.features[begin:end]), labels)
     rows["timeline"] = chain
+    rows["timeline middles"] = middles
 
     real_embeddings = evaluator.embed_motions([corpus.features(i) for i in clips])
     table = []
@@ -281,6 +289,8 @@ def main() -> None:
         if row.ratios:
             entry["jitter_near_over_elsewhere"] = float(np.nanmean(row.ratios))
             entry["jitter_near_over_elsewhere_worst"] = float(np.nanmax(row.ratios))
+            ratios = np.array(row.ratios)
+            entry["jitter_near_over_1_3_share"] = float(np.mean(ratios[~np.isnan(ratios)] > JITTER_BAR))
         if row.skating:
             entry["foot_skating"] = float(np.mean(row.skating))
         if row.labels:
@@ -296,13 +306,16 @@ def main() -> None:
     print(f"{args.model}: {len(clips)} test clips of {SHORTEST / fps:g}-{LONGEST / fps:g} s, {steps} Euler steps, "
           f"the sampler's defaults; layers on {len(walks)} walk / arm pairs")
     columns = ["error_cm", "missed_share", "jitter_near_over_elsewhere", "jitter_near_over_elsewhere_worst",
-               "foot_skating", "label_accuracy", "fid", "seconds_per_motion"]
+               "jitter_near_over_1_3_share", "foot_skating", "label_accuracy", "fid", "seconds_per_motion"]
     print("| row | motions | " + " | ".join(columns) + " | time per second of motion, against unconstrained |")
     print("|---" * (len(columns) + 3) + "|")
     for entry in table:
         cells = [f"{entry[c]:.3f}" if c in entry else "–" for c in columns]
         ratio = f"{entry['seconds_per_second'] / base:.2f}" if "seconds_per_second" in entry else "–"
         print(f"| {entry['row']} | {entry['motions']} | " + " | ".join(cells) + f" | {ratio} |")
+    by_join = np.array(chain.ratios).reshape(-1, CHAIN - 1)  # [chains, joins]
+    print("timeline, Jitter near each join over elsewhere, the mean over the chains, first to last join: " +
+          ", ".join(f"{ratio:.2f}" for ratio in np.nanmean(by_join, axis=0)))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as file:
             json.dump(table, file, indent=1)
