@@ -62,7 +62,6 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "clip_norm") o.clip_norm = value.cast<double>();
     else if (name == "ema_decay") o.ema_decay = value.cast<double>();
     else if (name == "condition_dropout") o.condition_dropout = value.cast<double>();
-    else if (name == "still_padding") o.still_padding = value.cast<double>();
     else if (name == "checkpoint_every") o.checkpoint_every = value.cast<int64_t>();
     else if (name == "log_every") o.log_every = value.cast<int64_t>();
     else if (name == "seed") o.seed = value.cast<uint64_t>();

@@ -26,7 +26,7 @@ _INT_OPTIONS = ("width", "layers", "heads", "feedforward", "text_width", "text_l
                 "text_feedforward", "text_embedding", "text_max_tokens", "text_steps", "text_batch_size",
                 "decay_steps", "checkpoint_every", "log_every", "seed", "threads")
 _FLOAT_OPTIONS = ("sigma_min", "dropout", "learning_rate", "weight_decay", "clip_norm", "ema_decay",
-                  "condition_dropout", "still_padding")
+                  "condition_dropout")
 
 
 @dataclass(frozen=True)
@@ -139,12 +139,9 @@ def train(
     it). `word_tokens=True` conditions the network on the text encoder's per-word features as well as
     its sentence embedding. `init_from` warm-starts from another checkpoint of the same objective and
     data: its text encoder, and every generator parameter of the same name and shape (the others, such
-    as the word projection it lacks, start fresh); optimiser and step count start anew. `still_padding=P`
-    lengthens each sample with probability P by holding its first and last poses still (a held frame: the
-    pose, velocities 0, feet in contact), so that a clip's length stops telling how many times its action
-    repeats; bfloat16 batches are then masked rather than cut to their shortest sample. Further keyword
+    as the word projection it lacks, start fresh); optimiser and step count start anew. Further keyword
     options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder sizes, optimiser,
-    EMA, still padding, checkpoint interval, seed, threads). `distributed` makes this process one
+    EMA, checkpoint interval, seed, threads). `distributed` makes this process one
     rank of a data-parallel run (Distributed; docs/training.md): `batch_size` is then the global batch,
     split over the ranks, and rank 0 writes `out` and the log.
     Returns a dict with step, cancelled, last_loss and checkpoint.

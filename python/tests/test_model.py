@@ -214,22 +214,6 @@ def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):
     assert "decay_steps must be between 0 and steps (3), got 4" in capsys.readouterr().err
 
 
-def test_cli_train_passes_still_padding_to_the_core(tmp_path, capsys):
-    data = write_dataset(tmp_path / "data")
-    common = ["train", str(data), "--steps", "2", "--batch-size", "4", "--threads", "1", "--text-steps", "2",
-              "--precision", "bfloat16", "--json"]
-    outputs = {}
-    for padding in ("0", "1"):
-        out = tmp_path / f"padding{padding}.pt"
-        assert cli.main(common + ["--out", str(out), "--still-padding", padding]) == cli.EXIT_OK
-        assert json.loads(capsys.readouterr().out)["step"] == 2
-        outputs[padding] = flowmotion.Generator.load(out).generate("a person walks", seconds=1.0, steps=2)[0].features
-    # Same seed and data order: only the padded samples (and the uncropped bfloat16 batches) differ.
-    assert not np.allclose(outputs["0"], outputs["1"])
-    assert cli.main(common + ["--out", str(tmp_path / "bad.pt"), "--still-padding", "1.5"]) == cli.EXIT_BAD_INPUT
-    assert "still_padding must be in [0, 1]" in capsys.readouterr().err
-
-
 def test_cli_generate_writes_the_motion(checkpoint, tmp_path, capsys):
     out = tmp_path / "walk.npy"
     code = cli.main(["generate", "a person walks forward", "--model", str(checkpoint), "--seconds", "1.5",

@@ -9,7 +9,6 @@
 
 #include "flowmotion/common/error.hpp"
 #include "flowmotion/motion/npy.hpp"
-#include "flowmotion/motion/skeleton.hpp"
 
 namespace fs = std::filesystem;
 
@@ -227,10 +226,8 @@ std::vector<size_t> MotionDataset::epoch_order(uint64_t seed, uint64_t epoch, in
   return order;
 }
 
-Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size, double still_padding) const {
+Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size) const {
   if (batch_size < 1) throw std::invalid_argument("batch size must be positive, got " + std::to_string(batch_size));
-  if (!(still_padding >= 0.0 && still_padding <= 1.0))
-    throw std::invalid_argument("still padding must be a probability in [0, 1], got " + std::to_string(still_padding));
   if (step < 0) throw std::invalid_argument("batch step must be non-negative, got " + std::to_string(step));
   if (items_.empty()) throw std::invalid_argument("the dataset holds no item to batch");
   const auto n = static_cast<uint64_t>(items_.size());
@@ -249,8 +246,7 @@ Batch MotionDataset::batch(uint64_t seed, int64_t step, int64_t batch_size, doub
     chosen.push_back(order[position % n]);
   }
   auto rng = seeded(seed, Stream::batch_draws, static_cast<uint64_t>(step));
-  return assemble(
-      chosen, [&](size_t, uint64_t range) { return below(rng, range); }, still_padding);
+  return assemble(chosen, [&](size_t, uint64_t range) { return below(rng, range); });
 }
 
 Batch MotionDataset::gather(const std::vector<size_t>& items, uint64_t seed) const {
@@ -262,32 +258,21 @@ Batch MotionDataset::gather(const std::vector<size_t>& items, uint64_t seed) con
                                   std::to_string(items_.size()) + ")");
     rngs.push_back(seeded(seed, Stream::item_draws, index));
   }
-  return assemble(
-      items, [&](size_t b, uint64_t range) { return below(rngs[b], range); }, 0.0);
+  return assemble(items, [&](size_t b, uint64_t range) { return below(rngs[b], range); });
 }
 
-Batch MotionDataset::assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw,
-                              double still_padding) const {
+Batch MotionDataset::assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw) const {
   const int64_t D = format_.features;
   const auto batch_size = static_cast<int64_t>(chosen.size());
-  const auto padding_threshold = static_cast<uint64_t>(std::llround(still_padding * kPaddingResolution));
   Batch batch;
-  std::vector<int64_t> starts, segment_lengths, leads;
+  std::vector<int64_t> starts;
   for (size_t b = 0; b < chosen.size(); ++b) {
     const DatasetItem& item = items_[chosen[b]];
     const int64_t length = drawn_length(chosen[b]);
     const auto offset = static_cast<int64_t>(draw(b, static_cast<uint64_t>(item.frames - length + 1)));
     const size_t caption = draw(b, item.captions.size());
-    int64_t padded = length, lead = 0;
-    if (still_padding > 0 && draw(b, kPaddingResolution) < padding_threshold) {
-      const int64_t room = std::max<int64_t>(0, format_.crop_frames / kLengthUnit * kLengthUnit - length);
-      padded += kLengthUnit * static_cast<int64_t>(draw(b, static_cast<uint64_t>(room / kLengthUnit + 1)));
-      lead = static_cast<int64_t>(draw(b, static_cast<uint64_t>(padded - length + 1)));
-    }
     starts.push_back(item.start + offset);
-    segment_lengths.push_back(length);
-    leads.push_back(lead);
-    batch.lengths.push_back(padded);
+    batch.lengths.push_back(length);
     batch.captions.push_back(item.captions[caption].text);
     batch.ids.push_back(item.id);
     batch.items.push_back(chosen[b]);
@@ -301,31 +286,10 @@ Batch MotionDataset::assemble(const std::vector<size_t>& chosen, const std::func
   for (int64_t b = 0; b < batch_size; ++b) {
     const auto i = static_cast<size_t>(b);
     const auto& clip = clips_[items_[chosen[i]].clip];
-    float* sample = out + b * frames * D;
-    std::copy_n(clip.data() + starts[i] * D, segment_lengths[i] * D, sample + leads[i] * D);
-    if (batch.lengths[i] > segment_lengths[i]) {
-      const std::vector<float> first = held_still(sample + leads[i] * D);
-      const std::vector<float> last = held_still(sample + (leads[i] + segment_lengths[i] - 1) * D);
-      for (int64_t f = 0; f < leads[i]; ++f) std::copy(first.begin(), first.end(), sample + f * D);
-      for (int64_t f = leads[i] + segment_lengths[i]; f < batch.lengths[i]; ++f)
-        std::copy(last.begin(), last.end(), sample + f * D);
-    }
+    std::copy_n(clip.data() + starts[i] * D, batch.lengths[i] * D, out + b * frames * D);
     batch.valid[b].slice(0, 0, batch.lengths[i]).fill_(true);
   }
   return batch;
-}
-
-std::vector<float> MotionDataset::held_still(const float* frame) const {
-  const FeatureLayout& layout = skeleton_by_name(format_.name).layout;
-  std::vector<float> held(frame, frame + format_.features);
-  // Normalised features of raw value v: (v - mean) / std.
-  auto set_raw = [&](int64_t begin, int64_t end, float value) {
-    for (int64_t k = begin; k < end; ++k) held[static_cast<size_t>(k)] = (value - mean_.data[k]) / std_.data[k];
-  };
-  set_raw(layout.angular_velocity, layout.root_height, 0.0f);  // root angular and linear velocity
-  set_raw(layout.velocities, layout.contacts, 0.0f);
-  set_raw(layout.contacts, layout.dim, 1.0f);
-  return held;
 }
 
 }  // namespace flowmotion

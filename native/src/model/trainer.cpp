@@ -247,7 +247,6 @@ RunDescription run_description(const TrainOptions& o, const MotionDataset& datas
           {"clip_norm", text_of(o.clip_norm)},
           {"ema_decay", text_of(o.ema_decay)},
           {"condition_dropout", text_of(o.condition_dropout)},
-          {"still_padding", text_of(o.still_padding)},
           {"checkpoint_every", text_of(o.checkpoint_every)},
           {"seed", text_of(o.seed)}};
 }
@@ -273,7 +272,6 @@ void TrainOptions::validate() const {
   require(weight_decay >= 0, "weight_decay must not be negative");
   require(ema_decay >= 0 && ema_decay < 1, "ema_decay must be in [0, 1)");
   require(condition_dropout >= 0 && condition_dropout <= 1, "condition_dropout must be in [0, 1]");
-  require(still_padding >= 0 && still_padding <= 1, "still_padding must be in [0, 1]");
   require(sigma_min >= 0 && sigma_min < 1, "sigma_min must be in [0, 1)");
   require(checkpoint_every >= 1, "checkpoint_every must be at least 1");
   require(log_every >= 1, "log_every must be at least 1");
@@ -427,8 +425,8 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   int64_t step = first_step;
   while (step < options.steps) {
     torch::manual_seed(step_seed(state.seed, step));
-    Batch batch = dataset.batch(state.seed, step, options.batch_size, options.still_padding);
-    if (options.precision == Precision::bfloat16 && options.still_padding == 0) crop_to_shortest(batch);
+    Batch batch = dataset.batch(state.seed, step, options.batch_size);
+    if (options.precision == Precision::bfloat16) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
     const flow::TrainingExample example = training_example(config, batch.motion);

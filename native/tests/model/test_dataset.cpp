@@ -9,7 +9,6 @@
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/model/dataset.hpp"
 #include "flowmotion/motion/npy.hpp"
-#include "flowmotion/motion/skeleton.hpp"
 #include "test_support.hpp"
 #include "tiny_dataset.hpp"
 
@@ -121,64 +120,6 @@ TEST(Dataset, BatchStreamIsDeterministicAndCoversEachEpoch) {
   for (int64_t epoch = 0; epoch < 6; ++epoch) orders.insert(epoch_ids(3, epoch));
   EXPECT_GT(orders.size(), 1u);
   EXPECT_NE(epoch_ids(3, 0), epoch_ids(4, 0));
-}
-
-TEST(Dataset, StillPaddingHoldsTheFirstAndLastPosesStill) {
-  const auto data = standard(flowmotion::testing::scratch_dir());
-  const auto dataset = MotionDataset::load(data.root.string());
-  const auto& layout = flowmotion::humanml3d_skeleton().layout;
-  const std::map<std::string, int> clip_of = {{"A", 1}, {"B", 2}, {"D", 4}, {"E", 5}};
-  int padded = 0, unpadded = 0;
-  std::set<int64_t> leads;
-  for (int64_t step = 0; step < 40; ++step) {
-    const auto batch = dataset.batch(7, step, 4, 0.5);
-    const auto motion = batch.motion.accessor<float, 3>();
-    for (int64_t b = 0; b < 4; ++b) {
-      const int64_t length = batch.lengths[size_t(b)];
-      EXPECT_EQ(length % 4, 0);
-      EXPECT_LE(length, 196);
-      EXPECT_EQ(batch.valid[b].sum().item<int64_t>(), length);
-      const int clip = clip_of.at(batch.ids[size_t(b)]);
-      // A segment's frames are consecutive in the clip: find where they start in the sample.
-      const auto clip_frame = [&](int64_t f) {
-        return std::lround(motion[b][f][layout.root_height] * kStd + kMean) - clip * 1000;
-      };
-      int64_t lead = 0;
-      while (lead + 1 < length && clip_frame(lead + 1) == clip_frame(lead)) ++lead;
-      const int64_t segment = dataset.item(batch.items[size_t(b)]).frames;
-      const int64_t kept = std::min<int64_t>(segment, 196) / 4 * 4;
-      if (length == kept) {
-        ++unpadded;
-        continue;
-      }
-      ++padded;
-      ASSERT_GT(length, kept);
-      leads.insert(lead);
-      const int64_t first = clip_frame(lead), last = clip_frame(lead + kept - 1);
-      ASSERT_EQ(last - first, kept - 1);
-      for (int64_t f = 0; f < length; ++f) {
-        const bool held = f < lead || f >= lead + kept;
-        const int64_t source = f < lead ? first : (f >= lead + kept ? last : first + f - lead);
-        // Pose entries come from the held frame; velocities become 0 and contacts 1 (raw).
-        ASSERT_NEAR(motion[b][f][layout.root_height], normalised(raw_value(clip, source, layout.root_height)), 1e-4);
-        ASSERT_NEAR(motion[b][f][layout.rotations], normalised(raw_value(clip, source, layout.rotations)), 1e-4);
-        ASSERT_NEAR(motion[b][f][layout.linear_velocity], held ? normalised(0) : normalised(raw_value(clip, source, 1)), 1e-4);
-        ASSERT_NEAR(motion[b][f][layout.velocities + 4],
-                    held ? normalised(0) : normalised(raw_value(clip, source, layout.velocities + 4)), 1e-4);
-        ASSERT_NEAR(motion[b][f][layout.contacts], held ? normalised(1) : normalised(raw_value(clip, source, layout.contacts)),
-                    1e-4);
-      }
-    }
-  }
-  // About half the samples are padded, with the padding before, after and on both sides.
-  EXPECT_GT(padded, 40);
-  EXPECT_GT(unpadded, 40);
-  EXPECT_GT(leads.size(), 5u);
-  EXPECT_TRUE(leads.count(0));
-  // Probability 0 leaves the stream as it was; out of range is an error.
-  EXPECT_TRUE(torch::equal(dataset.batch(7, 3, 4, 0.0).motion, dataset.batch(7, 3, 4).motion));
-  EXPECT_THROW(dataset.batch(7, 3, 4, 1.5), std::invalid_argument);
-  EXPECT_THROW(dataset.batch(7, 3, 4, -0.1), std::invalid_argument);
 }
 
 TEST(Dataset, BatchesGroupSimilarLengths) {

@@ -30,9 +30,6 @@ def add_train(subparsers) -> Runner:
                                        "(its text encoder too); a new run, not a resume")
     p.add_argument("--word-tokens", action="store_true",
                    help="condition on the text encoder's per-word features as well as the sentence embedding")
-    p.add_argument("--still-padding", type=float, default=0.0, metavar="P",
-                   help="with probability P lengthen a training sample by holding its first and last poses still, "
-                        "so that the length stops telling how often an action repeats (0: off)")
     p.add_argument("--checkpoint-every", type=int, default=1000)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=0, help="CPU threads (0 = all cores)")
@@ -90,7 +87,7 @@ def _run_train(args: argparse.Namespace) -> int:
                    learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
-                   init_from=args.init_from, word_tokens=args.word_tokens, still_padding=args.still_padding,
+                   init_from=args.init_from, word_tokens=args.word_tokens,
                    checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, distributed=distributed,
                    progress=None if quiet else training_progress)

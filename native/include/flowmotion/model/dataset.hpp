@@ -41,8 +41,6 @@ constexpr int64_t kLengthUnit = 4;
 // samples to a length close to their own: on the procedural corpus (mean 115 frames, crop 196) this
 // roughly halves the frames a training step computes.
 constexpr int64_t kBucketBatches = 16;
-// Draws of the still-padding decision are uniform integers below this (its probability's resolution).
-constexpr uint64_t kPaddingResolution = 1000000;
 
 enum class BrokenFilePolicy { skip, fail };
 
@@ -99,15 +97,8 @@ class MotionDataset {
   // (one per epoch, length-bucketed as kBucketBatches says), batch_size at a time, each with a random
   // caption and, where longer than
   // crop_frames, a random window; lengths rounded down to a multiple of kLengthUnit. A pure function
-  // of (seed, step, batch_size, still_padding), so resuming at a step reproduces the data order.
-  // still_padding in [0, 1], a training augmentation: each sample is, with that probability,
-  // lengthened to a length drawn uniformly from its own up to crop_frames (in kLengthUnit steps) by
-  // holding its first pose still before it and its last pose still after it, the split drawn
-  // uniformly (a held frame keeps the pose and root height; its root and joint velocities are 0 and
-  // its feet in contact). In the procedural corpus a clip's length nearly fixes how many times its
-  // action repeats (two claps last 45-57 frames, six 67-100), so without it a network can count from
-  // the length and ignore the caption's "twice". 0 draws nothing more: the batches are unchanged.
-  Batch batch(uint64_t seed, int64_t step, int64_t batch_size, double still_padding = 0.0) const;
+  // of (seed, step, batch_size), so resuming at a step reproduces the data order.
+  Batch batch(uint64_t seed, int64_t step, int64_t batch_size) const;
 
   // The given items in the given order, each with a random caption and window as batch() draws
   // them; item i's draws depend only on (seed, i), so every grouping of the items into calls gives
@@ -115,13 +106,9 @@ class MotionDataset {
   Batch gather(const std::vector<size_t>& items, uint64_t seed) const;
 
  private:
-  // The samples of `chosen`, each drawing its window offset, its caption and (still_padding > 0) its
-  // padding with draw(b, n), uniform in [0, n).
-  Batch assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw,
-                 double still_padding) const;
+  // The samples of `chosen`, each drawing its window offset and its caption with draw(b, n), uniform in [0, n).
+  Batch assemble(const std::vector<size_t>& chosen, const std::function<uint64_t(size_t, uint64_t)>& draw) const;
   int64_t drawn_length(size_t index) const;  // the item's length as batches draw it
-  // A normalised frame [D] held still: its pose, its velocities 0, its feet in contact.
-  std::vector<float> held_still(const float* frame) const;
   std::vector<size_t> epoch_order(uint64_t seed, uint64_t epoch, int64_t batch_size) const;
 
   DatasetFormat format_;

@@ -27,10 +27,9 @@ namespace flowmotion {
 
 // Precision (network.hpp) of the forward and backward passes. bfloat16 keeps float32 master weights,
 // optimiser state and loss, and runs the network on a bfloat16 copy of the weights refreshed every
-// step, so the weights' updates keep float32 precision (its speed-up is measured in docs/training.md). Each bfloat16 batch is cut
-// to its shortest sample's length (crop_to_shortest): the default model was trained so, from when the network could not yet mask
-// padding in bfloat16; it can now (encode_with_mask), but changing the crop would change what the recipe reproduces. Runs with
-// still padding mask instead: cropping would cut the padding off.
+// step, so the weights' updates keep float32 precision (its speed-up is measured in docs/training.md).
+// Each bfloat16 batch is cut to its shortest sample's length (crop_to_shortest): the shipped model was trained so,
+// and masking the padding instead (which bfloat16 now can) would change what its recipe reproduces.
 struct TrainOptions {
   std::string data_dir;
   std::string out;     // checkpoint path
@@ -61,9 +60,6 @@ struct TrainOptions {
   double clip_norm = 1.0;  // <= 0: no clipping
   double ema_decay = 0.0;  // 0: no EMA
   double condition_dropout = 0.1;
-  // Probability of lengthening a sample by holding its first and last poses still
-  // (MotionDataset::batch), so that the clip's length stops telling how many times its action repeats.
-  double still_padding = 0.0;
   Precision precision = Precision::float32;
   int64_t checkpoint_every = 1000;
   int64_t log_every = 10;
