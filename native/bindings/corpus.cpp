@@ -38,6 +38,8 @@ py::dict report_to_dict(const corpus::PlausibilityReport& r) {
 }  // namespace
 
 void init_corpus(py::module_& m) {
+  m.attr("CORPUS_FLOOR_TOLERANCE") = corpus::kFloorTolerance;
+  m.attr("CORPUS_SLIDE_TOLERANCE") = corpus::kSlideTolerance;
   m.def(
       "corpus_synthesize",
       [](const std::string& out_dir, int clips, uint64_t seed, int threads) {

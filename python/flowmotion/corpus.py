@@ -23,10 +23,11 @@ _native = load_native()
 
 MAX_SEED = 2**64 - 1
 
-# The bars of a plausible corpus (metres; jitter as a ratio to that of real motion capture converted
-# the same way). Generated motion that sinks, slides or shakes more would teach the model to.
-MAX_FLOOR_PENETRATION = 0.01   # the deepest joint below the floor
-MAX_SLIDE_MEAN = 0.01          # stance foot slide, mean over stance phases; a plausible corpus stays below it
+# The bars of a plausible corpus (metres, the core's tolerances; jitter as a ratio to that of real motion
+# capture converted the same way). Generated motion that sinks, slides or shakes more would teach the model to.
+MAX_FLOOR_PENETRATION = _native.CORPUS_FLOOR_TOLERANCE  # the deepest joint below the floor
+# Stance foot slide, mean over stance phases: a plausible corpus stays below one phase's tolerance.
+MAX_SLIDE_MEAN = _native.CORPUS_SLIDE_TOLERANCE
 JITTER_RATIO_RANGE = (0.5, 2.0)
 
 
