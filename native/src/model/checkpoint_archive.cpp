@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "flowmotion/common/error.hpp"
+#include "flowmotion/model/pickle_check.hpp"
 #include "flowmotion/model/sha256.hpp"
 
 namespace flowmotion::archive {
@@ -109,9 +110,16 @@ class BoundedReader final : public caffe2::serialize::ReadAdapterInterface {
   const std::vector<char>& bytes_;
 };
 
-// torch::pickle_load's reading, through the bounded reader.
+// The pickle record of torch::pickle_save's archives.
+constexpr const char* kPickleRecord = "data.pkl";
+
+// torch::pickle_load's reading, through the bounded reader, after check_pickle has walked the pickle
+// (LibTorch's unpickler would first allocate and fill whatever length a damaged one claims); only
+// check_pickle throws FormatError here, LibTorch c10::Error.
 c10::IValue unpickle(const std::vector<char>& bytes) {
   caffe2::serialize::PyTorchStreamReader reader(std::make_shared<BoundedReader>(bytes));
+  const auto [pickle, pickle_size] = reader.getRecord(kPickleRecord);
+  check_pickle(static_cast<const char*>(pickle.get()), pickle_size);
   return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
                                            c10::nullopt, reader);
 }
@@ -169,6 +177,9 @@ Dict read(const std::string& path, const std::string& format, int64_t version, c
   c10::IValue loaded;
   try {
     loaded = unpickle(bytes);
+  } catch (const FormatError& damaged) {
+    throw FormatError(path + ": " + description + " is damaged: its record " + kPickleRecord + ", " + damaged.what() +
+                      " (copy it again)");
   } catch (const std::exception& error) {
     throw FormatError(path + ": not a " + description + " (unreadable archive of " + std::to_string(bytes.size()) +
                       " bytes, truncated or damaged: " + first_line(error.what()) + ")");

@@ -8,7 +8,7 @@ set(fuzz_bvh_sources ${motion_src}/bvh.cpp ${motion_src}/quaternion.cpp ${motion
     ${motion_src}/file_bytes.cpp ${motion_src}/array.cpp)
 set(fuzz_exr_sources ${motion_src}/exr.cpp ${motion_src}/array.cpp)
 set(fuzz_exr_libraries OpenEXR::OpenEXR)
-set(fuzz_checkpoint_sources ${model_src}/checkpoint_archive.cpp ${model_src}/sha256.cpp ${model_src}/flow_model.cpp
+set(fuzz_checkpoint_sources ${model_src}/checkpoint_archive.cpp ${model_src}/pickle_check.cpp ${model_src}/sha256.cpp ${model_src}/flow_model.cpp
     ${PROJECT_SOURCE_DIR}/native/src/evaluation/evaluator.cpp)
 set(fuzz_checkpoint_libraries flowmotion_evaluation)
 foreach(target fuzz_npy fuzz_bvh fuzz_exr fuzz_checkpoint)

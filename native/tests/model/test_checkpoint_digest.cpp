@@ -1,9 +1,11 @@
 // The checkpoint digest: a damaged or truncated file is refused with a FormatError naming it, a
 // byte that no tensor or setting depends on changes nothing, and files written before the digest
-// existed still load.
+// existed still load. A damaged length in the pickle is refused before LibTorch allocates it.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <torch/csrc/jit/serialization/pickle.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -110,6 +112,33 @@ TEST(CheckpointDigest, ATruncatedFileIsRefusedNamingTheFile) {
   write_bytes(path, bytes);
   const std::string message = load_error(path);
   EXPECT_NE(message.find(path.string() + ": not a FlowMotion checkpoint (unreadable archive"), std::string::npos) << message;
+}
+
+long peak_resident_kilobytes() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss;
+}
+
+TEST(CheckpointDigest, AStringLengthBeyondThePickleIsRefusedBeforeItIsAllocated) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path path = dir / "model.pt";
+  flowmotion::save_checkpoint(path.string(), tiny_flow_model());
+  std::vector<char> bytes = bytes_of(path);
+  // The "format" key, stored uncompressed in data.pkl: BINUNICODE, its 4-byte length, its text.
+  const std::string key = std::string("X\x06\0\0\0format", 11);
+  const auto found = std::search(bytes.begin(), bytes.end(), key.begin(), key.end());
+  ASSERT_NE(found, bytes.end());
+  const uint32_t claimed = 0x7ffffff0;  // 2 GB, which LibTorch's unpickler would fill before reading
+  for (int i = 0; i < 4; ++i) found[1 + i] = char((claimed >> (8 * i)) & 0xff);  // little-endian
+  write_bytes(path, bytes);
+  const long peak_before = peak_resident_kilobytes();
+  const std::string message = load_error(path);
+  EXPECT_NE(message.find(path.string() + ": FlowMotion checkpoint is damaged: its record data.pkl, at byte "), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("a string (BINUNICODE) claims " + std::to_string(claimed) + " bytes where "), std::string::npos)
+      << message;
+  EXPECT_LT(peak_resident_kilobytes() - peak_before, 256 * 1024) << "kilobytes resident beyond the peak before loading";
 }
 
 // 1000 copies of a checkpoint, each with one byte at a random position replaced by another value:
