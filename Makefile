@@ -68,10 +68,10 @@ model-quick: build
 # Each fuzzer (libFuzzer targets: clang; not part of `make test`) first on the inputs that once crashed it
 # (native/tests/fuzz/regressions/TARGET), then FUZZ_SECONDS long from the small files fuzz_seeds writes,
 # keeping what it finds in its corpus; then the Python input files' fuzzer in Blender (the add-on's prompts
-# files besides the CLI's). docs/hardening.md has the counts of longer runs. A large allocation alone is no
-# failure (LibTorch's unpickler reserves what a damaged pickle's lengths claim, and never touches it); more
-# than 2 GB resident still is.
+# files besides the CLI's). docs/hardening.md has the counts of longer runs. A single allocation or resident
+# memory beyond 2 GB (libFuzzer's limits) is a failure; a leak too, but LibTorch's own (the suppressions file).
 FUZZ_SECONDS ?= 60
+FUZZ_ENV := LSAN_OPTIONS=suppressions=$(CURDIR)/native/tests/fuzz/lsan_suppressions.txt
 FUZZ_DIR := build/fuzz
 FUZZ_TARGETS := bvh npy exr checkpoint
 
@@ -81,9 +81,9 @@ fuzz: setup
 	$(FUZZ_DIR)/native/tests/fuzz/fuzz_seeds $(FUZZ_DIR)/corpus
 	for target in $(FUZZ_TARGETS); do \
 	  if [ -d native/tests/fuzz/regressions/$$target ]; then \
-	    $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target native/tests/fuzz/regressions/$$target/* || exit 1; \
+	    $(FUZZ_ENV) $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target native/tests/fuzz/regressions/$$target/* || exit 1; \
 	  fi; \
-	  $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target -max_total_time=$(FUZZ_SECONDS) -malloc_limit_mb=8192 -print_final_stats=1 \
+	  $(FUZZ_ENV) $(FUZZ_DIR)/native/tests/fuzz/fuzz_$$target -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
 	    -artifact_prefix=$(FUZZ_DIR)/crash-$$target- $(FUZZ_DIR)/corpus/$$target || exit 1; \
 	done
 	$(BLENDER_RUN) --python scripts/fuzz_input_files.py -- --seconds $(FUZZ_SECONDS)

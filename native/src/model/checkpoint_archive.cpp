@@ -4,6 +4,7 @@
 #include <caffe2/serialize/read_adapter_interface.h>
 #include <torch/csrc/jit/serialization/import_read.h>
 #include <torch/csrc/jit/serialization/pickle.h>
+#include <torch/csrc/jit/serialization/storage_context.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -110,18 +111,64 @@ class BoundedReader final : public caffe2::serialize::ReadAdapterInterface {
   const std::vector<char>& bytes_;
 };
 
-// The pickle record of torch::pickle_save's archives.
+// The pickle record of torch::pickle_save's archives, and the folder of its tensors' records.
 constexpr const char* kPickleRecord = "data.pkl";
+const std::string kTensorFolder = "data/";
+
+// Every tensor record as a storage of the bytes it holds. The unpickler would size a storage by the
+// element count the pickle claims, reading past the record where a damaged pickle claims more (found by
+// the checkpoint fuzzer); given these, a tensor larger than its record is refused when it is built.
+std::shared_ptr<torch::jit::DeserializationStorageContext> record_storages(caffe2::serialize::PyTorchStreamReader& reader) {
+  auto storages = std::make_shared<torch::jit::DeserializationStorageContext>();
+  for (const std::string& name : reader.getAllRecords()) {
+    if (name.rfind(kTensorFolder, 0) != 0) continue;
+    auto [bytes, size] = reader.getRecord(name);
+    storages->addStorage(name.substr(kTensorFolder.size()),
+                         c10::Storage(c10::Storage::use_byte_size_t(), size, std::move(bytes), nullptr, /*resizable=*/false));
+  }
+  return storages;
+}
+
+// Throws FormatError when a tensor of `value` reaches past the bytes of its storage (record_storages'):
+// LibTorch builds a tensor of whatever shape the pickle gives over whatever record it names, unchecked.
+void require_within_records(const c10::IValue& value, const std::string& where) {
+  if (value.isTensor()) {
+    const torch::Tensor& tensor = value.toTensor();
+    if (tensor.numel() == 0) return;
+    // Bytes up to the last element: (offset + sum of (size - 1) * stride + 1) * element size.
+    bool overflow = tensor.storage_offset() < 0;
+    int64_t last = tensor.storage_offset(), bytes = 0;
+    for (int64_t d = 0; d < tensor.dim() && !overflow; ++d) {
+      int64_t reach = 0;
+      overflow = tensor.stride(d) < 0 || __builtin_mul_overflow(tensor.size(d) - 1, tensor.stride(d), &reach) ||
+                 __builtin_add_overflow(last, reach, &last);
+    }
+    overflow = overflow || __builtin_mul_overflow(last + 1, static_cast<int64_t>(tensor.element_size()), &bytes);
+    if (overflow || static_cast<uint64_t>(bytes) > tensor.storage().nbytes())
+      throw FormatError("entry '" + where + "' is a tensor of shape " + shape_of(tensor) + " reaching " +
+                        (overflow ? std::string("beyond any size") : std::to_string(bytes) + " bytes") + " into a record of " +
+                        std::to_string(tensor.storage().nbytes()));
+  } else if (value.isList()) {
+    for (const auto& item : value.toListRef()) require_within_records(item, where);
+  } else if (value.isGenericDict()) {
+    for (const auto& entry : value.toGenericDict())
+      require_within_records(entry.value(), where + (where.empty() ? "" : "/") +
+                                                (entry.key().isString() ? entry.key().toStringRef() : std::string("?")));
+  }
+}
 
 // torch::pickle_load's reading, through the bounded reader, after check_pickle has walked the pickle
-// (LibTorch's unpickler would first allocate and fill whatever length a damaged one claims); only
-// check_pickle throws FormatError here, LibTorch c10::Error.
+// (LibTorch's unpickler would first allocate and fill whatever length a damaged one claims), and
+// with its tensors checked against their records; only those checks throw FormatError, LibTorch c10::Error.
 c10::IValue unpickle(const std::vector<char>& bytes) {
   caffe2::serialize::PyTorchStreamReader reader(std::make_shared<BoundedReader>(bytes));
   const auto [pickle, pickle_size] = reader.getRecord(kPickleRecord);
   check_pickle(static_cast<const char*>(pickle.get()), pickle_size);
-  return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
-                                           c10::nullopt, reader);
+  c10::IValue loaded =
+      torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
+                                        c10::nullopt, reader, torch::jit::Unpickler::defaultTypeParser, record_storages(reader));
+  require_within_records(loaded, "");
+  return loaded;
 }
 
 std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
