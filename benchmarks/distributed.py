@@ -3,14 +3,16 @@
 Measures, for a preset:
   * training samples/s of 1 rank with 1 and 2 threads, and of 2 and 4 ranks with 1 thread each
     (`flowmotion train --processes N` on 127.0.0.1, the text encoder reused so that the generator's
-    steps are all that is timed);
-  * the all-reduce cost of one step: the generator's gradients (float32) in 25 MiB buckets, summed
-    by c10d's ProcessGroupGloo (the engine the trainer uses, driven here from torch.distributed) over
-    2 and 4 local ranks;
+    steps are all that is timed), and with several ranks the time a step waits for communication
+    after its backward pass (the all-reduce is overlapped with the backward pass; what is left);
+  * the all-reduce cost of one step on its own: the generator's gradients (float32) in the trainer's
+    buckets, summed by c10d's ProcessGroupGloo (the engine the trainer uses, driven here from
+    torch.distributed) over 2 and 4 local ranks;
 and models M machines of the measured 1-process speed joined by a ring all-reduce (each machine
 sends and receives 2 (M - 1) / M of the gradient bytes per step) at 1 and 10 Gbit/s.
 
     PYTHONPATH=python python3 benchmarks/distributed.py --data CORPUS --preset cpu --steps 12
+    PYTHONPATH=python python3 benchmarks/distributed.py --data CORPUS --layouts 2x1   # that row alone
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import sys
 import tempfile
 
 import flowmotion
+from flowmotion import _native
 from flowmotion.train import free_port
 
 ALLREDUCE_SCRIPT = """
@@ -42,12 +45,13 @@ if rank == 0:
     print((time.perf_counter() - start) / repeats)
 """
 
-BUCKET_FLOATS = 25 * 1024 * 1024 // 4
+BUCKET_FLOATS = _native.model.gradient_bucket_bytes // 4
+LAYOUTS = "1x1,1x2,2x1,4x1"  # ranks x threads
 
 
 def train_speed(data, text_encoder, preset, steps, batch_size, ranks, threads, folder):
-    """Samples/s (rank 0's average over the run's generator steps) of `ranks` local ranks, started by
-    `flowmotion train --processes`."""
+    """Samples/s and seconds a step waits for communication (rank 0's averages over the run's
+    generator steps) of `ranks` local ranks, started by `flowmotion train --processes`."""
     out = os.path.join(folder, f"{preset}-{ranks}x{threads}.pt")
     command = [sys.executable, "-m", "flowmotion", "train", data, "--out", out, "--preset", preset, "--steps",
                str(steps), "--batch-size", str(batch_size), "--threads", str(threads), "--text-encoder-from",
@@ -56,7 +60,7 @@ def train_speed(data, text_encoder, preset, steps, batch_size, ranks, threads, f
         command += ["--processes", str(ranks), "--timeout", "600"]
     subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     lines = [json.loads(line) for line in open(out + ".log.jsonl") if '"generator"' in line]
-    return lines[-1]["samples_per_second"], out
+    return lines[-1]["samples_per_second"], lines[-1]["communication_seconds"], out
 
 
 def allreduce_seconds(floats, world, repeats=5):
@@ -84,17 +88,23 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=12)
     parser.add_argument("--batch-size", type=int, default=16, help="global batch")
     parser.add_argument("--machine-batch", type=int, default=64, help="per-machine batch of the scaling model")
+    parser.add_argument("--layouts", default=LAYOUTS,
+                        help=f"RANKSxTHREADS to train, comma-separated (default {LAYOUTS}); the all-reduce and "
+                             "the scaling model follow only with all of them")
     args = parser.parse_args()
+    layouts = [tuple(int(n) for n in layout.split("x")) for layout in args.layouts.split(",")]
 
     with tempfile.TemporaryDirectory() as folder:
         print(f"preset {args.preset}, global batch {args.batch_size}, {args.steps} steps, on {os.cpu_count()} cores")
-        print(f"{'ranks x threads':>16} {'samples/s':>10}")
+        print(f"{'ranks x threads':>16} {'samples/s':>10} {'communication ms/step':>22}")
         speeds = {}
-        for ranks, threads in ((1, 1), (1, 2), (2, 1), (4, 1)):
-            speeds[ranks, threads], checkpoint = train_speed(args.data, args.text_encoder_from, args.preset,
-                                                             args.steps, args.batch_size, ranks, threads, folder)
-            print(f"{f'{ranks} x {threads}':>16} {speeds[ranks, threads]:>10.2f}")
+        for ranks, threads in layouts:
+            speeds[ranks, threads], waited, checkpoint = train_speed(
+                args.data, args.text_encoder_from, args.preset, args.steps, args.batch_size, ranks, threads, folder)
+            print(f"{f'{ranks} x {threads}':>16} {speeds[ranks, threads]:>10.2f} {1000 * waited:>22.1f}")
         parameters = flowmotion.Generator.load(checkpoint).parameters
+    if args.layouts != LAYOUTS:
+        return
     gradient_bytes = 4 * parameters
     print(f"\ngenerator parameters {parameters:,}: {gradient_bytes / 2**20:.1f} MiB of float32 gradients a step")
     print(f"{'local ranks':>12} {'all-reduce ms/step':>19}")

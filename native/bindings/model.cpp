@@ -82,6 +82,7 @@ TrainOptions train_options(const py::dict& given) {
 
 void init_model(py::module_& m) {
   auto model = m.def_submodule("model", "Training and sampling of the FlowMotion generator");
+  model.attr("gradient_bucket_bytes") = kGradientBucketBytes;  // data-parallel training's all-reduce buckets
 
   py::class_<CancelToken, std::shared_ptr<CancelToken>>(model, "CancelToken", "Set from any thread to stop a running call")
       .def(py::init<>())

@@ -15,6 +15,7 @@ inline pybind11::dict progress_dict(const TrainProgress& p) {
   d["loss"] = p.loss;
   d["samples_per_second"] = p.samples_per_second;
   d["eta_seconds"] = p.eta_seconds;
+  d["communication_seconds"] = p.communication_seconds;
   return d;
 }
 

@@ -133,15 +133,16 @@ def train(
     1000 steps, the network predicting the clean motion) on the same network. `precision="bfloat16"`
     runs the network's passes in bfloat16 on float32 master weights (faster on CPUs with AVX-512-BF16;
     docs/training.md). `progress` receives a dict (phase, step, steps, loss, samples_per_second,
-    eta_seconds) after every step (from the training thread); `cancel.cancel()` from any thread stops
-    after the current step, leaving a valid checkpoint. `text_encoder_from` reuses the frozen text
-    encoder of another checkpoint instead of pre-training one (models to be compared should share
-    it). `word_tokens=True` conditions the network on the text encoder's per-word features as well as
-    its sentence embedding. `init_from` warm-starts from another checkpoint of the same objective and
-    data: its text encoder, and every generator parameter of the same name and shape (the others, such
-    as the word projection it lacks, start fresh); optimiser and step count start anew. Further keyword
-    options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder sizes, optimiser,
-    EMA, checkpoint interval, seed, threads). `distributed` makes this process one
+    eta_seconds, communication_seconds: a data-parallel step's mean wait for the gradients summed over
+    the ranks after its backward pass) after every step (from the training thread); `cancel.cancel()`
+    from any thread stops after the current step, leaving a valid checkpoint. `text_encoder_from` reuses
+    the frozen text encoder of another checkpoint instead of pre-training one (models to be compared
+    should share it). `word_tokens=True` conditions the network on the text encoder's per-word features
+    as well as its sentence embedding. `init_from` warm-starts from another checkpoint of the same
+    objective and data: its text encoder, and every generator parameter of the same name and shape (the
+    others, such as the word projection it lacks, start fresh); optimiser and step count start anew.
+    Further keyword options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder
+    sizes, optimiser, EMA, checkpoint interval, seed, threads). `distributed` makes this process one
     rank of a data-parallel run (Distributed; docs/training.md): `batch_size` is then the global batch,
     split over the ranks, and rank 0 writes `out` and the log.
     Returns a dict with step, cancelled, last_loss and checkpoint.

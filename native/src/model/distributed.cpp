@@ -1,5 +1,6 @@
 #include "flowmotion/model/distributed.hpp"
 
+#include <torch/csrc/autograd/utils/lambda_post_hook.h>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
@@ -350,6 +351,12 @@ class ProcessGroupConnection {
 
 namespace {
 
+c10d::AllreduceOptions summing() {
+  c10d::AllreduceOptions options;
+  options.reduceOp = c10d::ReduceOp::SUM;
+  return options;
+}
+
 // Packs each bucket of `tensors` into one flat tensor, runs `collective` on it as soon as it is
 // packed, then waits for each and unpacks the results into the tensors.
 void bucketed(ProcessGroupConnection& connection, const std::vector<torch::Tensor>& tensors, const std::string& what,
@@ -389,10 +396,8 @@ DataParallel::DataParallel(const DistributedOptions& options, const RunDescripti
 DataParallel::~DataParallel() = default;
 
 void DataParallel::sum(const std::vector<torch::Tensor>& tensors) {
-  c10d::AllreduceOptions sum_options;
-  sum_options.reduceOp = c10d::ReduceOp::SUM;
   bucketed(*connection_, tensors, "the all-reduce",
-           [&](std::vector<at::Tensor>& flat) { return connection_->group().allreduce(flat, sum_options); });
+           [&](std::vector<at::Tensor>& flat) { return connection_->group().allreduce(flat, summing()); });
 }
 
 void DataParallel::broadcast_from_master(const std::vector<torch::Tensor>& tensors) {
@@ -410,6 +415,114 @@ void DataParallel::finish() {
   connection_->mark_finished();
   connection_->wait(connection_->group().barrier(), "the final barrier");
   connection_->stop_watching();
+}
+
+struct OverlappedGradientSum::Bucket {
+  std::vector<size_t> parameters;  // in the order backward produces them
+  int64_t elements = 0;
+  std::vector<at::Tensor> flat;  // [elements] float32, one tensor: what Gloo all-reduces
+  size_t pending = 0;            // gradients still to come this backward
+  c10::intrusive_ptr<Work> work;
+};
+
+OverlappedGradientSum::OverlappedGradientSum(DataParallel& group, std::vector<torch::Tensor> sources,
+                                             std::vector<torch::Tensor> targets, int64_t bucket_bytes)
+    : group_(group),
+      sources_(std::move(sources)),
+      targets_(std::move(targets)),
+      bucket_of_(sources_.size()),
+      offset_of_(sources_.size()),
+      taken_(sources_.size()),
+      absent_(sources_.size()) {
+  require(sources_.size() == targets_.size(), "OverlappedGradientSum: one target per source");
+  for (size_t i = 0; i < sources_.size(); ++i) {
+    require(sources_[i].is_leaf() && sources_[i].requires_grad(), "OverlappedGradientSum: the sources must be trainable leaves");
+    require(targets_[i].scalar_type() == torch::kFloat32 && targets_[i].sizes() == sources_[i].sizes(),
+            "OverlappedGradientSum: each target must be a float32 tensor of its source's shape");
+  }
+  const std::vector<torch::Tensor> reversed(targets_.rbegin(), targets_.rend());
+  for (const auto& [begin, end] : bucket_ranges(reversed, bucket_bytes)) {
+    Bucket bucket;
+    for (size_t r = begin; r < end; ++r) {
+      const size_t i = sources_.size() - 1 - r;
+      bucket_of_[i] = buckets_.size();
+      offset_of_[i] = bucket.elements;
+      bucket.elements += sources_[i].numel();
+      bucket.parameters.push_back(i);
+    }
+    buckets_.push_back(std::move(bucket));
+  }
+  // A leaf holds its accumulator weakly: holding it here keeps it, and its hook, across steps.
+  for (size_t i = 0; i < sources_.size(); ++i) {
+    auto accumulator = torch::autograd::impl::grad_accumulator(sources_[i]);
+    const uintptr_t key = accumulator->add_post_hook(std::make_unique<torch::autograd::utils::LambdaPostHook>(
+        [this, i](const torch::autograd::variable_list& outputs, const torch::autograd::variable_list&) {
+          if (armed_) take_gradient(i);
+          return outputs;
+        }));
+    hooks_.emplace_back(std::move(accumulator), key);
+  }
+}
+
+OverlappedGradientSum::~OverlappedGradientSum() {
+  for (auto& [accumulator, key] : hooks_) accumulator->del_post_hook(key);
+}
+
+void OverlappedGradientSum::backward(const torch::Tensor& loss) {
+  for (auto& bucket : buckets_) {
+    bucket.flat = {torch::empty({bucket.elements}, torch::kFloat32)};
+    bucket.pending = bucket.parameters.size();
+    bucket.work.reset();
+  }
+  std::fill(taken_.begin(), taken_.end(), false);
+  std::fill(absent_.begin(), absent_.end(), false);
+  launched_ = 0;
+  armed_ = true;
+  try {
+    loss.backward();
+  } catch (...) {
+    armed_ = false;
+    throw;
+  }
+  armed_ = false;
+  const auto backward_end = Clock::now();
+  for (const auto& bucket : buckets_)  // the parameters backward did not reach
+    for (const size_t i : bucket.parameters)
+      if (!taken_[i]) take_gradient(i);
+  torch::NoGradGuard no_grad;
+  for (auto& bucket : buckets_) {
+    group_.connection_->wait(bucket.work, "the all-reduce of the gradients");
+    for (const size_t i : bucket.parameters) {
+      torch::Tensor& grad = targets_[i].mutable_grad();
+      if (absent_[i]) {
+        grad = torch::Tensor();
+        continue;
+      }
+      const torch::Tensor sum = bucket.flat[0].slice(0, offset_of_[i], offset_of_[i] + sources_[i].numel()).view_as(targets_[i]);
+      if (grad.defined()) grad.copy_(sum);
+      else grad = sum.clone();
+    }
+  }
+  waited_seconds_ = std::chrono::duration<double>(Clock::now() - backward_end).count();
+}
+
+void OverlappedGradientSum::take_gradient(size_t parameter) {
+  require(!taken_[parameter], "a gradient was accumulated twice in one backward pass (one pass a step is summed)");
+  torch::NoGradGuard no_grad;
+  Bucket& bucket = buckets_[bucket_of_[parameter]];
+  torch::Tensor slot = bucket.flat[0].slice(0, offset_of_[parameter], offset_of_[parameter] + sources_[parameter].numel());
+  const torch::Tensor& grad = sources_[parameter].grad();
+  absent_[parameter] = !grad.defined();
+  if (grad.defined()) slot.copy_(grad.reshape({-1}));  // a bfloat16 gradient converts exactly
+  else slot.zero_();
+  taken_[parameter] = true;
+  --bucket.pending;
+  launch_ready_buckets();
+}
+
+void OverlappedGradientSum::launch_ready_buckets() {
+  for (; launched_ < buckets_.size() && buckets_[launched_].pending == 0; ++launched_)
+    buckets_[launched_].work = group_.connection_->group().allreduce(buckets_[launched_].flat, summing());
 }
 
 }  // namespace flowmotion

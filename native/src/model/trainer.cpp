@@ -34,8 +34,10 @@ class JsonLinesLog {
   }
   void write(const TrainProgress& p) {
     char line[256];
-    std::snprintf(line, sizeof line, "{\"phase\": \"%s\", \"step\": %lld, \"loss\": %.9g, \"samples_per_second\": %.6g}\n",
-                  p.phase.c_str(), static_cast<long long>(p.step), p.loss, p.samples_per_second);
+    std::snprintf(line, sizeof line,
+                  "{\"phase\": \"%s\", \"step\": %lld, \"loss\": %.9g, \"samples_per_second\": %.6g, "
+                  "\"communication_seconds\": %.6g}\n",
+                  p.phase.c_str(), static_cast<long long>(p.step), p.loss, p.samples_per_second, p.communication_seconds);
     out_ << line;
     out_.flush();
     if (!out_) throw IoError("cannot write training log " + path_);
@@ -395,6 +397,9 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     group->broadcast_from_master(parameters);
     if (keep_ema) group->broadcast_from_master(ema);
   }
+  // With a group, the gradients are summed over the ranks while the backward pass runs, into `parameters`.
+  std::optional<OverlappedGradientSum> gradient_sum;
+  if (group) gradient_sum.emplace(*group, compute_parameters, parameters);
 
   auto save = [&](int64_t completed) {
     if (!writes) return;
@@ -423,6 +428,7 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   Throughput speed(options.batch_size);
   const int64_t first_step = state.step;
   int64_t step = first_step;
+  double communication_seconds = 0;  // this run's, summed over its steps
   while (step < options.steps) {
     torch::manual_seed(step_seed(state.seed, step));
     Batch batch = dataset.batch(state.seed, step, options.batch_size);
@@ -447,21 +453,24 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
 
     optimizer.zero_grad();
     compute->zero_grad();
-    loss.backward();
-    if (compute.get() != trained.get())
-      for (size_t i = 0; i < parameters.size(); ++i)
-        parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
+    if (gradient_sum) {
+      gradient_sum->backward(loss);
+    } else {
+      loss.backward();
+      if (compute.get() != trained.get())
+        for (size_t i = 0; i < parameters.size(); ++i)
+          parameters[i].mutable_grad() = compute_parameters[i].grad().to(torch::kFloat32);
+    }
     double step_loss = loss.item<double>();
     bool stop = false;  // with a group: whether any rank was cancelled before this step's sum
-    if (group) {        // the gradients, the loss and the wish to stop, summed over the ranks
-      std::vector<torch::Tensor> summed;
-      for (const auto& parameter : parameters)
-        if (parameter.grad().defined()) summed.push_back(parameter.mutable_grad());
+    if (group) {        // the loss and the wish to stop, summed over the ranks
+      const auto sum_start = std::chrono::steady_clock::now();
       const torch::Tensor loss_and_stop = torch::tensor({step_loss, cancelled() ? 1.0 : 0.0}, torch::kFloat32);
-      summed.push_back(loss_and_stop);
-      group->sum(summed);
+      group->sum({loss_and_stop});
       step_loss = loss_and_stop[0].item<double>();
       stop = loss_and_stop[1].item<double>() > 0;
+      communication_seconds +=
+          gradient_sum->waited_seconds() + std::chrono::duration<double>(std::chrono::steady_clock::now() - sum_start).count();
     }
     if (options.clip_norm > 0) torch::nn::utils::clip_grad_norm_(parameters, options.clip_norm);
     for (auto& group : optimizer.param_groups())
@@ -475,6 +484,7 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
 
     TrainProgress report{"generator", step, options.steps, step_loss, 0, 0};
     speed.fill(report, step - first_step);
+    report.communication_seconds = communication_seconds / static_cast<double>(step - first_step);
     result.last_loss = report.loss;
     if (log && (step % options.log_every == 0 || step == options.steps)) log->write(report);
     if (control.progress) control.progress(report);

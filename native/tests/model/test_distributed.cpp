@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <future>
+#include <optional>
 #include <string>
 
 namespace flowmotion {
@@ -90,6 +91,96 @@ TEST(DataParallel, TwoRanksSumAndBroadcast) {
   const torch::Tensor expected = torch::cat({torch::full({11}, 3.0), torch::full({4}, 7.0)});
   EXPECT_TRUE(torch::equal(mine, expected));
   EXPECT_TRUE(torch::equal(theirs, expected));
+}
+
+// How a rank's gradients reach the optimiser in train_two_steps.
+enum class Summing { overlapped, sequential, alone };
+
+// Two AdamW steps of a tiny two-layer network whose parameter `unused` the loss never reaches, on
+// rows [first, last) of a fixed 8-row batch, the loss divided by the whole batch's rows (as the
+// trainer divides by the global batch's frames). `compute` is float32 or bfloat16: bfloat16 runs
+// forward and backward on a copy whose gradients go to float32 master weights, as the trainer's
+// bfloat16 precision does. Returns the master weights, flattened.
+torch::Tensor train_two_steps(DataParallel* group, Summing summing, torch::ScalarType compute, int64_t first, int64_t last,
+                              int64_t bucket_bytes = kGradientBucketBytes) {
+  auto values = [](std::vector<int64_t> shape, double phase) {
+    const int64_t n = torch::empty(shape).numel();
+    return torch::sin(torch::arange(n, torch::kFloat32) * 0.7 + phase).reshape(shape);
+  };
+  std::vector<torch::Tensor> master{values({6, 4}, 0), values({6}, 1), values({3, 6}, 2), values({3}, 3), values({2}, 4)};
+  for (auto& p : master) p.requires_grad_();
+  std::vector<torch::Tensor> copies = master;
+  if (compute != torch::kFloat32)
+    for (auto& p : copies) p = p.detach().to(compute).requires_grad_();
+  const torch::Tensor x = values({8, 4}, 5).slice(0, first, last), y = values({8, 3}, 6).slice(0, first, last);
+  torch::optim::AdamW optimizer(master, torch::optim::AdamWOptions(0.05).weight_decay(0.1));
+  std::optional<OverlappedGradientSum> overlapped;
+  if (summing == Summing::overlapped) overlapped.emplace(*group, copies, master, bucket_bytes);
+  for (int step = 0; step < 2; ++step) {
+    optimizer.zero_grad();
+    {
+      torch::NoGradGuard no_grad;
+      for (size_t i = 0; i < master.size(); ++i) {
+        if (copies[i].grad().defined()) copies[i].mutable_grad().zero_();
+        if (compute != torch::kFloat32) copies[i].copy_(master[i]);
+      }
+    }
+    const torch::Tensor hidden = torch::tanh(x.to(compute).matmul(copies[0].t()) + copies[1]);
+    const torch::Tensor loss = (hidden.matmul(copies[2].t()) + copies[3] - y).to(torch::kFloat32).pow(2).sum() / 8;
+    if (overlapped) {
+      overlapped->backward(loss);
+    } else {
+      loss.backward();
+      std::vector<torch::Tensor> summed;
+      for (size_t i = 0; i < master.size(); ++i) {
+        if (!copies[i].grad().defined()) continue;
+        if (compute != torch::kFloat32) master[i].mutable_grad() = copies[i].grad().to(torch::kFloat32);
+        summed.push_back(master[i].mutable_grad());
+      }
+      if (summing == Summing::sequential) group->sum(summed);
+    }
+    EXPECT_FALSE(master[4].grad().defined()) << "the unused parameter got a gradient";
+    optimizer.step();
+  }
+  if (overlapped) {
+    std::vector<std::shared_ptr<torch::autograd::Node>> accumulators;
+    for (const auto& p : copies) accumulators.push_back(torch::autograd::impl::grad_accumulator(p));
+    EXPECT_FALSE(accumulators[0]->post_hooks().empty());
+    overlapped.reset();
+    for (const auto& accumulator : accumulators) EXPECT_TRUE(accumulator->post_hooks().empty()) << "a hook outlived its owner";
+  }
+  std::vector<torch::Tensor> flat;
+  for (const auto& p : master) flat.push_back(p.detach().reshape({-1}));
+  return torch::cat(flat);
+}
+
+TEST(OverlappedGradientSum, TrainsTheWeightsOfTheSequentialSumBitForBit) {
+  for (const auto compute : {torch::kFloat32, torch::kBFloat16}) {
+    const int port = free_port();
+    auto rank_work = [port, compute](int rank) {
+      DataParallel group(rank_of_two(rank, port), {{"seed", "0"}});
+      const auto [first, last] = shard_rows(8, 2, rank);
+      std::vector<torch::Tensor> out{train_two_steps(&group, Summing::sequential, compute, first, last),
+                                     train_two_steps(&group, Summing::overlapped, compute, first, last),
+                                     // 24-byte buckets: one a parameter, several in flight at once
+                                     train_two_steps(&group, Summing::overlapped, compute, first, last, 24)};
+      group.finish();
+      return out;
+    };
+    auto other = std::async(std::launch::async, rank_work, 1);
+    const auto mine = rank_work(0), theirs = other.get();
+    for (size_t run = 0; run < mine.size(); ++run) {
+      EXPECT_TRUE(torch::equal(mine[run], mine[0])) << "run " << run << " on rank 0, " << compute;
+      EXPECT_TRUE(torch::equal(theirs[run], mine[0])) << "run " << run << " on rank 1, " << compute;
+    }
+    if (compute != torch::kFloat32) continue;
+    // The sum is the whole batch's gradient: one process training on the whole batch gets the same
+    // weights to float rounding, which a rank training on its own rows alone does not.
+    const torch::Tensor whole = train_two_steps(nullptr, Summing::alone, compute, 0, 8);
+    const torch::Tensor own_rows = train_two_steps(nullptr, Summing::alone, compute, 0, 4);
+    EXPECT_TRUE(torch::allclose(mine[0], whole, 0, 1e-6)) << (mine[0] - whole).abs().max().item<double>();
+    EXPECT_FALSE(torch::allclose(own_rows, whole, 0, 1e-6));
+  }
 }
 
 TEST(DataParallel, RanksWithDifferentConfigurationsRefuseToStart) {

@@ -10,6 +10,7 @@
 // timeout_seconds.
 #pragma once
 
+#include <torch/csrc/autograd/function.h>
 #include <torch/torch.h>
 
 #include <chrono>
@@ -22,9 +23,9 @@
 namespace flowmotion {
 
 // Gradients are summed in flat buckets of at most this many bytes (one all-reduce each): few
-// enough calls that latency does not dominate, small enough that building one bucket overlaps the
-// previous bucket's all-reduce. 25 MiB is DistributedDataParallel's default.
-constexpr int64_t kGradientBucketBytes = 25 * 1024 * 1024;
+// enough calls that latency does not dominate, small enough that even the `cpu` preset's 13.6 MiB
+// spread over several buckets, all but the last all-reduced during the backward pass.
+constexpr int64_t kGradientBucketBytes = 4 * 1024 * 1024;
 // How often each rank's watchdog bumps its heartbeat and looks at the others'.
 constexpr std::chrono::milliseconds kHeartbeatPeriod{500};
 
@@ -69,6 +70,7 @@ uint64_t fingerprint(const void* bytes, size_t size, uint64_t hash = 0xcbf29ce48
 std::string file_fingerprint(const std::string& path);
 
 class ProcessGroupConnection;
+class OverlappedGradientSum;
 
 // This process's membership in the group. Constructing it joins: connects to the master's store
 // (rank 0 creates it), publishes `description`, waits for every rank's and refuses to start when
@@ -101,8 +103,55 @@ class DataParallel {
   void finish();
 
  private:
+  friend class OverlappedGradientSum;  // launches and waits for its buckets on the connection
+
   DistributedOptions options_;
   std::unique_ptr<ProcessGroupConnection> connection_;
+};
+
+// Sums the gradients of a model over the ranks while its backward pass computes them, as
+// PyTorch's DistributedDataParallel does: a post-hook on each parameter's gradient accumulator
+// copies the gradient autograd has just accumulated into .grad (as float32) into its bucket, and a
+// bucket is all-reduced, asynchronously, as soon as all of its gradients are in and every bucket
+// before it has been launched (the ranks must issue their collectives in the same order). Buckets
+// follow bucket_ranges over the parameters in reverse order, the order backward produces them.
+// Each element is the sum DataParallel::sum gives for the same gradients: a + b, bit for bit, with
+// 2 ranks whatever the buckets; with more, Gloo may add them in another order (float rounding).
+class OverlappedGradientSum {
+ public:
+  // `sources`: the leaves backward differentiates (float32 or bfloat16); `targets`: float32 tensors
+  // of the same shapes whose .grad receives the sums: the sources themselves, or the float32 master
+  // weights of a lower-precision copy. Hooks the sources' gradient accumulators until destroyed.
+  OverlappedGradientSum(DataParallel& group, std::vector<torch::Tensor> sources, std::vector<torch::Tensor> targets,
+                        int64_t bucket_bytes = kGradientBucketBytes);
+  ~OverlappedGradientSum();
+  OverlappedGradientSum(const OverlappedGradientSum&) = delete;
+  OverlappedGradientSum& operator=(const OverlappedGradientSum&) = delete;
+
+  // loss.backward(), then waits for every bucket (throwing the watchdog's verdict naming a failed
+  // rank) and sets each target's .grad to the sum over the ranks of its source's .grad. A source
+  // that got no gradient on this rank adds zeros, and its target is left without a gradient (the
+  // optimiser skips it), as when it has none in a single process. One call per optimiser step: a
+  // second backward would accumulate onto the sums.
+  void backward(const torch::Tensor& loss);
+  // Of the last backward(): seconds from the end of the backward pass until the sums were in place.
+  double waited_seconds() const { return waited_seconds_; }
+
+ private:
+  struct Bucket;
+  void take_gradient(size_t parameter);  // copies its .grad into its bucket; launches what is ready
+  void launch_ready_buckets();
+
+  DataParallel& group_;
+  std::vector<torch::Tensor> sources_, targets_;
+  std::vector<Bucket> buckets_;
+  std::vector<size_t> bucket_of_;     // [parameter] its bucket
+  std::vector<int64_t> offset_of_;    // [parameter] its first element in the bucket's flat tensor
+  std::vector<bool> taken_, absent_;  // [parameter] in its bucket this backward; had no gradient
+  size_t launched_ = 0;               // buckets all-reduced so far this backward, in order
+  bool armed_ = false;                // within backward(): the hooks take gradients
+  std::vector<std::pair<std::shared_ptr<torch::autograd::Node>, uintptr_t>> hooks_;  // accumulator, key
+  double waited_seconds_ = 0;
 };
 
 }  // namespace flowmotion

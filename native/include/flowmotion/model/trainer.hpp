@@ -84,6 +84,10 @@ struct TrainProgress {
   double loss = 0;
   double samples_per_second = 0;
   double eta_seconds = 0;
+  // Data-parallel generator steps: this rank's mean wait per step of this run, from the end of its
+  // backward pass until the gradients summed over the ranks are in place (the communication not
+  // hidden behind computation); 0 in a single process.
+  double communication_seconds = 0;
 };
 
 struct TrainControl {
