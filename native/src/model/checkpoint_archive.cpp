@@ -129,11 +129,13 @@ std::shared_ptr<torch::jit::DeserializationStorageContext> record_storages(caffe
   return storages;
 }
 
-// Throws FormatError when a tensor of `value` reaches past the bytes of its storage (record_storages'):
-// LibTorch builds a tensor of whatever shape the pickle gives over whatever record it names, unchecked.
-void require_within_records(const c10::IValue& value, const std::string& where) {
+// Throws FormatError when a tensor of `value` is quantized (checkpoints store none; LibTorch refuses to
+// copy one into weights) or reaches past the bytes of its storage (record_storages'): LibTorch builds a
+// tensor of whatever type and shape the pickle gives over whatever record it names, unchecked.
+void check_tensors(const c10::IValue& value, const std::string& where) {
   if (value.isTensor()) {
     const torch::Tensor& tensor = value.toTensor();
+    if (tensor.is_quantized()) throw FormatError("entry '" + where + "' is a quantized tensor, which checkpoints do not store");
     if (tensor.numel() == 0) return;
     // Bytes up to the last element: (offset + sum of (size - 1) * stride + 1) * element size.
     bool overflow = tensor.storage_offset() < 0;
@@ -149,11 +151,11 @@ void require_within_records(const c10::IValue& value, const std::string& where) 
                         (overflow ? std::string("beyond any size") : std::to_string(bytes) + " bytes") + " into a record of " +
                         std::to_string(tensor.storage().nbytes()));
   } else if (value.isList()) {
-    for (const auto& item : value.toListRef()) require_within_records(item, where);
+    for (const auto& item : value.toListRef()) check_tensors(item, where);
   } else if (value.isGenericDict()) {
     for (const auto& entry : value.toGenericDict())
-      require_within_records(entry.value(), where + (where.empty() ? "" : "/") +
-                                                (entry.key().isString() ? entry.key().toStringRef() : std::string("?")));
+      check_tensors(entry.value(),
+                    where + (where.empty() ? "" : "/") + (entry.key().isString() ? entry.key().toStringRef() : std::string("?")));
   }
 }
 
@@ -167,7 +169,7 @@ c10::IValue unpickle(const std::vector<char>& bytes) {
   c10::IValue loaded =
       torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
                                         c10::nullopt, reader, torch::jit::Unpickler::defaultTypeParser, record_storages(reader));
-  require_within_records(loaded, "");
+  check_tensors(loaded, "");
   return loaded;
 }
 
