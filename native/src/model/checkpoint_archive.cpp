@@ -129,10 +129,11 @@ std::shared_ptr<torch::jit::DeserializationStorageContext> record_storages(caffe
   return storages;
 }
 
-// Throws FormatError when a tensor of `value` is quantized (checkpoints store none; LibTorch refuses to
-// copy one into weights) or reaches past the bytes of its storage (record_storages'): LibTorch builds a
-// tensor of whatever type and shape the pickle gives over whatever record it names, unchecked.
-void check_tensors(const c10::IValue& value, const std::string& where) {
+// Throws FormatError where `value` holds what no checkpoint stores and the readers would trip over: a
+// dictionary key that is not a string, a quantized tensor (LibTorch refuses to copy one into weights),
+// or a tensor reaching past the bytes of its storage (record_storages'): LibTorch builds a tensor of
+// whatever type and shape the pickle gives over whatever record it names, unchecked.
+void check_contents(const c10::IValue& value, const std::string& where) {
   if (value.isTensor()) {
     const torch::Tensor& tensor = value.toTensor();
     if (tensor.is_quantized()) throw FormatError("entry '" + where + "' is a quantized tensor, which checkpoints do not store");
@@ -151,11 +152,12 @@ void check_tensors(const c10::IValue& value, const std::string& where) {
                         (overflow ? std::string("beyond any size") : std::to_string(bytes) + " bytes") + " into a record of " +
                         std::to_string(tensor.storage().nbytes()));
   } else if (value.isList()) {
-    for (const auto& item : value.toListRef()) check_tensors(item, where);
+    for (const auto& item : value.toListRef()) check_contents(item, where);
   } else if (value.isGenericDict()) {
-    for (const auto& entry : value.toGenericDict())
-      check_tensors(entry.value(),
-                    where + (where.empty() ? "" : "/") + (entry.key().isString() ? entry.key().toStringRef() : std::string("?")));
+    for (const auto& entry : value.toGenericDict()) {
+      if (!entry.key().isString()) throw FormatError("entry '" + where + "' has a key that is not a string");
+      check_contents(entry.value(), where + (where.empty() ? "" : "/") + entry.key().toStringRef());
+    }
   }
 }
 
@@ -169,7 +171,7 @@ c10::IValue unpickle(const std::vector<char>& bytes) {
   c10::IValue loaded =
       torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"", c10::nullopt, c10::nullopt,
                                         c10::nullopt, reader, torch::jit::Unpickler::defaultTypeParser, record_storages(reader));
-  check_tensors(loaded, "");
+  check_contents(loaded, "");
   return loaded;
 }
 
