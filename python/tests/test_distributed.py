@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -110,6 +111,35 @@ def test_a_killed_rank_ends_the_others_naming_it(data, tmp_path, killed):
     assert code != 0
     named = "rank 1 stopped responding" if killed == 1 else "the master (rank 0 at 127.0.0.1"
     assert named in stderr, stderr
+
+
+# A rank under torchrun: its environment says which (argv[1]: the arguments as JSON, as RANK_SCRIPT's).
+TORCHRUN_SCRIPT = """
+import json, os, sys
+import flowmotion
+from flowmotion.train import Distributed
+a = json.loads(sys.argv[1])
+flowmotion.train(a.pop("data"), a.pop("out"), distributed=Distributed.from_environment(os.environ), **a)
+"""
+# Debian's torchrun 1.13 under Python 3.11 needs its redirects and tee set to a single stream: its parser
+# of the default "0" looks the value up by iterating the Std flags, which 3.11 no longer yields for 0.
+TORCHRUN_PYTHON_311 = ["--redirects", "1", "--tee", "1"]
+
+
+@pytest.mark.skipif(shutil.which("torchrun") is None, reason="torchrun (python3-torch, scripts/setup.sh) is absent")
+def test_two_ranks_under_torchrun_train_the_weights_one_process_trains(data, tmp_path):
+    steps = dict(steps=3, batch_size=4, seed=5)
+    assert finish(start_rank(data, tmp_path / "one.pt", **steps))[0] == 0
+    script = tmp_path / "rank.py"
+    script.write_text(TORCHRUN_SCRIPT)
+    arguments = dict(TINY, data=str(data), out=str(tmp_path / "two.pt"), dropout=0.0, **steps)
+    result = subprocess.run(["torchrun", *TORCHRUN_PYTHON_311, "--log_dir", str(tmp_path / "logs"), "--nnodes", "1",
+                             "--nproc_per_node", "2", "--master_addr", "127.0.0.1", "--master_port", str(free_port()),
+                             str(script), json.dumps(arguments)], capture_output=True, text=True, timeout=HANG_GUARD)
+    assert result.returncode == 0, result.stderr
+    log = [json.loads(line) for line in open(str(tmp_path / "two.pt") + ".log.jsonl")]
+    assert log[-1]["communication_seconds"] > 0  # two ranks joined: they waited for each other's sums
+    np.testing.assert_allclose(features(tmp_path / "two.pt"), features(tmp_path / "one.pt"), rtol=0, atol=1e-4)
 
 
 def test_torchrun_environment():
