@@ -37,6 +37,7 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "log") o.log = value.cast<std::string>();
     else if (name == "text_encoder_from") o.text_encoder_from = value.cast<std::string>();
     else if (name == "init_from") o.init_from = value.cast<std::string>();
+    else if (name == "guidance_teacher") o.guidance_teacher = value.cast<std::string>();
     else if (name == "word_tokens") o.word_tokens = value.cast<bool>();
     else if (name == "objective") o.objective = parse_objective(value.cast<std::string>());
     else if (name == "precision") o.precision = parse_precision(value.cast<std::string>());
@@ -118,6 +119,7 @@ void init_model(py::module_& m) {
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
   model.def("split_into_clauses", &split_into_clauses, py::arg("prompt"),
             "The clauses a prompt of several actions in a row is composed of (the prompt alone for one action)");
+  model.attr("distilled_guidance_range") = py::make_tuple(kMinDistilledGuidance, kMaxDistilledGuidance);
   model.attr("default_smoothing") = kDefaultSmoothing;
   model.attr("default_time_exponent") = kDefaultTimeExponent;
   model.attr("diffusion_steps") = diffusion::kTrainingSteps;
@@ -170,6 +172,7 @@ void init_model(py::module_& m) {
       .def_property_readonly("objective", [](const Sampler& s) { return objective_name(s.model().config.objective); })
       .def_property_readonly("parameters", [](const Sampler& s) { return parameter_count(*s.model().network); })
       .def_property_readonly("has_length_estimator", [](const Sampler& s) { return s.model().length_estimator.fitted(); })
+      .def_property_readonly("guides_in_one_pass", [](const Sampler& s) { return s.model().config.network.guidance_input != 0; })
       .def(
           "estimated_frames",
           [](Sampler& sampler, const std::vector<std::string>& prompts, bool compose) {

@@ -165,6 +165,12 @@ class Generator:
         return self._sampler.parameters
 
     @property
+    def guides_in_one_pass(self) -> bool:
+        """Whether the network takes the guidance scale as an input (distilled with
+        `flowmotion train --guidance-teacher`): one pass a solver step instead of two."""
+        return self._sampler.guides_in_one_pass
+
+    @property
     def has_length_estimator(self) -> bool:
         """Whether the checkpoint estimates durations from text (`flowmotion fit-lengths` adds it)."""
         return self._sampler.has_length_estimator

@@ -17,6 +17,7 @@ _native = load_native()
 
 PRESETS = ("paper", "big", "cpu")
 OBJECTIVES = ("target", "velocity", "diffusion")
+GUIDANCE_RANGE = tuple(_native.model.distilled_guidance_range)  # the scales a guidance distillation trains on
 PRECISIONS = ("float32", "bfloat16")
 
 CancelToken = _native.model.CancelToken
@@ -120,6 +121,7 @@ def train(
     log: str | os.PathLike | None = None,
     text_encoder_from: str | os.PathLike | None = None,
     init_from: str | os.PathLike | None = None,
+    guidance_teacher: str | os.PathLike | None = None,
     word_tokens: bool = False,
     distributed: Optional[Distributed] = None,
     progress: Optional[Callable[[dict], None]] = None,
@@ -141,6 +143,10 @@ def train(
     as well as its sentence embedding. `init_from` warm-starts from another checkpoint of the same
     objective and data: its text encoder, and every generator parameter of the same name and shape (the
     others, such as the word projection it lacks, start fresh); optimiser and step count start anew.
+    `guidance_teacher` distils that checkpoint's classifier-free guidance into one pass: the new model
+    is a copy of it (text encoder, network, objective, word tokens) that also takes the guidance scale,
+    trained at scales drawn from GUIDANCE_RANGE towards the teacher's guided output; every sample keeps
+    its caption (no condition dropout). A resumed distillation needs the same teacher.
     Further keyword options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder
     sizes, optimiser, EMA, checkpoint interval, seed, threads). `distributed` makes this process one
     rank of a data-parallel run (Distributed; docs/training.md): `batch_size` is then the global batch,
@@ -172,6 +178,10 @@ def train(
         if not os.path.isfile(init_from):
             raise FileNotFoundError(f"checkpoint to start from not found: {init_from}")
         given["init_from"] = os.fspath(init_from)
+    if guidance_teacher is not None:
+        if not os.path.isfile(guidance_teacher):
+            raise FileNotFoundError(f"guidance teacher checkpoint not found: {guidance_teacher}")
+        given["guidance_teacher"] = os.fspath(guidance_teacher)
     if not isinstance(word_tokens, bool):
         raise TypeError(f"word_tokens must be a bool, got {type(word_tokens).__name__}")
     given["word_tokens"] = word_tokens

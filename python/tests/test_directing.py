@@ -17,12 +17,17 @@ MM = 1e-3  # metres: the tolerance every constraint is met within
 PROMPT = "a person walks forward"
 
 
-@pytest.fixture(scope="module")
-def generator(tmp_path_factory):
+# Every test runs on a model that guides in two passes a step and on one distilled to guide in one:
+# the constraints are applied to the guided prediction, however it is made.
+@pytest.fixture(scope="module", params=["two passes", "one pass"])
+def generator(tmp_path_factory, request):
     root = tmp_path_factory.mktemp("directing")
     data = write_dataset(root / "data")
     flowmotion.train(data, root / "tiny.pt", steps=3, batch_size=4, **TINY)
-    return flowmotion.Generator.load(root / "tiny.pt")
+    if request.param == "two passes":
+        return flowmotion.Generator.load(root / "tiny.pt")
+    flowmotion.train(data, root / "one-pass.pt", steps=3, batch_size=4, guidance_teacher=root / "tiny.pt", threads=1)
+    return flowmotion.Generator.load(root / "one-pass.pt")
 
 
 def generate(generator, prompt=PROMPT, **kwargs):

@@ -207,6 +207,53 @@ def test_cli_warm_start_adds_word_tokens_to_a_trained_model(checkpoint, tmp_path
     assert "give one of them" in capsys.readouterr().err
 
 
+def test_a_guidance_distillation_starts_as_its_teachers_conditional_pass(checkpoint, tmp_path):
+    out = tmp_path / "one-pass.pt"
+    flowmotion.train(write_dataset(tmp_path / "data"), out, steps=1, batch_size=4, guidance_teacher=checkpoint,
+                     learning_rate=1e-12, threads=1)
+    teacher, student = flowmotion.Generator.load(checkpoint), flowmotion.Generator.load(out)
+    assert student.guides_in_one_pass and not teacher.guides_in_one_pass
+    assert student.parameters == teacher.parameters + 2 * (16 * 16 + 16)  # the guidance embedding's two layers
+    request = dict(seconds=1.0, seed=2, steps=3)
+    (conditional,) = teacher.generate(CAPTIONS[0], guidance=1.0, **request)
+    (guided,) = teacher.generate(CAPTIONS[0], guidance=3.0, **request)
+    (one_pass,) = student.generate(CAPTIONS[0], guidance=3.0, **request)
+    # The guidance input starts at zero: whatever the scale, the teacher's pass with the caption.
+    np.testing.assert_allclose(one_pass.features, conditional.features, rtol=0, atol=1e-5)
+    assert np.abs(guided.features - conditional.features).max() > 1e-2
+    with pytest.warns(flowmotion.PromptWarning, match="guidance 7 is outside the 1-5 this checkpoint was distilled on"):
+        student.generate(CAPTIONS[0], guidance=7.0, **request)
+
+
+def test_cli_train_distils_guidance_into_one_pass(checkpoint, tmp_path, capsys):
+    out = tmp_path / "one-pass.pt"
+    args = ["train", str(write_dataset(tmp_path / "data")), "--out", str(out), "--steps", "2", "--batch-size", "4",
+            "--threads", "1", "--guidance-teacher", str(checkpoint), "--json"]
+    assert cli.main(args) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out)["step"] == 2
+    assert flowmotion.Generator.load(out).guides_in_one_pass
+
+
+def test_guidance_distillation_refuses_what_it_cannot_do(checkpoint, tmp_path):
+    data = write_dataset(tmp_path / "data")
+    with pytest.raises(FileNotFoundError, match="guidance teacher"):
+        flowmotion.train(data, tmp_path / "m.pt", guidance_teacher=tmp_path / "absent.pt")
+    with pytest.raises(ValueError, match="do not give init_from, text_encoder_from or word_tokens"):
+        flowmotion.train(data, tmp_path / "m.pt", guidance_teacher=checkpoint, init_from=checkpoint)
+    one_pass = tmp_path / "one-pass.pt"
+    flowmotion.train(data, one_pass, steps=1, batch_size=4, guidance_teacher=checkpoint, threads=1)
+    with pytest.raises(ValueError, match="already guides in one pass"):
+        flowmotion.train(data, tmp_path / "m.pt", steps=2, batch_size=4, guidance_teacher=one_pass, threads=1)
+    with pytest.raises(ValueError, match="is a guidance distillation: resume it with its guidance_teacher"):
+        flowmotion.train(data, one_pass, steps=2, batch_size=4, resume=one_pass, threads=1)
+    with pytest.raises(ValueError, match="is not a guidance distillation"):
+        flowmotion.train(data, checkpoint, steps=4, batch_size=4, resume=checkpoint, guidance_teacher=checkpoint,
+                         threads=1)
+    # With its teacher the distillation resumes.
+    assert flowmotion.train(data, one_pass, steps=2, batch_size=4, resume=one_pass, guidance_teacher=checkpoint,
+                            threads=1)["step"] == 2
+
+
 def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):
     data = write_dataset(tmp_path / "data")
     args = ["train", str(data), "--out", str(tmp_path / "m.pt"), "--steps", "3", "--decay-steps", "4"]

@@ -34,6 +34,14 @@ torch::Tensor velocity_target(const torch::Tensor& x0, const torch::Tensor& x1, 
   return x1 - (1.0 - sigma_min) * x0;
 }
 
+torch::Tensor guided_prediction(const torch::Tensor& conditional, const torch::Tensor& unconditional,
+                                const torch::Tensor& scale) {
+  require_same_shape(conditional, unconditional, "guided_prediction(conditional, unconditional)");
+  if (scale.dim() != 1 || scale.size(0) != conditional.size(0))
+    throw std::invalid_argument("guided_prediction: scale must be [B], one a sample");
+  return unconditional + scale.to(conditional.scalar_type()).view({-1, 1, 1}) * (conditional - unconditional);
+}
+
 torch::Tensor masked_squared_error(const torch::Tensor& prediction, const torch::Tensor& target, const torch::Tensor& valid) {
   require_same_shape(prediction, target, "masked_squared_error(prediction, target)");
   if (valid.dim() != 2 || valid.size(0) != prediction.size(0) || valid.size(1) != prediction.size(1))

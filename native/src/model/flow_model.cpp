@@ -17,7 +17,9 @@ const std::vector<archive::ConfigField<NetworkConfig>> kNetworkFields = {
     archive::optional_integer_field("word_features", &NetworkConfig::word_features, 0),
     archive::integer_field("width", &NetworkConfig::width), archive::integer_field("layers", &NetworkConfig::layers),
     archive::integer_field("heads", &NetworkConfig::heads), archive::integer_field("feedforward", &NetworkConfig::feedforward),
-    archive::real_field("dropout", &NetworkConfig::dropout), archive::integer_field("max_frames", &NetworkConfig::max_frames)};
+    archive::real_field("dropout", &NetworkConfig::dropout), archive::integer_field("max_frames", &NetworkConfig::max_frames),
+    // Checkpoints written before guidance distillation existed guide in two passes.
+    archive::optional_integer_field("guidance_input", &NetworkConfig::guidance_input, 0)};
 
 const std::vector<archive::ConfigField<TextEncoderConfig>> kTextFields = {
     archive::integer_field("width", &TextEncoderConfig::width),

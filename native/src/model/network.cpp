@@ -12,6 +12,8 @@ namespace {
 // Continuous t in [0, 1] is stretched onto the range of diffusion step indices MDM's timestep
 // embedding was designed for (1000 steps), so its sinusoid frequencies stay useful.
 constexpr double kTimeScale = 1000.0;
+// Guidance scales (a few units) are spread over a few hundred positions of their sinusoid likewise.
+constexpr double kGuidanceScale = 100.0;
 constexpr double kSinusoidBase = 10000.0;
 
 void require_positive(int64_t value, const char* name) {
@@ -122,6 +124,8 @@ void NetworkConfig::validate() const {
   if (width % heads != 0)
     throw std::invalid_argument("network width " + std::to_string(width) + " must be a multiple of heads " +
                                 std::to_string(heads));
+  if (guidance_input != 0 && guidance_input != 1)
+    throw std::invalid_argument("network guidance_input must be 0 or 1, got " + std::to_string(guidance_input));
   if (width % 2 != 0)
     throw std::invalid_argument("network width must be even (sinusoidal encodings), got " + std::to_string(width));
   if (!(dropout >= 0.0 && dropout < 1.0))
@@ -131,7 +135,8 @@ void NetworkConfig::validate() const {
 bool NetworkConfig::operator==(const NetworkConfig& other) const {
   return motion_features == other.motion_features && text_features == other.text_features &&
          word_features == other.word_features && width == other.width && layers == other.layers && heads == other.heads &&
-         feedforward == other.feedforward && dropout == other.dropout && max_frames == other.max_frames;
+         feedforward == other.feedforward && dropout == other.dropout && max_frames == other.max_frames &&
+         guidance_input == other.guidance_input;
 }
 
 MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : config_(config) {
@@ -143,6 +148,13 @@ MotionTransformerImpl::MotionTransformerImpl(const NetworkConfig& config) : conf
     word_projection = register_module("word_projection", torch::nn::Linear(config_.word_features, d));
   time_mlp =
       register_module("time_mlp", torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(), torch::nn::Linear(d, d)));
+  if (config_.guidance_input) {
+    guidance_mlp = register_module("guidance_mlp",
+                                   torch::nn::Sequential(torch::nn::Linear(d, d), torch::nn::SiLU(), torch::nn::Linear(d, d)));
+    // A fresh guidance input adds nothing: a network warm-started from a guided one begins as its conditional pass.
+    torch::NoGradGuard no_grad;
+    for (auto& parameter : guidance_mlp[2]->parameters()) parameter.zero_();
+  }
   input_dropout = register_module("input_dropout", torch::nn::Dropout(config_.dropout));
   auto layer = torch::nn::TransformerEncoderLayer(torch::nn::TransformerEncoderLayerOptions(d, config_.heads)
                                                       .dim_feedforward(config_.feedforward)
@@ -161,8 +173,14 @@ torch::Tensor MotionTransformerImpl::embed_time(const torch::Tensor& t) {
       sinusoidal_encoding(t.to(torch::kFloat32) * kTimeScale, config_.width).to(input_projection->weight.scalar_type()));
 }
 
+torch::Tensor MotionTransformerImpl::embed_guidance(const torch::Tensor& guidance) {
+  return guidance_mlp->forward(sinusoidal_encoding(guidance.to(torch::kFloat32) * kGuidanceScale, config_.width)
+                                   .to(input_projection->weight.scalar_type()));
+}
+
 void MotionTransformerImpl::check_condition_inputs(const torch::Tensor& text, const torch::Tensor& valid,
-                                                   const torch::Tensor& words, const torch::Tensor& word_valid) const {
+                                                   const torch::Tensor& words, const torch::Tensor& word_valid,
+                                                   const torch::Tensor& guidance) const {
   if (text.dim() != 2 || text.size(1) != config_.text_features)
     throw std::invalid_argument("network text embedding must be [B, " + std::to_string(config_.text_features) + "]");
   const int64_t batch = text.size(0);
@@ -179,6 +197,11 @@ void MotionTransformerImpl::check_condition_inputs(const torch::Tensor& text, co
        word_valid.dim() != 2 || word_valid.size(0) != batch || word_valid.size(1) != words.size(1)))
     throw std::invalid_argument("network word features must be [B, L, " + std::to_string(config_.word_features) +
                                 "] with a [B, L] mask");
+  if (static_cast<bool>(config_.guidance_input) != guidance.defined())
+    throw std::invalid_argument(config_.guidance_input ? "this network takes the guidance scale as an input: pass guidance [B]"
+                                                       : "this network takes no guidance scale (guidance takes two passes)");
+  if (guidance.defined() && (guidance.dim() != 1 || guidance.size(0) != batch))
+    throw std::invalid_argument("network guidance scales must be [B]");
 }
 
 torch::Tensor MotionTransformerImpl::attention_mask(const torch::Tensor& valid, const torch::Tensor& word_valid) const {
@@ -199,14 +222,16 @@ torch::Tensor MotionTransformerImpl::attention_mask(const torch::Tensor& valid, 
 }
 
 NetworkCondition MotionTransformerImpl::condition(const torch::Tensor& text, const torch::Tensor& valid,
-                                                  const torch::Tensor& words, const torch::Tensor& word_valid) {
-  check_condition_inputs(text, valid, words, word_valid);
+                                                  const torch::Tensor& words, const torch::Tensor& word_valid,
+                                                  const torch::Tensor& guidance) {
+  check_condition_inputs(text, valid, words, word_valid, guidance);
   // Inputs follow the weights' type, so a bfloat16 copy of the network computes in bfloat16.
   const auto dtype = input_projection->weight.scalar_type();
   NetworkCondition condition;
   condition.text = text_projection->forward(text.to(dtype));
   if (config_.word_features > 0) condition.words = word_projection->forward(words.to(dtype));
   condition.attention_mask = attention_mask(valid, word_valid);
+  if (guidance.defined()) condition.guidance = embed_guidance(guidance);
   condition.frames = valid.size(1);
   return condition;
 }
@@ -218,7 +243,8 @@ torch::Tensor MotionTransformerImpl::denoise(const torch::Tensor& x, const torch
                                 "], B and F those of its mask");
   if (t.dim() != 1 || t.size(0) != batch) throw std::invalid_argument("network times must be [B]");
   const auto dtype = input_projection->weight.scalar_type();
-  const torch::Tensor condition_token = condition.text + embed_time(t);  // [B, d]
+  torch::Tensor condition_token = condition.text + embed_time(t);  // [B, d]
+  if (condition.guidance.defined()) condition_token = condition_token + condition.guidance;
   // Sequence: the condition token and the frames at positions 0..F; word tokens in between carry the
   // text encoder's own positions.
   const torch::Tensor frame_tokens =
@@ -235,8 +261,8 @@ torch::Tensor MotionTransformerImpl::denoise(const torch::Tensor& x, const torch
 
 torch::Tensor MotionTransformerImpl::forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text,
                                              const torch::Tensor& valid, const torch::Tensor& words,
-                                             const torch::Tensor& word_valid) {
-  return denoise(x, t, condition(text, valid, words, word_valid));
+                                             const torch::Tensor& word_valid, const torch::Tensor& guidance) {
+  return denoise(x, t, condition(text, valid, words, word_valid, guidance));
 }
 
 void copy_values(const std::vector<torch::Tensor>& from, const std::vector<torch::Tensor>& to) {

@@ -24,7 +24,7 @@ void require_prompts(const std::vector<std::string>& prompts) {
     if (blank(prompts[i])) throw std::invalid_argument("prompt " + std::to_string(i) + " is empty");
 }
 
-std::string seconds_text(double seconds) {
+std::string number_text(double seconds) {
   std::ostringstream out;
   out << seconds;
   return out.str();
@@ -282,8 +282,8 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
       const size_t count = piece.clauses.size();
       if (count > 1 && piece.frames < fewest_frames * static_cast<int64_t>(count)) {
         plan.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
-                                seconds_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
-                                seconds_text(kMinClauseSeconds) + " s): generated as one");
+                                number_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
+                                number_text(kMinClauseSeconds) + " s): generated as one");
         parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
         continue;
       }
@@ -358,13 +358,13 @@ void GenerationRequest::validate() const {
     for (size_t i = 0; i < timeline.size(); ++i) {
       if (blank(timeline[i].prompt)) throw std::invalid_argument("timeline segment " + std::to_string(i) + "'s prompt is empty");
       if (!(timeline[i].seconds >= kMinSeconds) || !std::isfinite(timeline[i].seconds))
-        throw std::invalid_argument("timeline segment " + std::to_string(i) + " lasts " + seconds_text(timeline[i].seconds) +
-                                    " s; each needs at least " + seconds_text(kMinSeconds) + " s");
+        throw std::invalid_argument("timeline segment " + std::to_string(i) + " lasts " + number_text(timeline[i].seconds) +
+                                    " s; each needs at least " + number_text(kMinSeconds) + " s");
       total += timeline[i].seconds;
     }
     if (total > kMaxTimelineSeconds + 1e-9)
-      throw std::invalid_argument("the timeline lasts " + seconds_text(total) + " s, more than the " +
-                                  seconds_text(kMaxTimelineSeconds) + " s one generation takes");
+      throw std::invalid_argument("the timeline lasts " + number_text(total) + " s, more than the " +
+                                  number_text(kMaxTimelineSeconds) + " s one generation takes");
   } else {
     require_prompts(prompts);
     if (frames.size() > 1 && frames.size() != prompts.size())
@@ -392,8 +392,8 @@ void GenerationRequest::validate() const {
 
 int64_t frames_for_seconds(double seconds, double fps) {
   if (!(seconds >= kMinSeconds && seconds <= kMaxSeconds))
-    throw std::invalid_argument("seconds must be between " + seconds_text(kMinSeconds) + " and " + seconds_text(kMaxSeconds) +
-                                ", got " + seconds_text(seconds));
+    throw std::invalid_argument("seconds must be between " + number_text(kMinSeconds) + " and " + number_text(kMaxSeconds) +
+                                ", got " + number_text(seconds));
   return std::llround(seconds * fps);
 }
 
@@ -526,19 +526,23 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     if (std::find(out.warnings.begin(), out.warnings.end(), warning) == out.warnings.end())
       out.warnings.push_back(std::move(warning));
   const torch::Tensor row_texts = torch::tensor(text_of_row, torch::kLong);
-  // Conditional rows first, then the empty condition (a zero embedding, no word): one batch of 2R.
-  const torch::Tensor text = encoded.embeddings.index_select(0, row_texts);  // [R, E]
-  const torch::Tensor both_text = torch::cat({text, torch::zeros_like(text)});
-  const torch::Tensor words = encoded.words.index_select(0, row_texts);  // [R, L, W]
-  const torch::Tensor both_words = torch::cat({words, torch::zeros_like(words)});
+  const torch::Tensor text = encoded.embeddings.index_select(0, row_texts);        // [R, E]
+  const torch::Tensor words = encoded.words.index_select(0, row_texts);            // [R, L, W]
   const torch::Tensor word_valid = encoded.word_valid.index_select(0, row_texts);  // [R, L]
-  const torch::Tensor both_word_valid = torch::cat({word_valid, torch::zeros_like(word_valid)});
-  const torch::Tensor both_valid = torch::cat({valid, valid});  // [2R, W]
-  const bool with_words = net.word_features > 0;
+  const bool with_words = net.word_features > 0, one_pass = net.guidance_input != 0;
+  if (one_pass && (request.guidance < kMinDistilledGuidance || request.guidance > kMaxDistilledGuidance))
+    out.warnings.push_back("guidance " + number_text(request.guidance) + " is outside the " + number_text(kMinDistilledGuidance) +
+                           "-" + number_text(kMaxDistilledGuidance) +
+                           " this checkpoint was distilled on (it guides in one pass): its output there is extrapolated");
+  // Two passes: the conditional rows, then the empty condition (a zero embedding, no word), one batch of
+  // 2R. A distilled network takes the scale instead and needs the R conditional rows alone.
+  const auto rows_of_passes = [&](const torch::Tensor& t) { return one_pass ? t : torch::cat({t, torch::zeros_like(t)}); };
+  const int64_t passes = one_pass ? 1 : 2;
   MotionTransformer& network_in_use = network(request.precision);
-  // What the conditions give every step (projections, attention mask), computed once.
-  const NetworkCondition both_condition = network_in_use->condition(
-      both_text, both_valid, with_words ? both_words : torch::Tensor(), with_words ? both_word_valid : torch::Tensor());
+  // What the conditions give every step (projections, attention mask, guidance), computed once.
+  const NetworkCondition condition = network_in_use->condition(
+      rows_of_passes(text), one_pass ? valid : torch::cat({valid, valid}), with_words ? rows_of_passes(words) : torch::Tensor(),
+      with_words ? rows_of_passes(word_valid) : torch::Tensor(), one_pass ? torch::full({R}, request.guidance) : torch::Tensor());
 
   // One generator per sample, so a sample's noise (x at the start, and DDPM's per-step noise) does not
   // depend on what it is batched with; its windows take their frames of it, so overlaps share noise.
@@ -560,10 +564,9 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
 
   // The network's guided output at network time `time` in [0, 1].  x: [R, W, D] -> [R, W, D] float32.
   const auto guided = [&](const torch::Tensor& x, double time) {
-    const torch::Tensor both =
-        network_in_use->denoise(torch::cat({x, x}), torch::full({2 * R}, time), both_condition).to(torch::kFloat32);
-    const torch::Tensor conditional = both.slice(0, 0, R), unconditional = both.slice(0, R);
-    return unconditional + request.guidance * (conditional - unconditional);
+    const torch::Tensor out =
+        network_in_use->denoise(one_pass ? x : torch::cat({x, x}), torch::full({passes * R}, time), condition).to(torch::kFloat32);
+    return one_pass ? out : flow::guided_prediction(out.slice(0, 0, R), out.slice(0, R), torch::full({R}, request.guidance));
   };
 
   // Per sample, the predicted clean motion put together from its rows and projected onto its

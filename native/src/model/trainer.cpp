@@ -179,6 +179,7 @@ struct StepInputs {
   torch::Tensor valid;                // [B, F]
   torch::Tensor keep;                 // [B] 1: the caption, 0: the empty condition
   std::vector<std::string> captions;  // B
+  torch::Tensor guidance;             // [B] the scales of a guidance distillation; undefined otherwise
 };
 
 // Rows [rows.first, rows.second) of the global step, cut to their longest sample's frames (the
@@ -192,7 +193,24 @@ StepInputs rows_of(const StepInputs& global, const std::vector<int64_t>& lengths
           cut(global.target),
           cut(global.valid),
           global.keep.slice(0, first, last),
-          std::vector<std::string>(global.captions.begin() + first, global.captions.begin() + last)};
+          std::vector<std::string>(global.captions.begin() + first, global.captions.begin() + last),
+          global.guidance.defined() ? global.guidance.slice(0, first, last) : torch::Tensor()};
+}
+
+// The teacher's guided output at a step's inputs (x_t, time, valid frames, captions as `text`, scales):
+// its conditional and empty-condition passes in one batch of 2B, without gradients.  -> [B, F, D] float32.
+torch::Tensor teacher_target(MotionTransformer& teacher, const StepInputs& in, const BatchCondition& text) {
+  torch::NoGradGuard no_grad;
+  const auto twice = [](const torch::Tensor& t) { return torch::cat({t, t}); };
+  const auto with_empty = [](const torch::Tensor& t) { return torch::cat({t, torch::zeros_like(t)}); };
+  const bool with_words = teacher->config().word_features > 0;
+  const torch::Tensor both = teacher
+                                 ->forward(twice(in.x_t), twice(in.time), with_empty(text.text), twice(in.valid),
+                                           with_words ? with_empty(text.words) : torch::Tensor(),
+                                           with_words ? with_empty(text.word_valid) : torch::Tensor())
+                                 .to(torch::kFloat32);
+  const int64_t B = in.x_t.size(0);
+  return flow::guided_prediction(both.slice(0, 0, B), both.slice(0, B), in.guidance);
 }
 
 template <typename T>
@@ -228,6 +246,7 @@ RunDescription run_description(const TrainOptions& o, const MotionDataset& datas
           {"resume (file fingerprint)", file(o.resume)},
           {"text_encoder_from (file fingerprint)", file(o.text_encoder_from)},
           {"init_from (file fingerprint)", file(o.init_from)},
+          {"guidance_teacher (file fingerprint)", file(o.guidance_teacher)},
           {"network (width, layers, heads, feedforward, dropout, max_frames)",
            text_of(n.width) + " " + text_of(n.layers) + " " + text_of(n.heads) + " " + text_of(n.feedforward) + " " +
                text_of(n.dropout) + " " + text_of(n.max_frames)},
@@ -283,6 +302,9 @@ void TrainOptions::validate() const {
           "continues a run: give one of them");
   require(init_from.empty() || text_encoder_from.empty(),
           "init_from already reuses its checkpoint's text encoder: do not give text_encoder_from as well");
+  require(guidance_teacher.empty() || (init_from.empty() && text_encoder_from.empty() && !word_tokens),
+          "guidance_teacher starts from its teacher's weights, text encoder and word tokens: do not give init_from, "
+          "text_encoder_from or word_tokens as well");
   distributed.validate();
   require(batch_size >= distributed.world_size, "batch_size (" + std::to_string(batch_size) +
                                                     ", the global batch) must be at least the number of ranks (" +
@@ -318,6 +340,15 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   if (writes) log.emplace(log_path, resuming);
   auto cancelled = [&] { return control.cancel && control.cancel->load(); };
 
+  std::optional<FlowModel> teacher;
+  if (!options.guidance_teacher.empty()) {
+    teacher = load_checkpoint(options.guidance_teacher);
+    require_same_data(*teacher, dataset, options.guidance_teacher, options.data_dir);
+    if (teacher->config.network.guidance_input)
+      throw std::invalid_argument("checkpoint " + options.guidance_teacher +
+                                  " already guides in one pass: distil from the two-pass model it was distilled from");
+  }
+
   FlowModel model;
   TrainingState state;
   if (resuming) {
@@ -337,15 +368,20 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     model.mean = torch::tensor(dataset.mean().data);
     model.std_dev = torch::tensor(dataset.std_dev().data);
     std::unique_ptr<FlowModel> warm_start;
-    if (!options.init_from.empty()) {
+    const std::string& warm_path = teacher ? options.guidance_teacher : options.init_from;
+    if (teacher) {
+      warm_start = std::make_unique<FlowModel>(*teacher);
+      model.config.objective = teacher->config.objective;
+      model.config.sigma_min = teacher->config.sigma_min;
+    } else if (!options.init_from.empty()) {
       warm_start = std::make_unique<FlowModel>(load_checkpoint(options.init_from));
       require_same_data(*warm_start, dataset, options.init_from, options.data_dir);
-      if (warm_start->config.objective != options.objective)
-        throw std::invalid_argument("checkpoint " + options.init_from + " was trained with the " +
-                                    objective_name(warm_start->config.objective) + " objective, not " +
-                                    objective_name(options.objective));
     }
-    const std::string& text_donor = warm_start ? options.init_from : options.text_encoder_from;
+    if (warm_start && warm_start->config.objective != model.config.objective)
+      throw std::invalid_argument("checkpoint " + warm_path + " was trained with the " +
+                                  objective_name(warm_start->config.objective) + " objective, not " +
+                                  objective_name(model.config.objective));
+    const std::string& text_donor = warm_start ? warm_path : options.text_encoder_from;
     if (text_donor.empty()) {
       model.text_encoder = std::make_shared<BuiltinTextEncoder>(Vocabulary::build(dataset.captions()), options.text);
       PretrainOptions pretrain = options.text_pretrain;
@@ -370,11 +406,30 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
       model.config.network.text_features = donor.config.text.embedding;
       if (warm_start) model.config.network = donor.config.network;  // the architecture continues
     }
-    model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
+    if (teacher) model.config.network.guidance_input = 1;
+    else model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
     model.network = MotionTransformer(model.config.network);
     if (warm_start) copy_matching_parameters(*warm_start->network, *model.network);
   }
   const FlowModelConfig& config = model.config;
+  if (teacher.has_value() != static_cast<bool>(config.network.guidance_input)) {
+    const std::string& source = resuming ? options.resume : options.init_from;
+    throw std::invalid_argument(
+        teacher ? "checkpoint " + source + " is not a guidance distillation: resume it without guidance_teacher"
+                : "checkpoint " + source + " is a guidance distillation: resume it with its guidance_teacher");
+  }
+  // The teacher's passes: without dropout, at the training's precision.
+  MotionTransformer teacher_network{nullptr};
+  if (teacher) {
+    NetworkConfig expected = teacher->config.network;
+    expected.guidance_input = 1;
+    if (!(expected == config.network) || teacher->config.objective != config.objective)
+      throw std::invalid_argument("checkpoint " + options.resume + " was not distilled from " + options.guidance_teacher +
+                                  " (another network or objective)");
+    teacher_network = options.precision == Precision::bfloat16 ? converted_copy(teacher->network, scalar_type(options.precision))
+                                                               : teacher->network;
+    teacher_network->eval();
+  }
 
   // `trained` is optimised; `model.network` is what gets saved for generation: the EMA copy when kept.
   const bool keep_ema = options.ema_decay > 0;
@@ -434,18 +489,21 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     Batch batch = dataset.batch(state.seed, step, options.batch_size);
     if (options.precision == Precision::bfloat16) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
-    const torch::Tensor keep = (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
+    const torch::Tensor keep = teacher ? torch::ones({B}) : (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
     const flow::TrainingExample example = training_example(config, batch.motion);
     StepInputs inputs{example.x_t, example.time, example.target, batch.valid, keep, batch.captions};
+    if (teacher) inputs.guidance = kMinDistilledGuidance + (kMaxDistilledGuidance - kMinDistilledGuidance) * torch::rand({B});
     if (group) {
       inputs = rows_of(inputs, batch.lengths, shard_rows(B, group->world_size(), group->rank()));
       torch::manual_seed(step_seed(step_seed(state.seed, step), group->rank() + 1));  // this rank's dropout
     }
     const BatchCondition text = condition(inputs.captions, inputs.keep);  // dropped rows: the empty condition
+    if (teacher) inputs.target = teacher_target(teacher_network, inputs, text);
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction =
-        (with_words ? compute->forward(inputs.x_t, inputs.time, text.text, inputs.valid, text.words, text.word_valid)
-                    : compute->forward(inputs.x_t, inputs.time, text.text, inputs.valid))
+        compute
+            ->forward(inputs.x_t, inputs.time, text.text, inputs.valid, with_words ? text.words : torch::Tensor(),
+                      with_words ? text.word_valid : torch::Tensor(), inputs.guidance)
             .to(torch::kFloat32);
     torch::Tensor loss = flow::masked_squared_error(prediction, inputs.target, inputs.valid);
     // Over the global batch's valid frames: the ranks' losses add up to the single-process loss.

@@ -56,6 +56,16 @@ TEST(Flow, MaskedSquaredErrorAveragesOverValidFramesOnly) {
   EXPECT_THROW(fl::masked_squared_error(prediction, target, torch::zeros({2, 3}, torch::kBool)), std::invalid_argument);
 }
 
+TEST(Flow, GuidedPredictionMovesFromTheUnconditionalPastTheConditionalByTheScale) {
+  const auto conditional = torch::full({2, 1, 1}, 3.0, torch::kFloat64), unconditional = torch::ones({2, 1, 1}, torch::kFloat64);
+  // u + w (c - u) for w = 0 (u), 2.5 (1 + 2.5 * 2 = 6), one scale a sample.
+  const auto guided = fl::guided_prediction(conditional, unconditional, torch::tensor({0.0, 2.5}, torch::kFloat64));
+  EXPECT_DOUBLE_EQ(guided[0].item<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(guided[1].item<double>(), 6.0);
+  EXPECT_THROW(fl::guided_prediction(conditional, unconditional, torch::ones({3})), std::invalid_argument);
+  EXPECT_THROW(fl::guided_prediction(conditional, torch::ones({2, 1, 2}), torch::ones({2})), std::invalid_argument);
+}
+
 TEST(Flow, VelocityFromTargetAtKnownPoints) {
   const auto g = torch::full({1, 1, 1}, 3.0, torch::kFloat64);
   const auto x = torch::full({1, 1, 1}, 1.0, torch::kFloat64);

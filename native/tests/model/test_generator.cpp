@@ -343,6 +343,49 @@ TEST(Generator, GuidanceEndsHoldWithWordTokens) {
   expect_guidance_ends(options, "euler", four_euler_steps);
 }
 
+TEST(Generator, GuidanceDistillationLearnsTheTeachersGuidedPrediction) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path data = write_clips(dir / "data");
+  // A teacher whose text moves its output far (trained on four clips, a tiny one learns to ignore its
+  // text, and guidance changes little): its text projection scaled up.
+  const TrainOptions teaching = tiny_training(data, dir / "teacher.pt", 5);
+  train(teaching);
+  {
+    FlowModel loud = load_checkpoint(teaching.out);
+    torch::NoGradGuard no_grad;
+    loud.network->named_parameters()["text_projection.weight"].mul_(30.0);
+    save_checkpoint(teaching.out, loud);
+  }
+  TrainOptions distilling = tiny_training(data, dir / "student.pt", 300);
+  distilling.guidance_teacher = teaching.out;
+  train(distilling);
+  FlowModel teacher = load_checkpoint(teaching.out), student = load_checkpoint(distilling.out);
+  ASSERT_EQ(student.config.network.guidance_input, 1);
+  teacher.network->eval();
+  student.network->eval();
+
+  // Each clip on the path from fixed noise, at its own time, with its caption; guidance 3.
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(11);
+  std::vector<float> values;
+  for (int c = 0; c < 4; ++c)
+    for (int64_t f = 0; f < kFrames; ++f)
+      for (int64_t k = 0; k < 263; ++k) values.push_back(clip_value(c, f, k));
+  const torch::Tensor x1 = torch::tensor(values).view({4, kFrames, 263});
+  const torch::Tensor t = torch::tensor({0.2f, 0.5f, 0.7f, 0.9f}), valid = torch::ones({4, kFrames}, torch::kBool);
+  const torch::Tensor x_t = flow::interpolate(torch::randn_like(x1), x1, t, 0.0);
+  const TextEncoding text = teacher.text_encoder->encode(kCaptions);
+  const torch::Tensor scales = torch::full({4}, 3.0f);
+  const torch::Tensor conditional = teacher.network->forward(x_t, t, text.embeddings, valid);
+  const torch::Tensor guided =
+      flow::guided_prediction(conditional, teacher.network->forward(x_t, t, torch::zeros_like(text.embeddings), valid), scales);
+  const torch::Tensor one_pass = student.network->forward(x_t, t, text.embeddings, valid, {}, {}, scales);
+  // It started as the conditional pass; it has learnt most of the way to the guided one.
+  const double start = (conditional - guided).pow(2).mean().item<double>(),
+               now = (one_pass - guided).pow(2).mean().item<double>();
+  EXPECT_LT(now, 0.25 * start) << "start " << start << ", now " << now;
+}
+
 TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {
   for (double ema : {0.0, 0.9}) {
     const fs::path dir = flowmotion::testing::scratch_dir() / (ema > 0 ? "ema" : "plain");

@@ -215,3 +215,37 @@ TEST(Network, WithoutGradientsTheSameFunctionComesOut) {
   EXPECT_LT((half_recorded - recorded).abs().max().item<float>(), 0.05f * scale);
   EXPECT_LT((evaluate(half, false) - half_recorded).abs().max().item<float>(), 0.05f * scale);
 }
+
+TEST(Network, AGuidanceInputStartsAtNothingAndThenConditionsTheOutput) {
+  torch::manual_seed(7);
+  MotionTransformer plain(tiny());
+  plain->eval();
+  auto config = tiny();
+  config.guidance_input = 1;
+  MotionTransformer guided(config);
+  guided->eval();
+  // Its Linear-SiLU-Linear embedding: two d x d layers more.
+  EXPECT_EQ(flowmotion::parameter_count(*guided), flowmotion::parameter_count(*plain) + 2 * linear(16, 16));
+  EXPECT_EQ(
+      flowmotion::copy_matching_parameters(*plain, *guided),
+      (std::vector<std::string>{"guidance_mlp.0.weight", "guidance_mlp.0.bias", "guidance_mlp.2.weight", "guidance_mlp.2.bias"}));
+  const torch::Tensor x = torch::randn({2, 6, 7}), t = torch::tensor({0.3f, 0.8f}), text = torch::randn({2, 5});
+  const torch::Tensor valid = torch::ones({2, 6}, torch::kBool), scales = torch::tensor({1.5f, 4.0f});
+  torch::NoGradGuard no_grad;
+  const torch::Tensor expected = plain->forward(x, t, text, valid);
+  // A fresh guidance input adds zero: the network it was copied from, at every scale.
+  EXPECT_TRUE(guided->forward(x, t, text, valid, {}, {}, scales).equal(expected));
+  for (auto& parameter : guided->named_parameters())
+    parameter.value().add_(parameter.key().rfind("guidance_mlp.2.", 0) == 0 ? 0.1 : 0.0);
+  const torch::Tensor low = guided->forward(x, t, text, valid, {}, {}, torch::full({2}, 1.5f));
+  const torch::Tensor high = guided->forward(x, t, text, valid, {}, {}, torch::full({2}, 4.0f));
+  EXPECT_GT((low - high).abs().max().item<float>(), 1e-3f);
+  // The guidance embedding belongs to the condition, computed once like the text's.
+  const flowmotion::NetworkCondition condition = guided->condition(text, valid, {}, {}, torch::full({2}, 4.0f));
+  EXPECT_TRUE(guided->denoise(x, t, condition).equal(high));
+  EXPECT_THROW(guided->forward(x, t, text, valid), std::invalid_argument);                            // no scale
+  EXPECT_THROW(guided->forward(x, t, text, valid, {}, {}, torch::ones({3})), std::invalid_argument);  // one a sample
+  EXPECT_THROW(plain->forward(x, t, text, valid, {}, {}, scales), std::invalid_argument);             // a two-pass network
+  config.guidance_input = 2;
+  EXPECT_THROW(config.validate(), std::invalid_argument);
+}

@@ -37,6 +37,11 @@ torch::Tensor velocity_from_target(const torch::Tensor& target_prediction, const
 torch::Tensor target_from_velocity(const torch::Tensor& velocity, const torch::Tensor& x_t, const torch::Tensor& t,
                                    double sigma_min);
 
+// Classifier-free guidance (Ho & Salimans 2022) of one network's predictions with and without the
+// condition: u + w (c - u), linear in the predictions, so the same for clean motions and velocities.
+// conditional, unconditional: [B, F, D]; scale: [B] (one w a sample) -> [B, F, D].
+torch::Tensor guided_prediction(const torch::Tensor& conditional, const torch::Tensor& unconditional, const torch::Tensor& scale);
+
 // One training step's regression: the network sees (x_t, time) and is trained towards `target`.
 struct TrainingExample {
   torch::Tensor x_t;     // [B, F, D]

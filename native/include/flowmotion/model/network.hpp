@@ -9,6 +9,10 @@
 // conditions on CLIP's per-token features): one pooled vector has to carry an ordered list of actions
 // ("walks, then waves") in its geometry, while word tokens let attention find each action word.
 // The empty condition then has no word at all.
+// Optionally (guidance_input) the classifier-free guidance scale w is an input too, embedded like the
+// time (sinusoid, then Linear-SiLU-Linear) and added to the condition token: a network distilled from a
+// guided one (Meng et al. 2023, "On Distillation of Guided Diffusion Models") gives the guided output
+// in one pass, without the empty condition's.
 #pragma once
 
 #include <torch/torch.h>
@@ -18,6 +22,11 @@
 #include <vector>
 
 namespace flowmotion {
+
+// The guidance scales a network with a guidance input is distilled on (trainer.hpp; Meng et al. 2023's
+// range, the sampler's default 2.5 inside it); a sampler asked for another warns that it extrapolates.
+constexpr double kMinDistilledGuidance = 1.0;
+constexpr double kMaxDistilledGuidance = 5.0;
 
 // The arithmetic a network copy computes in. Weights are always kept and saved in float32.
 enum class Precision { float32, bfloat16 };
@@ -35,7 +44,8 @@ struct NetworkConfig {
   int64_t heads = 4;
   int64_t feedforward = 1024;
   double dropout = 0.1;
-  int64_t max_frames = 1024;  // longest motion the positional encoding covers
+  int64_t max_frames = 1024;   // longest motion the positional encoding covers
+  int64_t guidance_input = 0;  // 1: the guidance scale is an input (above); 0: guidance takes two passes
 
   // "paper" (d 512, 8 layers, 4 heads, ff 1024), "big" (d 512, 8 layers, 16 heads, ff 2048),
   // "cpu" (d 256, 4 layers, 4 heads, ff 1024). Feature widths keep their defaults.
@@ -55,6 +65,7 @@ struct NetworkCondition {
   torch::Tensor text;            // [B, d] text_projection(text)
   torch::Tensor words;           // [B, L, d] word_projection(words); undefined without word features
   torch::Tensor attention_mask;  // [B * heads, S, S], S = 1 + L + F, added to the logits; undefined: none masked
+  torch::Tensor guidance;        // [B, d] guidance_mlp(sinusoid(w)); undefined without guidance_input
   int64_t frames = 0;            // F
 };
 
@@ -63,15 +74,17 @@ struct MotionTransformerImpl : torch::nn::Module {
 
   // x: [B, F, D] noisy motion; t: [B] times in [0, 1]; text: [B, E] (zeros = empty condition);
   // valid: [B, F] bool, true for real frames; with word_features > 0 also words: [B, L, W] and
-  // word_valid: [B, L] bool (no valid word = empty condition) -> [B, F, D], in the weights' floating
-  // type (inputs are converted to it).  forward(x, t, ...) = denoise(x, t, condition(...)).
+  // word_valid: [B, L] bool (no valid word = empty condition); with guidance_input also guidance: [B]
+  // scales -> [B, F, D], in the weights' floating type (inputs are converted to it).
+  // forward(x, t, ...) = denoise(x, t, condition(...)).
   torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& t, const torch::Tensor& text, const torch::Tensor& valid,
-                        const torch::Tensor& words = {}, const torch::Tensor& word_valid = {});
+                        const torch::Tensor& words = {}, const torch::Tensor& word_valid = {},
+                        const torch::Tensor& guidance = {});
 
   // The part of forward that does not depend on x or t; arguments as forward's. Throws
   // std::invalid_argument for shapes that do not fit the configuration or each other.
   NetworkCondition condition(const torch::Tensor& text, const torch::Tensor& valid, const torch::Tensor& words = {},
-                             const torch::Tensor& word_valid = {});
+                             const torch::Tensor& word_valid = {}, const torch::Tensor& guidance = {});
 
   // The rest: x: [B, F, D], t: [B] with the B and F of `condition` -> [B, F, D].
   torch::Tensor denoise(const torch::Tensor& x, const torch::Tensor& t, const NetworkCondition& condition);
@@ -81,9 +94,12 @@ struct MotionTransformerImpl : torch::nn::Module {
  private:
   // [B] times -> [B, d].
   torch::Tensor embed_time(const torch::Tensor& t);
-  // Throws std::invalid_argument unless text, valid, words and word_valid fit the configuration and each other.
+  // [B] guidance scales -> [B, d].
+  torch::Tensor embed_guidance(const torch::Tensor& guidance);
+  // Throws std::invalid_argument unless text, valid, words, word_valid and guidance fit the configuration
+  // and each other.
   void check_condition_inputs(const torch::Tensor& text, const torch::Tensor& valid, const torch::Tensor& words,
-                              const torch::Tensor& word_valid) const;
+                              const torch::Tensor& word_valid, const torch::Tensor& guidance) const;
   // [B, F] frame mask and [B, L] word mask -> the additive [B * heads, S, S] mask; undefined when nothing is masked.
   torch::Tensor attention_mask(const torch::Tensor& valid, const torch::Tensor& word_valid) const;
 
@@ -92,6 +108,7 @@ struct MotionTransformerImpl : torch::nn::Module {
   torch::nn::Linear text_projection{nullptr};   // E -> d
   torch::nn::Linear word_projection{nullptr};   // W -> d, when word_features > 0
   torch::nn::Sequential time_mlp{nullptr};      // d -> d -> d
+  torch::nn::Sequential guidance_mlp{nullptr};  // d -> d -> d, when guidance_input; its last layer starts at 0
   torch::nn::Dropout input_dropout{nullptr};
   torch::nn::TransformerEncoder encoder{nullptr};
   torch::nn::Linear output_projection{nullptr};  // d -> D
