@@ -93,6 +93,7 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert "| Label acc. ↑ | 1 action ↑ | 2-3 actions ↑ |" in markdown
     assert result["protocol"]["compose"] and "(composition on)" in markdown
     assert result["protocol"]["time_exponent"] == 2.0 and "time grid (i / steps)^2" in markdown
+    assert result["protocol"]["precision"] == "float32" and "network in float32." in markdown
     # The tiny generator has no length estimator: its composed prompts were cut into equal parts.
     assert model["length_estimator"] is False
     assert f"on equal parts for {model['label']}" in markdown
@@ -102,19 +103,23 @@ def test_eval_writes_the_table_and_the_real_row_is_its_own_reference(models, cor
     assert (out / "table_fid_jitter.png").read_bytes().startswith(PNG_MAGIC)
 
 
-def test_eval_can_generate_every_prompt_whole_on_the_uniform_time_grid(models, corpus, tmp_path, capsys):
+def test_eval_can_generate_every_prompt_whole_on_the_uniform_time_grid_in_bfloat16(models, corpus, tmp_path, capsys):
     evaluator, generator, _ = models
     out = tmp_path / "whole"
     code = cli.main(["eval", "--evaluator", str(evaluator), "--data", str(corpus), "--quick", "--replications", "1",
-                     "--steps", "2", "--no-compose", "--time-exponent", "1", "--out", str(out), str(generator)])
+                     "--steps", "2", "--no-compose", "--time-exponent", "1", "--precision", "bfloat16", "--out",
+                     str(out), str(generator)])
     assert code == cli.EXIT_OK
     capsys.readouterr()
-    protocol = json.loads((out / "table.json").read_text())["protocol"]
-    assert not protocol["compose"] and protocol["time_exponent"] == 1.0
-    assert "(composition off)" in (out / "table.md").read_text()
-    assert "uniform time grid" in (out / "table.md").read_text()
+    result = json.loads((out / "table.json").read_text())
+    protocol = result["protocol"]
+    assert not protocol["compose"] and protocol["time_exponent"] == 1.0 and protocol["precision"] == "bfloat16"
+    markdown = (out / "table.md").read_text()
+    assert "(composition off)" in markdown and "uniform time grid" in markdown and "network in bfloat16." in markdown
     with pytest.raises(ValueError, match="time_exponent"):
         evaluation.Protocol(time_exponent=0.0).validate()
+    with pytest.raises(ValueError, match="precision must be float32 or bfloat16"):
+        evaluation.Protocol(precision="float16").validate()
 
 
 class _Labelled:

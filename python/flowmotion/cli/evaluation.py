@@ -58,6 +58,8 @@ def _add_protocol_arguments(p: argparse.ArgumentParser) -> None:
                    help="sigma in frames of the output's Gaussian over time (default: the sampler's; 0: none)")
     p.add_argument("--time-exponent", type=float,
                    help="flow checkpoints' solver time grid (i / steps)^P (default: the sampler's, 2; 1: uniform)")
+    p.add_argument("--precision", choices=("float32", "bfloat16"),
+                   help="the network's arithmetic (default float32; the solver's stays float32)")
 
 
 def _protocol(args: argparse.Namespace):
@@ -67,7 +69,7 @@ def _protocol(args: argparse.Namespace):
     return evaluation.with_overrides(base, replications=args.replications, samples=args.samples, steps=args.steps,
                                      guidance=args.guidance, solver=args.solver, seed=args.seed,
                                      compose=args.compose, smoothing=args.smoothing,
-                                     time_exponent=args.time_exponent)
+                                     time_exponent=args.time_exponent, precision=args.precision)
 
 
 def _evaluation_progress():

@@ -60,6 +60,7 @@ class Protocol:
     smoothing: float = DEFAULT_SMOOTHING  # sigma in frames of the output's Gaussian over time (0: none)
     # Flow checkpoints' solver time grid (i / steps)^time_exponent; diffusion ones step through their schedule.
     time_exponent: float = DEFAULT_TIME_EXPONENT
+    precision: str = "float32"    # the network's arithmetic (the solver's stays float32)
 
     def validate(self) -> None:
         for name in ("replications", "samples", "mm_prompts", "mm_generations", "mm_pairs", "diversity_pairs",
@@ -74,6 +75,8 @@ class Protocol:
             raise ValueError(f"protocol guidance must not be negative, got {self.guidance}")
         if not self.smoothing >= 0:
             raise ValueError(f"protocol smoothing must not be negative, got {self.smoothing}")
+        if self.precision not in ("float32", "bfloat16"):
+            raise ValueError(f"protocol precision must be float32 or bfloat16, got {self.precision!r}")
         if not (math.isfinite(self.time_exponent) and self.time_exponent > 0):
             raise ValueError(f"protocol time_exponent must be a finite number > 0, got {self.time_exponent}")
 
@@ -232,6 +235,7 @@ def _generate(generator: Generator, prompts: Sequence[str], lengths: Sequence[in
             request.per_prompt = n
             request.compose = protocol.compose
             request.smoothing = protocol.smoothing
+            request.precision = protocol.precision
             request.time_exponent = None if generator.objective == "diffusion" else protocol.time_exponent
             result = generator._sampler.generate(request, step)
             next_seed += count

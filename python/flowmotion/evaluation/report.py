@@ -63,7 +63,9 @@ def _sampling(protocol: dict, rows: List[dict]) -> str:
     exponent = protocol.get("time_exponent", 1.0)
     grid = ("flow solvers on the uniform time grid" if exponent == 1 else
             f"flow solvers' time grid (i / steps)^{exponent:g}")
-    return f"{composition}; {smoothing}; {grid}."
+    # Results written before the protocol had a precision computed in float32.
+    precision = "network in bfloat16" if protocol.get("precision", "float32") == "bfloat16" else "network in float32"
+    return f"{composition}; {smoothing}; {grid}; {precision}."
 
 
 def _heading(result: dict, title: str) -> List[str]:
