@@ -128,11 +128,10 @@ def fid_j(methods: Sequence[Tuple[float, float]], reference: Tuple[float, float]
 
 
 def foot_skating_ratio(joints, skeleton: str = "humanml3d") -> float:
-    """Fraction of frame steps in which a foot joint below 5 cm slides faster than 0.5 m/s.
-
-    ``joints [F, J, 3]`` in metres, Y up, floor at 0; 0.5 m/s is 2.5 cm a frame at 20 fps. A step
-    f -> f+1 skates when an ankle or toe is below 5 cm in both frames and its horizontal (x-z)
-    displacement exceeds 0.5 m/s divided by the skeleton's frame rate.
+    """Fraction of frame steps in which a foot joint near the floor slides: a step f -> f+1 skates when
+    an ankle or toe is below kSkatingContactHeight in both frames and moves horizontally (x-z) by more
+    than kSkatingSpeed / fps (the core's thresholds, evaluation/measures/ground_metrics.hpp; fps the
+    skeleton's). ``joints [F, J, 3]`` in metres, Y up, floor at 0.
     """
     return _native.foot_skating_ratio(_array(joints, "joints", 3), _checks.skeleton_name(skeleton))
 
