@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import threading
 
 import numpy as np
@@ -130,6 +131,24 @@ def test_corrupt_checkpoint_is_a_format_error(tmp_path):
         flowmotion.Generator.load(bad)
     with pytest.raises(OSError):
         flowmotion.Generator.load(tmp_path / "absent.pt")
+
+
+FUZZ_FINDINGS = os.path.join(os.path.dirname(__file__), "..", "..", "native", "tests", "fuzz", "regressions",
+                             "checkpoint")
+
+
+@pytest.mark.parametrize("name, why", [
+    ("quantized-tensor-in-weights.pt", "is a quantized tensor"),
+    ("tensor-as-dictionary-key.pt", "has a key that is not a string"),
+    ("tensor-larger-than-its-record.pt", "is a tensor of shape [263] reaching 1052 bytes into a record of"),
+    ("zip-directory-past-the-end.pt", "unreadable archive"),
+])
+def test_the_checkpoint_fuzzers_findings_are_refused_saying_why(name, why):
+    # Damaged evaluator checkpoints that once crashed a reader or tripped LibTorch's own checks.
+    path = os.path.join(FUZZ_FINDINGS, name)
+    for reader in (flowmotion.Generator.load, flowmotion.Evaluator.load):
+        with pytest.raises(flowmotion.FormatError, match=re.escape(why)):
+            reader(path)
 
 
 def test_cancel_from_another_thread_stops_generation(checkpoint):
