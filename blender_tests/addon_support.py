@@ -25,7 +25,8 @@ TINY_CLIPS, TINY_STEPS = 6, 3
 @pytest.fixture(scope="session")
 def tiny_checkpoint(tmp_path_factory):
     """A real generator checkpoint, trained once a session for a few steps on a tiny procedural corpus:
-    its motions are not good ones, but every part of generation runs for real."""
+    its motions are not good ones, but every part of generation runs for real. Beside it, its guidance
+    distilled into one pass (tiny_one_pass), as the bundled preview model is the default model's."""
     import flowmotion
 
     root = tmp_path_factory.mktemp("tiny_model")
@@ -33,7 +34,17 @@ def tiny_checkpoint(tmp_path_factory):
     result = flowmotion.train(root / "corpus", root / "tiny.pt", steps=TINY_STEPS, batch_size=4, **TINY_NETWORK)
     assert result["step"] == TINY_STEPS and not result["cancelled"]
     flowmotion.fit_lengths(root / "tiny.pt", root / "corpus")  # as the bundled model has one
+    one_pass = tiny_one_pass(str(root / "tiny.pt"))
+    result = flowmotion.train(root / "corpus", one_pass, steps=TINY_STEPS, batch_size=4, threads=1,
+                              guidance_teacher=root / "tiny.pt")
+    assert result["step"] == TINY_STEPS and not result["cancelled"]
+    flowmotion.fit_lengths(one_pass, root / "corpus")
     return str(root / "tiny.pt")
+
+
+def tiny_one_pass(tiny_checkpoint) -> str:
+    """The one-pass checkpoint distilled from tiny_checkpoint (the zip's preview model)."""
+    return os.path.join(os.path.dirname(tiny_checkpoint), "tiny-one-pass.pt")
 
 
 @pytest.fixture(scope="session")
@@ -50,8 +61,10 @@ def model():
 
 @pytest.fixture(scope="session")
 def addon_zip(tmp_path_factory, tiny_checkpoint):
-    """The add-on zip, built by the repository's packaging script with the tiny model as its default."""
-    return build_zip(tmp_path_factory.mktemp("dist"), model=tiny_checkpoint)
+    """The add-on zip, built by the repository's packaging script with the tiny model as its default
+    and its one-pass copy as the preview's."""
+    return build_zip(tmp_path_factory.mktemp("dist"), model=tiny_checkpoint,
+                     preview_model=tiny_one_pass(tiny_checkpoint))
 
 
 @pytest.fixture(scope="session")
@@ -85,9 +98,11 @@ def zip_builder():
     return module
 
 
-def build_zip(folder, model):
-    """Builds the add-on zip with the repository's packaging script -> its path."""
-    return zip_builder().build(str(folder), model=str(model))
+def build_zip(folder, model, preview_model=None):
+    """Builds the add-on zip with the repository's packaging script -> its path. preview_model: the
+    one-pass model bundled with model (None: the script's own, the repository's)."""
+    builder = zip_builder()
+    return builder.build(str(folder), model=str(model), preview_model=str(preview_model or builder.PREVIEW_MODEL))
 
 
 def install(zip_path, scripts_folder):

@@ -22,22 +22,45 @@ def test_zip_carries_the_addon_the_package_the_compiled_module_and_the_model(add
                  "flowmotion_blender/vendor/flowmotion/__init__.py"):
         assert name in names
     assert any(n.startswith("flowmotion_blender/vendor/flowmotion/_native") and n.endswith(".so") for n in names)
-    with open(tiny_checkpoint, "rb") as handle:
-        assert archive.read("flowmotion_blender/models/flowmotion-default.pt") == handle.read()
+    for name, source in (("flowmotion-default.pt", tiny_checkpoint),
+                         ("flowmotion-one-pass.pt", addon_support.tiny_one_pass(tiny_checkpoint))):
+        with open(source, "rb") as handle:
+            assert archive.read(f"flowmotion_blender/models/{name}") == handle.read()
+        assert archive.getinfo(f"flowmotion_blender/models/{name}").compress_type == zipfile.ZIP_STORED
 
 
-def test_zip_bundles_the_repositorys_default_model_path_and_builds_without_one(tmp_path, capfd):
+def test_zip_bundles_the_repositorys_models_and_builds_without_them(tmp_path, capfd):
     builder = addon_support.zip_builder()
     assert builder.DEFAULT_MODEL == os.path.join(addon_support.REPOSITORY, "models", "flowmotion-default.pt")
-    path = builder.build(str(tmp_path), model=str(tmp_path / "absent.pt"))
+    assert builder.PREVIEW_MODEL == os.path.join(addon_support.REPOSITORY, "models", "flowmotion-one-pass.pt")
+    path = builder.build(str(tmp_path), model=str(tmp_path / "absent.pt"), preview_model=str(tmp_path / "absent.pt"))
     assert not any(n.startswith("flowmotion_blender/models/") for n in zipfile.ZipFile(path).namelist())
     assert "no default model at" in capfd.readouterr().err
+
+
+def test_zip_refuses_a_default_model_without_a_one_pass_preview_model(tmp_path, tiny_checkpoint):
+    import flowmotion
+
+    builder = addon_support.zip_builder()
+    with pytest.raises(SystemExit, match="no preview model at .*absent.pt.*--guidance-teacher"):
+        builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=str(tmp_path / "absent.pt"))
+    with pytest.raises(SystemExit, match="cannot be the preview model: it guides in two passes"):
+        builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=tiny_checkpoint)
+    corpus = os.path.join(os.path.dirname(tiny_checkpoint), "corpus")
+    flowmotion.train(corpus, tmp_path / "no-lengths.pt", steps=1, batch_size=4, threads=1,
+                     guidance_teacher=tiny_checkpoint)
+    with pytest.raises(SystemExit, match="cannot be the preview model: it has no length estimator"):
+        builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=str(tmp_path / "no-lengths.pt"))
+    with pytest.raises(SystemExit, match="the preview model is no checkpoint"):
+        builder.build(str(tmp_path), model=tiny_checkpoint,
+                      preview_model=os.path.join(addon_support.REPOSITORY, "VERSION"))
 
 
 def test_installed_addon_is_the_zip_copy_and_its_bundled_engine_loads(installed, tmp_path):
     assert "scripts" in os.path.dirname(installed.__file__)
     here = os.path.dirname(installed.__file__)
     assert installed.package.default_model() == os.path.join(here, "models", "flowmotion-default.pt")
+    assert installed.package.preview_model() == os.path.join(here, "models", "flowmotion-one-pass.pt")
     vendor = installed.package.BUNDLED
     assert vendor.startswith(os.path.dirname(installed.__file__))
     # The bundled copy alone (a fresh interpreter, nothing else on its path) loads the compiled module.

@@ -72,7 +72,7 @@ def test_an_edit_previews_on_the_preview_skeleton_once_it_rests(preview):
     assert skeleton.hide_render and [c.name for c in skeleton.users_collection] == [preview.COLLECTION_NAME]
     assert len(bpy.data.actions[preview.ACTION_NAME].fcurves) > 0
     status = bpy.context.window_manager.flowmotion_preview.status
-    assert status.startswith("Preview: ") and f"({preview.PREVIEW_STEPS} steps)" in status
+    assert status.startswith("Preview: ") and f"({preview.PREVIEW_STEPS} steps, one-pass model)" in status
     # What the preview wrote is no edit: ticking on starts nothing.
     for _ in range(5):
         assert clock.tick(1.0) is None
@@ -171,3 +171,40 @@ def test_moving_a_point_of_the_path_previews_the_directed_motion_again(preview, 
     second = clock.rest()
     assert second is not first and not second.cancelled
     assert not (first.request.options["path"] == second.request.options["path"]).all()
+
+
+def test_without_a_model_file_the_preview_uses_the_bundled_one_pass_model_and_generate_the_default(
+        preview, skeleton, addon):
+    rig, _ = add_rig("mixamo", skeleton)
+    clock = Clock(preview)
+    bpy.context.scene.flowmotion.prompt = "a person jumps"
+    first = clock.rest()
+    here = addon.package.HERE
+    assert first.generator.guides_in_one_pass
+    assert first.generator.path == addon.package.preview_model() == f"{here}/models/flowmotion-one-pass.pt"
+    assert addon.preferences.measured_runs().runs == []  # another model's time is no estimate of Generate's
+    assert bpy.ops.flowmotion.generate() == {"FINISHED"}
+    prefs = addon.preferences.get()
+    generate = addon.preferences.loaded_generator(prefs)
+    assert generate.path == f"{here}/models/flowmotion-default.pt" and not generate.guides_in_one_pass
+    assert len(addon.preferences.measured_runs().runs) == 1
+    # Both stay loaded: the next preview loads nothing and reuses its model.
+    assert addon.preferences.loaded_generator(prefs, preview=True) is first.generator
+    bpy.context.scene.flowmotion.seed = 4
+    second = clock.rest()
+    assert preview.session().load is None and second.generator is first.generator
+
+
+def test_with_a_model_file_the_preview_uses_that_file(preview, addon, tiny_checkpoint):
+    prefs = addon.preferences.get()
+    prefs.model_path = tiny_checkpoint
+    try:
+        bpy.context.scene.flowmotion.prompt = "a person jumps"
+        job = Clock(preview).rest()
+        assert job.generator.path == tiny_checkpoint and not job.generator.guides_in_one_pass
+        assert addon.preferences.loaded_generator(prefs) is job.generator
+        status = bpy.context.window_manager.flowmotion_preview.status
+        assert f"({preview.PREVIEW_STEPS} steps)" in status and "one-pass" not in status
+        assert len(addon.preferences.measured_runs().runs) == 1
+    finally:
+        prefs.model_path = ""

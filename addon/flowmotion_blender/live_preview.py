@@ -292,12 +292,12 @@ def _say(context, text: str) -> None:
 
 
 def _start(context, values) -> None:
-    """Starts the preview job of values (or, the first time, the model's load, and waits for it)."""
+    """Starts the preview job of values (or, the first time, the preview model's load, and waits for it)."""
     prefs = preferences.get(context)
-    generator = preferences.loaded_generator(prefs)
+    generator = preferences.loaded_generator(prefs, preview=True)
     if generator is None:
         if _SESSION.load is None:
-            _SESSION.load = jobs.ModelLoad(preferences.generator_loader(prefs)).start()
+            _SESSION.load = jobs.ModelLoad(preferences.generator_loader(prefs, preview=True)).start()
         if not _SESSION.load.done:
             _say(context, "Preview: loading the model (first time only)")
             return
@@ -320,10 +320,14 @@ def _finish(context, job) -> None:
     values, plan = _SESSION.pending
     obj = show(context, motion, values, plan)
     seconds = job.finished - job.started
-    preferences.record_run(timings.Run(seconds=seconds, steps=job.request.steps * job.request.passes, motions=1,
-                                       frames=motion.joints.shape[0], clauses=len(motion.clauses)))
+    prefs = preferences.get(context)
+    own_model = preferences.model_key(prefs, preview=True) == preferences.model_key(prefs)
+    if own_model:  # the run times estimate Generate's, which another model's say nothing of
+        preferences.record_run(timings.Run(seconds=seconds, steps=job.request.steps * job.request.passes, motions=1,
+                                           frames=motion.joints.shape[0], clauses=len(motion.clauses)))
+    model = "" if own_model else ", one-pass model"
     _say(context, f"Preview: {motion.joints.shape[0] / motion.fps:.1f} s of motion in {seconds:.2f} s "
-                  f"({PREVIEW_STEPS} steps) on {obj.name}; Generate for full quality")
+                  f"({PREVIEW_STEPS} steps{model}) on {obj.name}; Generate for full quality")
 
 
 def update(context, now: float) -> None:

@@ -1,9 +1,10 @@
-"""Finding the flowmotion Python package with its compiled module, and the default model.
+"""Finding the flowmotion Python package with its compiled module, the default model and the preview's.
 
-The add-on zip carries a copy of the package under vendor/ and the default model under models/; a
-folder set in the add-on preferences comes first, so a development build can be used in place of the
-bundled one. Run from the repository's addon/ folder (development), the default model is the
-repository's models/flowmotion-default.pt.
+The add-on zip carries a copy of the package under vendor/ and the bundled models under models/: the
+default model, and the one-pass model distilled from it (`flowmotion train --guidance-teacher`) that
+the live preview uses, one network pass a solver step instead of two. A folder set in the add-on
+preferences comes first, so a development build can be used in place of the bundled one. Run from the
+repository's addon/ folder (development), the bundled models are the repository's models/.
 """
 
 from __future__ import annotations
@@ -19,11 +20,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BUNDLED = os.path.join(HERE, "vendor")
 SKELETON_NAME = "humanml3d"
 DEFAULT_MODEL_NAME = "flowmotion-default.pt"
-# Where the default model is looked for: inside the installed add-on (the zip puts it there), and when
-# the add-on runs from the repository's addon/ folder, the repository's models/.
-DEFAULT_MODEL_PLACES = (os.path.join(HERE, "models", DEFAULT_MODEL_NAME),) + (
-    (os.path.join(os.path.dirname(os.path.dirname(HERE)), "models", DEFAULT_MODEL_NAME),)
+PREVIEW_MODEL_NAME = "flowmotion-one-pass.pt"  # the default model's guidance distilled into one pass
+# Where the bundled models are looked for: inside the installed add-on (the zip puts them there), and
+# when the add-on runs from the repository's addon/ folder, the repository's models/.
+BUNDLED_MODEL_FOLDERS = (os.path.join(HERE, "models"),) + (
+    (os.path.join(os.path.dirname(os.path.dirname(HERE)), "models"),)
     if os.path.basename(os.path.dirname(HERE)) == "addon" else ())
+DEFAULT_MODEL_PLACES = tuple(os.path.join(folder, DEFAULT_MODEL_NAME) for folder in BUNDLED_MODEL_FOLDERS)
+PREVIEW_MODEL_PLACES = tuple(os.path.join(folder, PREVIEW_MODEL_NAME) for folder in BUNDLED_MODEL_FOLDERS)
 
 
 # Blender links libgomp itself, so OpenMP reads its wait policy when Blender starts, not when the
@@ -49,9 +53,18 @@ class ModelUnavailable(ValueError):
     """No model file is configured and none is bundled, or the model fails to load (the message says why)."""
 
 
+def _first_file(places) -> str:
+    return next((p for p in places if os.path.isfile(p)), "")
+
+
 def default_model() -> str:
     """The bundled default model ('' when there is none)."""
-    return next((p for p in DEFAULT_MODEL_PLACES if os.path.isfile(p)), "")
+    return _first_file(DEFAULT_MODEL_PLACES)
+
+
+def preview_model() -> str:
+    """The bundled one-pass model of the live preview ('' when there is none)."""
+    return _first_file(PREVIEW_MODEL_PLACES)
 
 
 def model_file(configured: str = "") -> str:
@@ -69,6 +82,13 @@ def model_file(configured: str = "") -> str:
             + " and ".join(DEFAULT_MODEL_PLACES) + ") and no 'Model file' is set in the FlowMotion add-on "
             "preferences. Install the add-on zip that carries the default model, or choose a model file.")
     return found
+
+
+def preview_model_file(configured: str = "") -> str:
+    """The model the live preview generates with: the bundled one-pass model while no model file is
+    configured (the default model's guidance in one pass: half the network passes a step), else the
+    one Generate uses (a model of the user's own previews with itself); ModelUnavailable as model_file."""
+    return (not configured and preview_model()) or model_file(configured)
 
 
 class _CheckpointSizes(pickle.Unpickler):
@@ -93,18 +113,38 @@ class _Opaque:
         pass
 
 
-def parameter_count(path: str) -> int:
-    """Number of weights in a checkpoint's generator network (its "network" entry; the text encoder
-    not counted), read from the file. Raises ModelUnavailable when the file is not a checkpoint."""
+def _read_checkpoint(path: str, read):
+    """read(the checkpoint's dictionary, each tensor its element count), read from the file without its
+    weights. Raises ModelUnavailable when the file is not a checkpoint of the expected entries."""
     try:
         with zipfile.ZipFile(path) as archive:
             name = next(n for n in archive.namelist() if n.endswith("/data.pkl"))
             with archive.open(name) as handle:
-                root = _CheckpointSizes(handle).load()
-        return int(sum(root["network"].values()))
+                return read(_CheckpointSizes(handle).load())
     except (OSError, zipfile.BadZipFile, StopIteration, pickle.UnpicklingError, KeyError, TypeError,
             AttributeError) as error:
         raise ModelUnavailable(f"cannot read the weights of {path}: {error or type(error).__name__}") from error
+
+
+def parameter_count(path: str) -> int:
+    """Number of weights in a checkpoint's generator network (its "network" entry; the text encoder
+    not counted), read from the file. Raises ModelUnavailable when the file is not a checkpoint."""
+    return _read_checkpoint(path, lambda root: int(sum(root["network"].values())))
+
+
+def preview_model_problems(path: str) -> list:
+    """What keeps a checkpoint from being the live preview's model, read from the file (empty: nothing):
+    its network must take the guidance scale (one pass a step), and it must estimate durations from
+    text, as the panel's "Duration from prompt" asks. ModelUnavailable when the file is not a checkpoint."""
+    def problems(root) -> list:
+        found = []
+        if not root["config"]["network"].get("guidance_input", 0):
+            found.append("it guides in two passes a step (distil it with `flowmotion train --guidance-teacher`)")
+        if "length_estimator" not in root:
+            found.append("it has no length estimator (add one with `flowmotion fit-lengths`)")
+        return found
+
+    return _read_checkpoint(path, problems)
 
 
 def load_generator(path: str, configured_folder: str = ""):

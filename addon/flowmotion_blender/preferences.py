@@ -26,12 +26,23 @@ def engine_folder(prefs) -> str:
     return bpy.path.abspath(prefs.engine_folder) if prefs.engine_folder else ""
 
 
+def _configured_model(prefs) -> str:
+    return bpy.path.abspath(prefs.model_path) if prefs.model_path else ""
+
+
 def model_path(prefs) -> str:
     """The model to use (the configured file, else the bundled one); package.ModelUnavailable if none."""
-    return package.model_file(bpy.path.abspath(prefs.model_path) if prefs.model_path else "")
+    return package.model_file(_configured_model(prefs))
 
 
-# The last loaded generator, kept while its file is unchanged: a click on Generate then costs no load.
+def preview_model_path(prefs) -> str:
+    """The model the live preview uses (package.preview_model_file: the bundled one-pass model while no
+    file is configured, else model_path's)."""
+    return package.preview_model_file(_configured_model(prefs))
+
+
+# The loaded generators, kept while their files are unchanged: Generate's and the preview's (the same
+# one when the preview uses Generate's model), so that neither click nor preview waits for a load again.
 _LOADED = {}
 
 
@@ -40,29 +51,38 @@ def thread_count(prefs) -> int:
     return prefs.threads or package.automatic_threads(interactive=not bpy.app.background)
 
 
-def model_key(prefs) -> tuple:
-    """What identifies the configured model file's content: (its path, its time and size)."""
-    path = model_path(prefs)
+def _file_key(path: str) -> tuple:
     stat = os.stat(path)
     return (os.path.abspath(path), stat.st_mtime_ns, stat.st_size)
 
 
-def loaded_generator(prefs):
-    """The configured generator when it is already loaded (nothing to wait for), else None."""
-    return _LOADED["generator"] if _LOADED.get("key") == model_key(prefs) else None
+def model_key(prefs, preview: bool = False) -> tuple:
+    """What identifies the content of the model file in use (the preview's with preview): (its path,
+    its time and size)."""
+    return _file_key(preview_model_path(prefs) if preview else model_path(prefs))
 
 
-def generator_loader(prefs):
-    """A function that loads the configured generator and keeps it (callable from a worker thread:
-    it reads no Blender data)."""
-    folder, key = engine_folder(prefs), model_key(prefs)
+def loaded_generator(prefs, preview: bool = False):
+    """The configured generator (the preview's with preview) when it is already loaded (nothing to wait
+    for), else None."""
+    return _LOADED.get(model_key(prefs, preview))
+
+
+def generator_loader(prefs, preview: bool = False):
+    """A function that loads the configured generator (the preview's with preview) and keeps it, with
+    the other one in use (callable from a worker thread: it reads no Blender data)."""
+    folder = engine_folder(prefs)
+    in_use = (model_key(prefs), model_key(prefs, preview=True))
+    key = in_use[preview]
 
     def load():
-        if _LOADED.get("key") != key:
+        generator = _LOADED.get(key)
+        if generator is None:
             generator = package.load_generator(key[0], folder)
-            _LOADED.clear()
-            _LOADED.update(key=key, generator=generator)
-        return _LOADED["generator"]
+            for stale in set(_LOADED) - set(in_use):
+                _LOADED.pop(stale, None)  # another thread's load may drop it too
+            _LOADED[key] = generator
+        return generator
 
     return load
 
@@ -167,6 +187,8 @@ class FlowMotionPreferences(bpy.types.AddonPreferences):
         layout.prop(self, "model_path")
         if not self.model_path:
             layout.label(text=f"Using: {package.default_model() or 'no bundled model (choose a file)'}")
+            if package.preview_model():
+                layout.label(text=f"Live preview: {package.preview_model()} (one network pass a step)")
         layout.prop(self, "threads")
         layout.prop(self, "engine_folder")
         layout.operator(FLOWMOTION_OT_test_installation.bl_idname, icon="CHECKMARK")
