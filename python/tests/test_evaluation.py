@@ -4,12 +4,14 @@ on a small synthesized corpus with a tiny generator trained for a few steps."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import flowmotion
 from flowmotion import cli, evaluation
+from flowmotion._native_loader import load_native
 
 TINY_GENERATOR = dict(width=16, layers=1, heads=2, feedforward=32, text_width=16, text_layers=1, text_heads=2,
                       text_feedforward=32, text_embedding=8, text_max_tokens=8, text_steps=2, text_batch_size=4,
@@ -227,3 +229,46 @@ def test_bad_inputs_give_clear_errors(models, corpus, tmp_path, capsys):
     assert cli.main(["sweep", "--evaluator", str(evaluator), "--data", str(corpus), str(generator)]) == \
         cli.EXIT_BAD_INPUT
     assert "--steps-list" in capsys.readouterr().err
+
+
+def test_the_humanml3d_layout_as_distributed(reference_data, tmp_path):
+    """HumanML3D's folders as its repository lays them out, from the real reference clip: its mirror as
+    the M-prefixed clip (left and right joints swapped, x negated, features extracted again, as the
+    dataset's own scripts make them), a caption of the whole clip and one of a sub-segment, and every
+    split file the dataset ships."""
+    root = tmp_path / "HumanML3D"
+    for folder in ("new_joint_vecs", "new_joints", "texts"):
+        (root / folder).mkdir(parents=True)
+    for name in ("Mean.npy", "Std.npy", "new_joint_vecs/012314.npy", "new_joints/012314.npy"):
+        (root / name).write_bytes((Path(reference_data) / name).read_bytes())
+    names = flowmotion.skeletons.get("humanml3d").joint_names
+    swapped = [names.index(n.replace("left", "#").replace("right", "left").replace("#", "right")) for n in names]
+    mirrored = np.load(root / "new_joints" / "012314.npy")[:, swapped] * np.array([-1.0, 1.0, 1.0], np.float32)
+    np.save(root / "new_joints" / "M012314.npy", mirrored)
+    np.save(root / "new_joint_vecs" / "M012314.npy", flowmotion.features.extract(mirrored))
+    lines = ("a person serves a tennis ball#a/DET person/NOUN serve/VERB a/DET tennis/NOUN ball/NOUN#0.0#0.0\n"
+             "a person tosses the ball up#a/DET person/NOUN toss/VERB the/DET ball/NOUN up/ADP#1.0#4.0\n")
+    for clip in ("012314", "M012314"):
+        (root / "texts" / f"{clip}.txt").write_text(lines)
+    for split in ("train", "train_val", "all"):
+        (root / f"{split}.txt").write_text("012314\nM012314\n")
+    for split in ("val", "test"):
+        (root / f"{split}.txt").write_text("")
+
+    dataset = load_native().evaluation.Dataset.load(str(root), "train")
+    assert (dataset.name, dataset.fps, dataset.features, dataset.problems) == ("humanml3d", 20.0, 263, [])
+    assert dataset.size == 4  # each clip whole (170 frames) and its segment 1.0 s .. 4.0 s (60 frames)
+    items = dataset.gather(list(range(4)), 0)
+    assert sorted((clip, len(text.split())) for clip, text in zip(items["ids"], items["texts"])) == [
+        ("012314", 6), ("012314", 6), ("M012314", 6), ("M012314", 6)]
+    assert sorted(items["lengths"]) == [60, 60, 168, 168]  # rounded down to multiples of 4
+    # Each item is a window of its own clip's file (a whole clip's starts at frame 0, 1 or 2).
+    for clip, window, length in zip(items["ids"], items["features"], items["lengths"]):
+        stored = np.load(root / "new_joint_vecs" / f"{clip}.npy")
+        starts = range(3) if length == 168 else range(20, 23)
+        assert any(np.allclose(window, stored[s:s + length], atol=1e-5) for s in starts), (clip, length)
+    # The mirror moves the other way across: its pelvis's sideways velocity (feature 1) is the original's
+    # negated, up to the retargeting onto the dataset's body, which is not quite symmetric.
+    original = flowmotion.features.extract(np.load(root / "new_joints" / "012314.npy"))[:, 1]
+    assert np.corrcoef(np.load(root / "new_joint_vecs" / "M012314.npy")[:, 1], original)[0, 1] < -0.99
+    assert load_native().evaluation.Dataset.load(str(root), "all").size == 4
