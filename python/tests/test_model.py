@@ -227,11 +227,13 @@ def test_cli_warm_start_adds_word_tokens_to_a_trained_model(checkpoint, tmp_path
 
 
 def test_a_guidance_distillation_starts_as_its_teachers_conditional_pass(checkpoint, tmp_path):
-    out = tmp_path / "one-pass.pt"
-    flowmotion.train(write_dataset(tmp_path / "data"), out, steps=1, batch_size=4, guidance_teacher=checkpoint,
-                     learning_rate=1e-12, threads=1)
-    teacher, student = flowmotion.Generator.load(checkpoint), flowmotion.Generator.load(out)
+    data, sized, out = write_dataset(tmp_path / "data"), tmp_path / "sized.pt", tmp_path / "one-pass.pt"
+    flowmotion.fit_lengths(checkpoint, data, out=sized)
+    flowmotion.train(data, out, steps=1, batch_size=4, guidance_teacher=sized, learning_rate=1e-12, threads=1)
+    teacher, student = flowmotion.Generator.load(sized), flowmotion.Generator.load(out)
     assert student.guides_in_one_pass and not teacher.guides_in_one_pass
+    # The same text encoder: the teacher's durations from the words hold.
+    np.testing.assert_array_equal(student.estimate_seconds(CAPTIONS), teacher.estimate_seconds(CAPTIONS))
     assert student.parameters == teacher.parameters + 2 * (16 * 16 + 16)  # the guidance embedding's two layers
     request = dict(seconds=1.0, seed=2, steps=3)
     (conditional,) = teacher.generate(CAPTIONS[0], guidance=1.0, **request)

@@ -406,8 +406,12 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
       model.config.network.text_features = donor.config.text.embedding;
       if (warm_start) model.config.network = donor.config.network;  // the architecture continues
     }
-    if (teacher) model.config.network.guidance_input = 1;
-    else model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
+    if (teacher) {
+      model.config.network.guidance_input = 1;
+      model.length_estimator = teacher->length_estimator;  // it reads the same text encoder's embeddings
+    } else {
+      model.config.network.word_features = options.word_tokens ? model.text_encoder->word_dim() : 0;
+    }
     model.network = MotionTransformer(model.config.network);
     if (warm_start) copy_matching_parameters(*warm_start->network, *model.network);
   }

@@ -45,8 +45,8 @@ struct TrainOptions {
   std::string init_from;
   // Guidance distillation (network.hpp): a checkpoint of the same data whose classifier-free-guided output
   // u + w (c - u) the new network learns to give in one pass, taking the guidance scale w as an input.
-  // The new network starts as a copy of the teacher (its text encoder, network, objective and word
-  // tokens; the guidance input starts at zero) and is trained, at each sample's x_t, t and caption and a
+  // The new network starts as a copy of the teacher (its text encoder, network, objective, word tokens
+  // and length estimator; the guidance input starts at zero) and is trained, at each sample's x_t, t and caption and a
   // scale w ~ U[kMinDistilledGuidance, kMaxDistilledGuidance], towards the teacher's guided output (the
   // teacher without dropout, at `precision`). Every sample keeps its caption: condition_dropout does not
   // apply. A resumed distillation needs its teacher again. "" = train from the data.
