@@ -60,6 +60,7 @@ demo: build
 model: build
 	bash scripts/train_default_model.sh build/default-model
 	cp build/default-model/target.pt models/flowmotion-default.pt
+	cp build/default-model/one-pass.pt models/flowmotion-one-pass.pt
 	cp build/default-model/evaluator.pt models/evaluator.pt
 
 model-quick: build

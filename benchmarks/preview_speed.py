@@ -16,13 +16,12 @@ import sys
 import time
 import warnings
 
-import numpy as np
-
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path[:0] = [os.path.join(REPOSITORY, "addon"), os.path.join(REPOSITORY, "python")]
+sys.path[:0] = [os.path.join(REPOSITORY, folder) for folder in ("addon", "python", "benchmarks")]
 
 import flowmotion  # noqa: E402
 from flowmotion_blender import preview_schedule, properties  # noqa: E402
+from benchmark_support import machine_line, mean_joint_distance_cm  # noqa: E402
 
 SECONDS = 6.0
 PROMPTS = ("a person walks forward", "a person jumps in place", "a person waves with the right hand",
@@ -52,17 +51,14 @@ def main():
                 if repeat == 0:
                     joints[name].append(motion.joints)
 
-    def distance(a, b):  # centimetres, mean over frames, joints and prompts
-        return 100.0 * np.mean([np.linalg.norm(x - y, axis=-1).mean() for x, y in zip(joints[a], joints[b])])
-
-    print(f"{SECONDS:g} s motion, {len(PROMPTS)} prompts x {args.repeats}, threads {flowmotion.runtime.threads()}, "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    threads = flowmotion.runtime.threads()
+    print(f"{SECONDS:g} s motion, {len(PROMPTS)} prompts x {args.repeats}, " + machine_line(threads))
     print("| preset | steps | median | vs Draft | mean joint distance to Draft's motion |")
     print("|---|---|---|---|---|")
     draft = statistics.median(times["draft"])
     for name, steps in presets.items():
         median = statistics.median(times[name])
-        near = distance(name, "draft")
+        near = mean_joint_distance_cm(joints[name], joints["draft"])
         print(f"| {name} | {steps} | {1000 * median:.0f} ms | {median / draft:.2f} | {near:.1f} cm |")
 
 

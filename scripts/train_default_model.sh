@@ -8,14 +8,16 @@
 # network also attends to the text encoder's per-word features) from their first step, STEPS steps,
 # the learning rate constant until its last DECAY_STEPS steps, which lower it linearly to 0;
 # 5. generation-only copies, each given a length estimator (fit-lengths: durations read from the words,
-# which size the clauses of a composed prompt); 6. the evaluator; 7. the metrics of the three methods at
+# which size the clauses of a composed prompt), and the default model's guidance distilled into one
+# network pass a step (ONE_PASS_STEPS steps, the last half decaying; it keeps the teacher's length
+# estimator), exported likewise; 6. the evaluator; 7. the metrics of the three methods at
 # the small budget, and of the default model against the velocity baseline at the full one, every
 # prompt generated whole, unsmoothed, on the uniform time grid (where the networks alone are compared);
 # 8. the sweeps of the default model, likewise; 9. the default model and the velocity baseline at the
 # sampler's defaults (prompts of several actions composed clause by clause, the solver's time grid
-# (i/N)^2, the output smoothed), and the default model composed but unsmoothed; 10. the first two again
-# with FID_SAMPLES texts a replication rather than QUICK's 32, whose FID floor (real motion against
-# itself, 0.19) hides a difference of 0.01.
+# (i/N)^2, the output smoothed), with the one-pass model beside them, and the default model composed
+# but unsmoothed; 10. the first three again with FID_SAMPLES texts a replication rather than QUICK's
+# 32, whose FID floor (real motion against itself, 0.19) hides a difference of 0.01.
 # `quick` shrinks every stage, for a smoke test under 10 minutes.
 set -euo pipefail
 OUT=${1:?usage: train_default_model.sh OUT_DIR [quick]}
@@ -24,10 +26,10 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 ONE_PASS_STEPS=20
   FINAL_REPLICATIONS=3 FID_SAMPLES=64 FID_REPLICATIONS=2 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 ONE_PASS_STEPS=2000
   FINAL_REPLICATIONS=10 FID_SAMPLES=256 FID_REPLICATIONS=5 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
@@ -68,6 +70,10 @@ for objective in target velocity; do
   "${FLOWMOTION[@]}" fit-lengths "$OUT/$objective-words-$STEPS.pt" --data "$OUT/corpus"
 done
 cp "$OUT/target-words-$STEPS.pt" "$OUT/target.pt"
+stage "guidance in one pass: distilled from the default model, $ONE_PASS_STEPS steps"
+"${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/one-pass-training.pt" --guidance-teacher "$OUT/target.pt" \
+  --steps "$ONE_PASS_STEPS" --decay-steps $((ONE_PASS_STEPS / 2)) --seed 0 "${GENERATOR[@]}" --learning-rate 1e-4 --threads 2
+"${FLOWMOTION[@]}" export "$OUT/one-pass-training.pt" --out "$OUT/one-pass.pt"  # with the teacher's length estimator
 stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json
@@ -84,11 +90,11 @@ stage "sweeps of the default model: solver steps and guidance"
 stage "evaluation: the default model and the velocity baseline at the sampler's defaults (composition, smoothing)"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling" \
-  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt"
+  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt" "$OUT/one-pass.pt"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --smoothing 0 \
   --replications "$FINAL_REPLICATIONS" --out "$OUT/eval-sampling-unsmoothed" "$OUT/target-words-$STEPS.pt"
 stage "evaluation: the same two with $FID_SAMPLES texts a replication, for FID"
 "${FLOWMOTION[@]}" eval --evaluator "$OUT/evaluator.pt" --data "$OUT/corpus" "${EVAL[@]}" --samples "$FID_SAMPLES" \
   --replications "$FID_REPLICATIONS" --out "$OUT/eval-sampling-fid" \
-  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt"
-stage "done: $OUT/target.pt (default model), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/, $OUT/eval-sampling-fid/"
+  "$OUT/target-words-$STEPS.pt" "$OUT/velocity-words-$STEPS.pt" "$OUT/one-pass.pt"
+stage "done: $OUT/target.pt (default model), $OUT/one-pass.pt (its guidance in one pass), $OUT/evaluator.pt, $OUT/eval-$SMALL_STEPS/, $OUT/eval-final/, $OUT/sweep/, $OUT/eval-sampling/, $OUT/eval-sampling-unsmoothed/, $OUT/eval-sampling-fid/"
