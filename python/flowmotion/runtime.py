@@ -1,4 +1,4 @@
-"""Run-time facts and settings of the native core: BLAS in use and CPU threads."""
+"""Run-time facts and settings of the native core: BLAS in use, CPU threads, native bfloat16."""
 
 from __future__ import annotations
 
@@ -31,6 +31,12 @@ def set_threads(threads: int) -> None:
 def threads() -> int:
     """The number of CPU threads the core uses."""
     return _native.runtime.threads()
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU computes bfloat16 natively (AVX512-BF16 or AMX-BF16): there precision="bfloat16"
+    is faster than float32; elsewhere LibTorch emulates it, which can be far slower."""
+    return _native.runtime.native_bfloat16()
 
 
 def torch_version() -> str:

@@ -1,3 +1,5 @@
+import platform
+
 import pytest
 
 import flowmotion
@@ -43,6 +45,29 @@ def test_reference_blas_warning(monkeypatch):
                                  "kind": "reference"})
     with pytest.warns(runtime.SlowBlasWarning, match="libopenblas0-openmp"):
         runtime.warn_if_reference_blas()
+
+
+def _kernel_lists_bfloat16_instructions() -> bool:
+    """avx512_bf16 or amx_bf16 among the flags of /proc/cpuinfo's first processor."""
+    with open("/proc/cpuinfo") as cpuinfo:
+        flags = next(line for line in cpuinfo if line.startswith("flags")).split(":", 1)[1].split()
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+def test_native_bfloat16_agrees_with_the_cpu_flags():
+    if platform.machine() in ("x86_64", "AMD64", "i686"):
+        assert runtime.native_bfloat16() is _kernel_lists_bfloat16_instructions()
+    else:
+        assert runtime.native_bfloat16() is False
+
+
+@pytest.mark.parametrize("native, line", [(True, "bfloat16: native"), (False, "bfloat16: emulated")])
+def test_info_says_whether_bfloat16_is_native(monkeypatch, capsys, native, line):
+    from flowmotion.cli import EXIT_OK, main
+
+    monkeypatch.setattr(runtime, "native_bfloat16", lambda: native)
+    assert main(["info"]) == EXIT_OK
+    assert line in capsys.readouterr().out
 
 
 def _run_python(code: str, **environment) -> str:

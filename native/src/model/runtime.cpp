@@ -53,6 +53,19 @@ void set_threads(int threads) {
 
 int threads() { return torch::get_num_threads(); }
 
+bool native_bfloat16() {
+#if defined(__x86_64__) || defined(__i386__)
+  if (__builtin_cpu_supports("avx512bf16")) return true;
+#if defined(__clang__)
+  return false;  // clang (14, the fuzz build's) has no AMX check; AMX-BF16 CPUs have AVX512-BF16 too
+#else
+  return __builtin_cpu_supports("amx-bf16");
+#endif
+#else
+  return false;
+#endif
+}
+
 std::string torch_version() {
   return std::to_string(TORCH_VERSION_MAJOR) + "." + std::to_string(TORCH_VERSION_MINOR) + "." +
          std::to_string(TORCH_VERSION_PATCH);

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace flowmotion {
@@ -26,6 +28,26 @@ TEST(Runtime, ZeroThreadsMeansEveryCore) {
 }
 
 TEST(Runtime, NegativeThreadCountIsRejected) { EXPECT_THROW(set_threads(-2), std::invalid_argument); }
+
+#if defined(__x86_64__) || defined(__i386__)
+// The kernel's view of the CPU: the first "flags" line of /proc/cpuinfo, each flag between spaces.
+std::string cpu_flags() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line))
+    if (line.rfind("flags", 0) == 0) return line.substr(line.find(':') + 1) + " ";
+  return "";
+}
+
+TEST(Runtime, NativeBfloat16AgreesWithTheKernelsCpuFlags) {
+  const std::string flags = cpu_flags();
+  ASSERT_FALSE(flags.empty()) << "no flags line in /proc/cpuinfo";
+  const bool listed = flags.find(" avx512_bf16 ") != std::string::npos || flags.find(" amx_bf16 ") != std::string::npos;
+  EXPECT_EQ(native_bfloat16(), listed) << "/proc/cpuinfo flags:" << flags;
+}
+#else
+TEST(Runtime, NativeBfloat16IsOnlyClaimedOnX86) { EXPECT_FALSE(native_bfloat16()); }
+#endif
 
 }  // namespace
 }  // namespace flowmotion

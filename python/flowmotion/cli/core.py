@@ -9,7 +9,7 @@ from .common import EXIT_OK, Runner
 
 
 def add_info(subparsers) -> Runner:
-    subparsers.add_parser("info", help="print what the native core has loaded (BLAS, threads)")
+    subparsers.add_parser("info", help="print what the native core has loaded (BLAS, threads, bfloat16)")
     return _run_info
 
 
@@ -20,6 +20,8 @@ def _run_info(args: argparse.Namespace) -> int:
     print(f"flowmotion {__version__}, LibTorch {runtime.torch_version()}")
     print(f"BLAS: {blas['kind']} ({blas['library'] or 'not found'})")
     print(f"threads: {runtime.threads()}")
+    print("bfloat16: " + ("native (AVX512-BF16 or AMX-BF16)" if runtime.native_bfloat16()
+                          else "emulated (slower than float32 on this CPU)"))
     return EXIT_OK
 
 

@@ -1,4 +1,5 @@
-// Process-wide run-time facts and settings: which BLAS LibTorch is running on, and its threads.
+// Process-wide run-time facts and settings: which BLAS LibTorch is running on, its threads, and
+// whether the CPU computes bfloat16 natively.
 #pragma once
 
 #include <string>
@@ -18,6 +19,11 @@ BlasInfo loaded_blas();
 // Sets LibTorch's intra-op thread count; 0 means every core of the machine.
 void set_threads(int threads);
 int threads();
+
+// True where the CPU has bfloat16 instructions (x86: AVX512-BF16 or AMX-BF16, as the OS enables
+// them); elsewhere LibTorch emulates bfloat16 in float32 instructions, which can be far slower than
+// float32 itself. False on other architectures, which are not checked.
+bool native_bfloat16();
 
 std::string torch_version();
 
