@@ -774,7 +774,7 @@ def request_for(values, generator, *, scene, skeleton):
     request = jobs.GenerationRequest(
         prompt=prompt, seconds=seconds, seed=values.seed, variations=values.variations, guidance=values.guidance,
         steps=steps, solver=solver, compose=values.compose, smooth=values.smooth,
-        options=dict(plan_.options) if plan_ is not None else {},
+        precision=properties.network_precision(), options=dict(plan_.options) if plan_ is not None else {},
         timeline=plan_.timeline if plan_ is not None else (), second_pass=second)
     return request, plan_, list(plan_.notes) if plan_ is not None else []
 

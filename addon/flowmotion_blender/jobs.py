@@ -32,6 +32,7 @@ class GenerationRequest:
     solver: str
     compose: bool = True  # prompts of several actions generated clause by clause
     smooth: bool = True   # the generator's default output smoothing; False: the network's output as is
+    precision: str = "float32"  # the network's arithmetic (properties.network_precision)
     # Directing: generate()'s start, keyframes, path, loop, layers and keep (directing.Plan.options).
     options: dict = dataclasses.field(default_factory=dict)
     timeline: tuple = ()  # ((prompt, seconds), ...): one motion of these rows instead of the prompt
@@ -75,7 +76,8 @@ class GenerationJob:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 common = dict(guidance=r.guidance, steps=r.steps, solver=r.solver, progress=self._progress,
-                              cancel=self._token, compose=r.compose, **({} if r.smooth else {"smoothing": 0.0}))
+                              cancel=self._token, compose=r.compose, precision=r.precision,
+                              **({} if r.smooth else {"smoothing": 0.0}))
                 if r.timeline:
                     motions = []
                     for i in range(r.variations):

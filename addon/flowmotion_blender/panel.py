@@ -137,6 +137,16 @@ def expected_time_label(settings) -> str:
     return f"~{expected:.1f} s ({steps} steps{per})"
 
 
+def arithmetic_label() -> str:
+    """The network's arithmetic (properties.network_precision), shown under the expected time; "" while
+    there is no engine to ask."""
+    try:
+        precision = properties.network_precision()
+    except RuntimeError:  # the engine cannot be loaded (Generate says why)
+        return ""
+    return f"Arithmetic: {precision}" + (" (native on this CPU)" if precision == "bfloat16" else "")
+
+
 def duration_label(settings) -> str:
     """The duration shown while it comes from the prompt: the last take's own, once there is one."""
     if settings.generated_seconds > 0.0:
@@ -177,9 +187,12 @@ class VIEW3D_PT_flowmotion(_Sidebar, bpy.types.Panel):
         split = layout.split(factor=LABEL_SPLIT)
         split.label(text="Quality")
         split.prop(settings, "quality", text="")
-        row = layout.row()
-        row.active = False
-        wrapped_label(row, expected_time_label(settings), width)
+        column = layout.column()
+        column.active = False
+        wrapped_label(column, expected_time_label(settings), width)
+        arithmetic = arithmetic_label()
+        if arithmetic:
+            wrapped_label(column, arithmetic, width)
         preview = context.window_manager.flowmotion_preview
         row = layout.row(align=True)
         row.prop(preview, "live", icon="HIDE_OFF" if preview.live else "HIDE_ON")

@@ -7,9 +7,11 @@ from the panel.
 
 # No `from __future__ import annotations` here: operator_arguments reads the settings' property
 # definitions from the classes' annotations, which must stay objects rather than strings.
+import functools
+
 import bpy
 
-from . import bone_mapping, directing, keyframes, retarget
+from . import bone_mapping, directing, keyframes, package, retarget
 
 QUALITY_PRESETS = {
     # name: (sampler steps, ODE solver). Draft is the sampler's evaluated setting: on its time grid 10
@@ -18,6 +20,16 @@ QUALITY_PRESETS = {
     "STANDARD": (50, "euler"),
     "PAPER": (100, "euler"),
 }
+
+
+@functools.lru_cache(maxsize=None)
+def network_precision() -> str:
+    """The network's arithmetic for every preset, the live preview and batch runs, asked of the engine
+    once: bfloat16 where the CPU computes it natively (the same motion, faster), float32 elsewhere,
+    where LibTorch emulates bfloat16 far slower than float32."""
+    return "bfloat16" if package.import_flowmotion().runtime.native_bfloat16() else "float32"
+
+
 QUALITY_ITEMS = (
     ("DRAFT", "Draft", f"{QUALITY_PRESETS['DRAFT'][0]} steps: fastest, for blocking"),
     ("STANDARD", "Standard", f"{QUALITY_PRESETS['STANDARD'][0]} steps"),
