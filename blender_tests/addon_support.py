@@ -36,9 +36,8 @@ def tiny_checkpoint(tmp_path_factory):
     flowmotion.fit_lengths(root / "tiny.pt", root / "corpus")  # as the bundled model has one
     one_pass = tiny_one_pass(str(root / "tiny.pt"))
     result = flowmotion.train(root / "corpus", one_pass, steps=TINY_STEPS, batch_size=4, threads=1,
-                              guidance_teacher=root / "tiny.pt")
+                              guidance_teacher=root / "tiny.pt")  # it keeps the teacher's length estimator
     assert result["step"] == TINY_STEPS and not result["cancelled"]
-    flowmotion.fit_lengths(one_pass, root / "corpus")
     return str(root / "tiny.pt")
 
 

@@ -46,9 +46,11 @@ def test_zip_refuses_a_default_model_without_a_one_pass_preview_model(tmp_path, 
         builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=str(tmp_path / "absent.pt"))
     with pytest.raises(SystemExit, match="cannot be the preview model: it guides in two passes"):
         builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=tiny_checkpoint)
+    # Distilled from a teacher without a length estimator, it has none either.
     corpus = os.path.join(os.path.dirname(tiny_checkpoint), "corpus")
+    flowmotion.train(corpus, tmp_path / "teacher.pt", steps=1, batch_size=4, **addon_support.TINY_NETWORK)
     flowmotion.train(corpus, tmp_path / "no-lengths.pt", steps=1, batch_size=4, threads=1,
-                     guidance_teacher=tiny_checkpoint)
+                     guidance_teacher=tmp_path / "teacher.pt")
     with pytest.raises(SystemExit, match="cannot be the preview model: it has no length estimator"):
         builder.build(str(tmp_path), model=tiny_checkpoint, preview_model=str(tmp_path / "no-lengths.pt"))
     with pytest.raises(SystemExit, match="the preview model is no checkpoint"):
