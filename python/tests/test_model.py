@@ -151,6 +151,24 @@ def test_the_checkpoint_fuzzers_findings_are_refused_saying_why(name, why):
             reader(path)
 
 
+def test_two_threads_generating_in_bfloat16_at_once_get_what_one_gets(checkpoint):
+    # The first bfloat16 generation makes the network's bfloat16 copy: two at once must not both make it.
+    generator = flowmotion.Generator.load(checkpoint)
+    request = dict(seconds=1.0, seed=3, steps=2, precision="bfloat16")
+    results = [None, None]
+
+    def run(i):
+        results[i] = generator.generate(CAPTIONS[0], **request)[0].features
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    alone = generator.generate(CAPTIONS[0], **request)[0].features
+    assert all(np.array_equal(result, alone) for result in results)
+
+
 def test_cancel_from_another_thread_stops_generation(checkpoint):
     generator = flowmotion.Generator.load(checkpoint)
     token = flowmotion.CancelToken()

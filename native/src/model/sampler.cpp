@@ -423,6 +423,7 @@ std::vector<int64_t> Sampler::estimated_frames(const std::vector<std::string>& p
 
 MotionTransformer& Sampler::network(Precision precision) {
   if (precision == Precision::float32) return model_.network;
+  const std::lock_guard<std::mutex> making(*bfloat16_made_);
   if (!bfloat16_network_) bfloat16_network_ = converted_copy(model_.network, torch::kBFloat16);
   return bfloat16_network_;
 }

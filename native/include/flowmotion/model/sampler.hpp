@@ -18,6 +18,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
@@ -165,6 +167,9 @@ class Sampler {
 
   FlowModel model_;
   MotionTransformer bfloat16_network_{nullptr};  // made on first use
+  // Guards that first use: two threads may generate with one sampler. Held by pointer, so that a
+  // Sampler stays movable.
+  std::unique_ptr<std::mutex> bfloat16_made_ = std::make_unique<std::mutex>();
 };
 
 }  // namespace flowmotion
