@@ -61,6 +61,14 @@ def _clips(data: str, count: int, keep) -> list:
     return chosen
 
 
+def walk_and_arm_clips(data: str, count: int) -> tuple[list, list]:
+    """The test clips of one walk (WALK_FAMILIES) and of one arm action (ARM_FAMILIES), count of each."""
+    def one_of(families):
+        return lambda labels: len(labels["actions"]) == 1 and labels["actions"][0]["family"] in families
+
+    return _clips(data, count, one_of(WALK_FAMILIES)), _clips(data, count, one_of(ARM_FAMILIES))
+
+
 class Corpus:
     def __init__(self, data: str):
         self.data = data
@@ -218,11 +226,7 @@ def main() -> None:
         labelled(loop, m.joints, labels)
 
     # Layers: a walk with an arm action on the arms, against each generated alone.
-    def one_of(families):
-        return lambda labels: len(labels["actions"]) == 1 and labels["actions"][0]["family"] in families
-
-    walks = _clips(args.data, args.clips, one_of(WALK_FAMILIES))
-    arms = _clips(args.data, args.clips, one_of(ARM_FAMILIES))
+    walks, arms = walk_and_arm_clips(args.data, args.clips)
     layer_rows = {"walk alone": Row("walk alone"), "arm action alone": Row("arm action alone"),
                   "layered: walk": Row("layered, walk's checks"), "layered: arms": Row("layered, arm action's checks"),
                   "kept": Row("kept lower body, arm action")}

@@ -117,6 +117,14 @@ void init_model(py::module_& m) {
       "Trains a generator; options as keyword names of TrainOptions (see flowmotion.train)");
 
   model.def("frames_for_seconds", &frames_for_seconds, py::arg("seconds"), py::arg("fps"));
+  model.def(
+      "split_simultaneous",
+      [](const std::string& clause) -> py::object {
+        const std::optional<SimultaneousActions> split = split_simultaneous(clause);
+        if (!split) return py::none();
+        return py::make_tuple(split->whole_body, split->alongside, split->parts);
+      },
+      py::arg("clause"), "A clause of two actions at once as (whole body's, upper body's, its parts), else None");
   model.def("split_into_clauses", &split_into_clauses, py::arg("prompt"),
             "The clauses a prompt of several actions in a row is composed of (the prompt alone for one action)");
   model.attr("distilled_guidance_range") = py::make_tuple(kMinDistilledGuidance, kMaxDistilledGuidance);

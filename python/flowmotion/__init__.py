@@ -18,10 +18,11 @@ runtime.configure_from_environment()
 runtime.warn_if_reference_blas()
 
 from . import corpus, features, io, skeletons  # noqa: E402  (after the runtime is configured)
-from .generate import Generator, Motion, PromptWarning, split_into_clauses  # noqa: E402
+from .generate import Generator, Motion, PromptWarning, split_into_clauses, split_simultaneous  # noqa: E402
 from .train import CancelToken, export_checkpoint, fit_lengths, train  # noqa: E402
 from .evaluation import Evaluator, train_evaluator  # noqa: E402
 
 __all__ = ["CancelToken", "Evaluator", "FormatError", "export_checkpoint", "fit_lengths", "Generator", "Motion",
-           "PromptWarning", "split_into_clauses", "corpus", "features", "io", "runtime", "skeletons", "train",
+           "PromptWarning", "split_into_clauses", "split_simultaneous",
+           "corpus", "features", "io", "runtime", "skeletons", "train",
            "train_evaluator", "__version__"]

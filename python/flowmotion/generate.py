@@ -119,6 +119,17 @@ def _prompt_list(prompts: str | Sequence[str]) -> list[str]:
     return prompts
 
 
+def split_simultaneous(clause: str) -> tuple[str, str, list[str]] | None:
+    """A clause of two actions at once, as generate() reads it: (the whole body's action, the upper
+    body's, the body parts the second is layered on), each with the clause's subject ("a person walks
+    forward while waving" -> ("a person walks forward", "a person waving", ["arms"])); None for one
+    action, two of a kind, or actions in a row. "while", "as he/she/they" and "... at the same time"
+    (or "simultaneously") join actions at once; a bare "and" joins a sequence."""
+    if not isinstance(clause, str):
+        raise TypeError(f"clause must be a str, got {type(clause).__name__}")
+    return _native.model.split_simultaneous(clause)
+
+
 def split_into_clauses(prompt: str) -> list[str]:
     """The clauses generate() composes a prompt of several actions from, in order, each with the
     sentence's subject ("a person walks forward, then jumps twice" -> ["a person walks forward",

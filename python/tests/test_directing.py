@@ -250,6 +250,22 @@ def test_a_layer_gives_its_parts_its_prompt(generator):
     np.testing.assert_allclose(whole.features, generate(generator, "someone jumps high").features, atol=1e-4)
 
 
+def test_two_actions_at_once_are_the_body_and_a_layer_on_the_arms(generator):
+    # "while" (and "as he", "at the same time") joins actions at once: the walk for the body, the wave
+    # layered on the arms, as a request that asks for that layer.
+    written = generate(generator, "a person walks forward while waving")
+    layered = generate(generator, "a person walks forward", layers=[("a person waving", "arms")])
+    np.testing.assert_array_equal(written.features, layered.features)
+    assert written.clauses == ("a person walks forward while waving",)
+    # In a sequence the clause of two actions at once keeps them together, then the next follows.
+    both = generate(generator, "a person walks forward while waving, then jumps high", seconds=4.0)
+    plain = generate(generator, "a person walks forward, then jumps high", seconds=4.0)
+    assert both.clauses == ("a person walks forward while waving", "a person jumps high")
+    assert both.clause_frames == plain.clause_frames
+    first = slice(0, plain.clause_frames[0][1] - 6)  # before the cross-fade
+    assert np.abs(both.features[first] - plain.features[first]).max() > 1e-3
+
+
 def test_layers_claiming_a_joint_twice_raise(generator):
     with pytest.raises(ValueError, match="right_collar.*claims already"):
         generate(generator, layers=[("a person waves", "right_arm"), ("someone jumps high", "arms")])

@@ -431,3 +431,11 @@ def test_split_into_clauses_is_how_generate_composes():
         flowmotion.split_into_clauses(["a person walks"])
     with pytest.raises(ValueError, match="empty"):
         flowmotion.split_into_clauses("  ")
+
+
+def test_split_simultaneous_is_how_generate_reads_actions_at_once():
+    assert flowmotion.split_simultaneous("a person walks forward while waving") == (
+        "a person walks forward", "a person waving", ["arms"])
+    assert flowmotion.split_simultaneous("a person walks forward and waves") is None
+    with pytest.raises(TypeError, match="clause must be a str"):
+        flowmotion.split_simultaneous(["a person walks"])

@@ -105,6 +105,16 @@ bool one_action(const std::vector<Token>& t, size_t l0, size_t l1, size_t r0) {
   return false;
 }
 
+// Whether the words from k to the end of their clause say the actions happen together ("walks and
+// waves at the same time", "... simultaneously"): one clause of two actions at once.
+bool at_the_same_time(const std::vector<Token>& t, size_t k) {
+  for (; k < t.size() && !t[k].comma && t[k].lower != "then"; ++k) {
+    if (t[k].lower == "simultaneously") return true;
+    if (t[k].lower == "same" && k + 1 < t.size() && t[k + 1].lower == "time") return true;
+  }
+  return false;
+}
+
 // The number of tokens from i that join two clauses (0: no join there); the clause before it began
 // at token `start`.
 size_t join_length(const std::vector<Token>& t, size_t i, size_t start) {
@@ -117,7 +127,7 @@ size_t join_length(const std::vector<Token>& t, size_t i, size_t start) {
   if (word(k, "and") && word(k + 1, "finally")) return comma + 2;
   if (word(k, "after") && word(k + 1, "that")) return comma + 2;
   if (word(k, "then") || word(k, "afterwards") || word(k, "finally")) return comma + 1;
-  if (word(k, "and") && verb_at(k + 1) && !one_action(t, start, i, k + 1)) return comma + 1;
+  if (word(k, "and") && verb_at(k + 1) && !one_action(t, start, i, k + 1) && !at_the_same_time(t, k + 1)) return comma + 1;
   if (word(k, "before") && gerund_at(k + 1)) return comma + 1;
   return 0;
 }
@@ -131,22 +141,103 @@ std::string joined(const std::vector<Token>& tokens, size_t begin, size_t end) {
   return text;
 }
 
-}  // namespace
+// The sentence's subject ("a person", "the man", "someone"): tokens [opening, end), "first" and its
+// comma skipped either side; body is where its predicate starts.
+struct Subject {
+  size_t opening = 0, end = 0, body = 0;
+};
 
-std::vector<std::string> split_into_clauses(const std::string& prompt) {
-  const std::vector<Token> tokens = tokenized(prompt);
+Subject subject_of(const std::vector<Token>& tokens) {
   // "First, the man ...", "the man first ...": "first" and its comma go.
   const auto skip_first = [&](size_t i) {
     if (i < tokens.size() && tokens[i].lower == "first") ++i;
     while (i < tokens.size() && tokens[i].comma) ++i;
     return i;
   };
-  const size_t opening = skip_first(0);
-  size_t body = opening;
-  if (opening + 1 < tokens.size() && kDeterminers.count(tokens[opening].lower) && !tokens[opening + 1].comma) body = opening + 2;
-  else if (opening < tokens.size() && kSubjects.count(tokens[opening].lower)) body = opening + 1;
-  const std::string subject = joined(tokens, opening, body);
-  body = skip_first(body);
+  Subject out;
+  out.opening = skip_first(0);
+  const size_t opening = out.opening;
+  out.end = opening;
+  if (opening + 1 < tokens.size() && kDeterminers.count(tokens[opening].lower) && !tokens[opening + 1].comma)
+    out.end = opening + 2;
+  else if (opening < tokens.size() && kSubjects.count(tokens[opening].lower)) out.end = opening + 1;
+  out.body = skip_first(out.end);
+  return out;
+}
+
+// Actions of the upper body that a walk, a run or a turn can carry at the same time, and the body
+// parts (body_parts.hpp) they are given then.
+const std::set<std::string> kArmActions = {"wave",  "waves",   "waving",   "clap",    "claps",     "clapping",
+                                           "punch", "punches", "punching", "throw",   "throws",    "throwing",
+                                           "raise", "raises",  "raising",  "stretch", "stretches", "stretching"};
+const std::set<std::string> kHeadActions = {"look", "looks", "looking", "glance", "glances", "glancing"};
+// Verbs that are an arm action when the arms or an arm action follow: "lifts both arms up", "puts his
+// hands up", "makes a throwing motion".
+const std::set<std::string> kArmVerbs = {"lift", "lifts", "lifting", "put",    "puts",    "putting",
+                                         "make", "makes", "making",  "hold",   "holds",   "holding",
+                                         "move", "moves", "moving",  "extend", "extends", "extending"};
+const std::set<std::string> kArmWords = {"arm", "arms", "hand", "hands", "fist", "fists"};
+const std::set<std::string> kPronouns = {"he", "she", "they", "it"};
+
+// The body parts of the action tokens [begin, end) name first (its first verb): {"arms"}, {"head"},
+// or none for an action of the whole body.
+std::vector<std::string> upper_body_parts(const std::vector<Token>& t, size_t begin, size_t end) {
+  for (size_t k = begin; k < end; ++k) {
+    if (one_of(t[k], kArmActions)) return {"arms"};
+    if (one_of(t[k], kHeadActions)) return {"head"};
+    if (one_of(t[k], kArmVerbs)) {
+      for (size_t after = k + 1; after < end; ++after)
+        if (one_of(t[after], kArmWords) || one_of(t[after], kArmActions)) return {"arms"};
+      return {};
+    }
+    if (t[k].lower != "is" && verb_like(t[k])) return {};
+  }
+  return {};
+}
+
+}  // namespace
+
+std::optional<SimultaneousActions> split_simultaneous(const std::string& clause) {
+  const std::vector<Token> t = tokenized(clause);
+  const Subject subject = subject_of(t);
+  // The two actions' tokens: [left, left_end) and [right, right_end).
+  const size_t left = subject.body;
+  size_t left_end = 0, right = 0, right_end = t.size();
+  for (size_t i = left + 1; i < t.size() && right == 0; ++i) {
+    if (t[i].lower == "while") {
+      left_end = i, right = i + 1;
+    } else if (t[i].lower == "as" && i + 1 < t.size() && one_of(t[i + 1], kPronouns)) {
+      left_end = i, right = i + 1;
+    } else if (t[i].lower == "and" && at_the_same_time(t, i + 1)) {
+      left_end = i, right = i + 1;
+      for (size_t k = right; k < t.size(); ++k)
+        if (t[k].lower == "simultaneously" || (t[k].lower == "same" && k >= 2 && t[k - 1].lower == "the")) {
+          right_end = t[k].lower == "same" ? k - 2 : k;  // "at the same time" or "simultaneously" goes
+          break;
+        }
+    }
+  }
+  if (right == 0) return std::nullopt;
+  while (left_end > left && t[left_end - 1].comma) --left_end;
+  if (right < right_end && one_of(t[right], kPronouns)) ++right;  // "while he waves", "as she claps"
+  while (right_end > right && t[right_end - 1].comma) --right_end;
+  if (left_end <= left || right_end <= right) return std::nullopt;
+  const std::vector<std::string> left_parts = upper_body_parts(t, left, left_end);
+  const std::vector<std::string> right_parts = upper_body_parts(t, right, right_end);
+  // One action for the whole body and one of the upper body; two of either kind cannot share it.
+  if (left_parts.empty() == right_parts.empty()) return std::nullopt;
+  const bool left_whole = left_parts.empty();
+  const std::string prefix = subject.end > subject.opening ? joined(t, subject.opening, subject.end) + " " : "";
+  const auto text = [&](size_t begin, size_t end) { return prefix + joined(t, begin, end); };
+  return SimultaneousActions{left_whole ? text(left, left_end) : text(right, right_end),
+                             left_whole ? text(right, right_end) : text(left, left_end), left_whole ? right_parts : left_parts};
+}
+
+std::vector<std::string> split_into_clauses(const std::string& prompt) {
+  const std::vector<Token> tokens = tokenized(prompt);
+  const Subject sentence = subject_of(tokens);
+  const size_t body = sentence.body;
+  const std::string subject = joined(tokens, sentence.opening, sentence.end);
 
   // A clause that names its own subject ("..., then the man jumps") keeps it.
   const auto has_subject = [&](size_t i) {

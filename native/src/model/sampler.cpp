@@ -163,9 +163,14 @@ torch::Tensor mixed(const std::vector<torch::Tensor>& layers, const LayerMix& mi
 }
 
 // The parts of one motion: where each begins and the text it is generated from.
+// One clause's part of a motion: from frame `begin`, generated from texts[text] (what `clause` said);
+// with an action at once (prompt_clauses.hpp), texts[alongside] on the plan's layer alongside_layer.
 struct Part {
   int64_t begin;
   int64_t text;
+  std::string clause;
+  int64_t alongside = -1;
+  size_t alongside_layer = 0;
 };
 
 // The most frames one window of the network takes: kMaxSeconds, or the network's max_frames.
@@ -176,7 +181,7 @@ int64_t window_frames(const FlowModel& model) {
 // What a request makes, decided before any noise is drawn: each motion's prompt, frames and parts (a
 // clause each, a timeline's segments' clauses in a row), the texts encoded in one pass (every clause,
 // the whole prompt that stands for them where the motion is too short to compose, then the layers'
-// prompts) and what the planning warns of.
+// prompts, then the actions at once of the clauses that hold two) and what the planning warns of.
 struct Plan {
   struct Motion {
     std::string prompt;
@@ -186,6 +191,8 @@ struct Plan {
   std::vector<Motion> motions;
   std::vector<std::string> texts;
   int64_t first_layer_text = 0;
+  // The body parts of the layers that clauses of two actions at once make, after the request's own.
+  std::vector<std::vector<std::string>> alongside_parts;
   TextEncoding encoded;
   std::vector<std::string> warnings;
 };
@@ -201,9 +208,13 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
   // made of (a prompt's clauses; each segment's clauses) and the frames each piece starts at.
   struct Piece {
     std::string prompt;
-    std::vector<std::string> clauses;
-    int64_t begin = 0, frames = 0;  // frames 0: the prompt's duration, decided below
-    int64_t first_text = 0;         // texts[first_text ..]: the clauses, then (several) the whole prompt
+    std::vector<std::string> clauses;  // as written
+    int64_t begin = 0, frames = 0;     // frames 0: the prompt's duration, decided below
+    int64_t first_text = 0;            // texts[first_text ..]: the clauses, then (several) the whole prompt
+    // Per clause: its two actions at once (generated: the whole body's), the second's text and layer.
+    std::vector<std::optional<SimultaneousActions>> at_once;
+    std::vector<int64_t> alongside_text;
+    std::vector<size_t> alongside_layer;
   };
   struct Motion {
     std::string prompt;
@@ -212,7 +223,11 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
   };
   std::vector<Motion> motions;
   const auto piece_of = [&](const std::string& prompt, int64_t begin, int64_t frames) {
-    return Piece{prompt, request.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt}, begin, frames, 0};
+    Piece piece{prompt, request.compose ? split_into_clauses(prompt) : std::vector<std::string>{prompt}, begin, frames, 0};
+    // Actions at once are layered; a request's own layers leave its clauses whole.
+    for (const std::string& clause : piece.clauses)
+      piece.at_once.push_back(request.compose && request.layers.empty() ? split_simultaneous(clause) : std::nullopt);
+    return piece;
   };
   if (request.timeline.empty()) {
     for (const std::string& prompt : request.prompts) motions.push_back({prompt, {piece_of(prompt, 0, 0)}, 0});
@@ -232,11 +247,25 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
   for (Motion& m : motions)
     for (Piece& piece : m.pieces) {
       piece.first_text = static_cast<int64_t>(texts.size());
-      texts.insert(texts.end(), piece.clauses.begin(), piece.clauses.end());
+      for (size_t j = 0; j < piece.clauses.size(); ++j)
+        texts.push_back(piece.at_once[j] ? piece.at_once[j]->whole_body : piece.clauses[j]);
       if (piece.clauses.size() > 1) texts.push_back(piece.prompt);
     }
   plan.first_layer_text = static_cast<int64_t>(texts.size());
   for (const Layer& layer : request.layers) texts.push_back(layer.prompt);
+  for (Motion& m : motions)
+    for (Piece& piece : m.pieces)
+      for (const std::optional<SimultaneousActions>& at_once : piece.at_once) {
+        piece.alongside_text.push_back(at_once ? static_cast<int64_t>(texts.size()) : -1);
+        size_t layer = 0;
+        if (at_once) {
+          texts.push_back(at_once->alongside);
+          auto& known = plan.alongside_parts;
+          layer = static_cast<size_t>(std::find(known.begin(), known.end(), at_once->parts) - known.begin());
+          if (layer == known.size()) known.push_back(at_once->parts);
+        }
+        piece.alongside_layer.push_back(layer);
+      }
   plan.encoded = model.text_encoder->encode(texts);  // [T, E]
   const TextEncoding& encoded = plan.encoded;
   const LengthEstimator& lengths = model.length_estimator;
@@ -284,7 +313,7 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
         plan.warnings.push_back("'" + piece.prompt + "' names " + std::to_string(count) + " actions in a row, too many for " +
                                 number_text(static_cast<double>(piece.frames) / fps) + " s (each needs " +
                                 number_text(kMinClauseSeconds) + " s): generated as one");
-        parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count)});
+        parts.push_back({piece.begin, piece.first_text + static_cast<int64_t>(count), piece.prompt});
         continue;
       }
       std::vector<double> shares(count, 1.0);
@@ -292,7 +321,8 @@ Plan plan_request(const GenerationRequest& request, const FlowModel& model) {
         for (size_t j = 0; j < count; ++j) shares[j] = text_frames[static_cast<size_t>(piece.first_text) + j];
       const std::vector<ClauseWindow> windows = clause_windows(piece.frames, shares, fewest_frames);
       for (size_t j = 0; j < count; ++j)
-        parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j)});
+        parts.push_back({piece.begin + windows[j].part_begin, piece.first_text + static_cast<int64_t>(j), piece.clauses[j],
+                         piece.alongside_text[j], piece.alongside_layer[j]});
     }
     plan.motions.push_back({m.prompt, m.frames, std::move(parts)});
   }
@@ -453,6 +483,11 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   const std::vector<std::string>& texts = plan.texts;
   const int64_t first_layer_text = plan.first_layer_text;
   TextEncoding& encoded = plan.encoded;
+  // The layers: the request's, then those of the clauses' actions at once.
+  std::vector<std::vector<std::string>> layer_parts;
+  for (const Layer& layer : request.layers) layer_parts.push_back(layer.parts);
+  layer_parts.insert(layer_parts.end(), plan.alongside_parts.begin(), plan.alongside_parts.end());
+  const size_t own_layers = request.layers.size();
 
   // Samples, rows and the constraints of each motion.
   const int64_t P = static_cast<int64_t>(plan.motions.size()), N = P * request.per_prompt;
@@ -463,29 +498,35 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
   for (int64_t p = 0; p < P; ++p) {
     const Plan::Motion& m = plan.motions[static_cast<size_t>(p)];
     std::vector<int64_t> cuts;
-    std::vector<int64_t> part_texts;
+    std::vector<const Part*> window_parts;
     std::vector<std::pair<int64_t, int64_t>> own_parts;
     std::vector<std::string> own_clauses;
     const std::vector<Part>& parts = m.parts;
     for (size_t j = 0; j < parts.size(); ++j) {
       const int64_t end = j + 1 < parts.size() ? parts[j + 1].begin : m.frames;
       own_parts.emplace_back(parts[j].begin, end);
-      own_clauses.push_back(texts[static_cast<size_t>(parts[j].text)]);
+      own_clauses.push_back(parts[j].clause);
       const int64_t pieces = (end - parts[j].begin + longest_window - 2 * J - 1) / (longest_window - 2 * J);
       for (int64_t k = 0; k < pieces; ++k) {
         cuts.push_back(parts[j].begin + (end - parts[j].begin) * k / pieces);
-        part_texts.push_back(parts[j].text);
+        window_parts.push_back(&parts[j]);
       }
     }
+    // A window's text on each layer: the part's own; a request layer's prompt; an action at once
+    // where its part has one on that layer, elsewhere the part's own (the layer then changes nothing).
+    const auto text_on = [&](size_t layer, size_t w) {
+      const Part& part = *window_parts[w];
+      if (layer == 0) return part.text;
+      if (layer <= own_layers) return first_layer_text + static_cast<int64_t>(layer) - 1;
+      return part.alongside >= 0 && part.alongside_layer == layer - 1 - own_layers ? part.alongside : part.text;
+    };
     const std::vector<ClauseWindow> windows = windows_at_cuts(m.frames, cuts);
     for (int64_t draw = 0; draw < request.per_prompt; ++draw) {
       const int64_t sample = p * request.per_prompt + draw;
       sample_frames.push_back(m.frames);
       projections.emplace_back(constraints, m.frames, skeleton, fps, fastest_speed(), constraint_warnings);
-      for (size_t layer = 0; layer <= request.layers.size(); ++layer)
-        for (size_t w = 0; w < windows.size(); ++w)
-          rows.push_back(
-              {sample, layer, layer == 0 ? part_texts[w] : first_layer_text + static_cast<int64_t>(layer) - 1, windows[w]});
+      for (size_t layer = 0; layer <= layer_parts.size(); ++layer)
+        for (size_t w = 0; w < windows.size(); ++w) rows.push_back({sample, layer, text_on(layer, w), windows[w]});
       out.prompts.push_back(m.prompt);
       out.clauses.push_back(own_clauses);
       out.parts.push_back(own_parts);
@@ -504,8 +545,8 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     return spread;
   };
   LayerMix mix{{torch::ones({D})}, {}, v0, 0};
-  for (const Layer& layer : request.layers) {
-    const std::vector<bool> mask = joint_feature_mask(body_parts_joints(layer.parts, skeleton), skeleton);
+  for (const std::vector<std::string>& layer : layer_parts) {
+    const std::vector<bool> mask = joint_feature_mask(body_parts_joints(layer, skeleton), skeleton);
     mix.masks.push_back(torch::tensor(std::vector<float>(mask.begin(), mask.end())));
     mix.masks[0] = mix.masks[0] - mix.masks.back();
     if (mask[static_cast<size_t>(v0)]) mix.root_layer = mix.masks.size() - 1;
@@ -604,7 +645,7 @@ Samples Sampler::generate(const GenerationRequest& request, const flow::StepCall
     return out;
   };
   // A row per sample, no layers, no constraints: the network's prediction stands as it is.
-  const bool direct = R == N && request.layers.empty() && constraints.empty();
+  const bool direct = R == N && layer_parts.empty() && constraints.empty();
   const auto refined = [&](const torch::Tensor& x1, double time) { return direct ? x1 : windowed(projected(x1, time), rows, W); };
 
   const torch::Tensor start = draw_noise();

@@ -56,3 +56,39 @@ TEST(PromptClauses, AndJoinsNoActionToItsOwnStanceReachOrReturn) {
   EXPECT_EQ(split_into_clauses("someone bends over and kicks, then walks back"),
             (Clauses{"someone bends over", "someone kicks", "someone walks back"}));
 }
+
+TEST(PromptClauses, ActionsAtOnceAreOneClause) {
+  EXPECT_EQ(split_into_clauses("a person walks forward while waving, then jumps"),
+            (Clauses{"a person walks forward while waving", "a person jumps"}));
+  EXPECT_EQ(split_into_clauses("a man walks and waves at the same time"), Clauses{"a man walks and waves at the same time"});
+  EXPECT_EQ(split_into_clauses("a man walks and waves simultaneously, then sits down"),
+            (Clauses{"a man walks and waves simultaneously", "a man sits down"}));
+  // Bare "and" stays a sequence, as in the corpus's captions.
+  EXPECT_EQ(split_into_clauses("a man walks and waves"), (Clauses{"a man walks", "a man waves"}));
+}
+
+TEST(PromptClauses, ActionsAtOnceSplitIntoTheWholeBodysAndTheUpperBodys) {
+  using flowmotion::split_simultaneous;
+  using Parts = std::vector<std::string>;
+  const auto expect = [](const std::string& clause, const std::string& whole, const std::string& alongside, const Parts& parts) {
+    const auto got = split_simultaneous(clause);
+    ASSERT_TRUE(got) << clause;
+    EXPECT_EQ(got->whole_body, whole) << clause;
+    EXPECT_EQ(got->alongside, alongside) << clause;
+    EXPECT_EQ(got->parts, parts) << clause;
+  };
+  expect("a person walks forward while waving with the right hand", "a person walks forward",
+         "a person waving with the right hand", {"arms"});
+  expect("someone jogs in a circle as she claps", "someone jogs in a circle", "someone claps", {"arms"});
+  expect("the man waves while he is walking backwards", "the man is walking backwards", "the man waves", {"arms"});
+  expect("a person walks and looks around at the same time", "a person walks", "a person looks around", {"head"});
+  expect("a person runs and punches simultaneously.", "a person runs", "a person punches", {"arms"});
+  expect("someone jogs and puts his hands up in the air at the same time", "someone jogs", "someone puts his hands up in the air",
+         {"arms"});
+  expect("a man runs while making a throwing motion", "a man runs", "a man making a throwing motion", {"arms"});
+  // One action, or two of a kind: not two actions at once.
+  for (const std::string clause : {"a person walks forward", "a person walks while turning", "a person claps while waving",
+                                   "a person waves and claps", "a person walks while lifting the right leg"})
+    EXPECT_FALSE(split_simultaneous(clause)) << clause;
+  expect("walks while waving", "walks", "waving", {"arms"});
+}
