@@ -9,7 +9,8 @@ same weights (torch.load of the checkpoint, the network written out in torch.nn)
 `torch.inference_mode()` (the fastest eager form: batch-first, so its fused inference path runs), and
 one motion at the sampler's defaults (10 steps) end to end, text to features. Then training samples
 per second at batch 64 (steps after the first; under tcmalloc when installed, as `flowmotion train`
-runs) and the peak memory of each phase. Each measurement runs in a child process of its own, so its
+runs) beside the same float32 step in PyTorch eager (random data of the same shapes, under tcmalloc too), and the peak
+memory of each phase. Each measurement runs in a child process of its own, so its
 peak resident set (from wait4) is that phase's alone. The weights are untrained: speed does not depend
 on them. `--no-training` trains one tiny step only, to have a checkpoint, and skips the training row.
 
@@ -92,16 +93,14 @@ def matmul_peak(checkpoint: Path, precision: str, threads: int) -> float:
     return repeats * 2 * 2 * tokens * d * ff / best / 1e9
 
 
-def eager_generate(checkpoint: Path, precision: str, threads: int) -> float:
-    """Seconds for the same sampling loop in PyTorch eager, loading the checkpoint's weights."""
+def eager_network(checkpoint: Path, dtype):
+    """The checkpoint's generator network written out in torch.nn, with its weights; and its configuration."""
     import torch
     from torch import nn
 
-    torch.set_num_threads(threads)
     stored = torch.load(str(checkpoint))
     config = stored["config"]["network"]
     d = config["width"]
-    dtype = precision_type(precision)
 
     class Network(nn.Module):
         def __init__(self):
@@ -130,6 +129,16 @@ def eager_generate(checkpoint: Path, precision: str, threads: int) -> float:
     network = Network()
     missing = network.load_state_dict(stored["network"], strict=False)
     assert not missing.unexpected_keys and all("frequencies" in k for k in missing.missing_keys), missing
+    return network, config
+
+
+def eager_generate(checkpoint: Path, precision: str, threads: int) -> float:
+    """Seconds for the same sampling loop in PyTorch eager, loading the checkpoint's weights."""
+    import torch
+
+    torch.set_num_threads(threads)
+    dtype = precision_type(precision)
+    network, config = eager_network(checkpoint, dtype)
     network.eval().to(dtype)
     text = torch.randn(1, config["text_features"])
     both_text = torch.cat([text, torch.zeros_like(text)]).to(dtype)
@@ -142,6 +151,32 @@ def eager_generate(checkpoint: Path, precision: str, threads: int) -> float:
             guided = both[1:] + GUIDANCE * (both[:1] - both[1:])
             x = x + (guided - x) / (1.0 - t) / STEPS
         return time.perf_counter() - start
+
+
+def eager_train(checkpoint: Path, threads: int, steps: int, batch: int) -> dict:
+    """Samples per second of the trainer's float32 step in PyTorch eager on the same network and batch
+    (the corpus's 196-frame clips, the target objective's squared error, AdamW, gradient clipping at 1),
+    over the steps after the first; the data are random, as the speed does not depend on them."""
+    import torch
+
+    torch.set_num_threads(threads)
+    network, config = eager_network(checkpoint, torch.float32)
+    network.train()
+    optimizer = torch.optim.AdamW(network.parameters(), lr=1e-4, weight_decay=0.0)
+    x1 = torch.randn(batch, 196, config["motion_features"])
+    text = torch.randn(batch, config["text_features"])
+    stamps = []
+    for _ in range(steps):
+        t = torch.rand(batch)
+        x_t = (1 - t)[:, None, None] * torch.randn_like(x1) + t[:, None, None] * x1
+        loss = ((network(x_t, t, text) - x1) ** 2).sum(-1).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(network.parameters(), 1.0)
+        optimizer.step()
+        stamps.append(time.perf_counter())
+    seconds = stamps[-1] - stamps[0]
+    return {"samples_per_second": (len(stamps) - 1) * batch / seconds if seconds > 0 else math.nan}
 
 
 def plain_generate(checkpoint: Path, precision: str, threads: int) -> float:
@@ -220,6 +255,9 @@ def child_main(phase: list[str], threads: int) -> int:
         result = train_phase(rest[0], rest[1], rest[2], threads, int(rest[3]), int(rest[4]))
     elif name == "generate":
         result = generate_phase(rest[0], rest[1])
+    elif name == "eager-train":
+        allocator.reexec_with_tcmalloc()  # the same allocator as the core's training
+        result = eager_train(Path(rest[0]), threads, int(rest[1]), int(rest[2]))
     elif name == "peak":
         result = {"gflops": matmul_peak(Path(rest[0]), rest[1], threads)}
     else:
@@ -255,7 +293,9 @@ def main() -> int:
             steps, batch = (1, 2) if args.no_training else (TRAIN_STEPS, TRAIN_BATCH)
             train = run_phase("train", data, checkpoint, preset, str(steps), str(batch), *common)
             if not args.no_training:
-                training.append((preset, train["samples_per_second"], train["peak_mb"]))
+                eager_train_run = run_phase("eager-train", checkpoint, str(steps), str(batch), *common)
+                training.append((preset, train["samples_per_second"], train["peak_mb"],
+                                 eager_train_run["samples_per_second"], eager_train_run["peak_mb"]))
             flops = STEPS * matrix_flops(*PRESETS[preset])
             for precision in ("float32", "bfloat16"):
                 peak = run_phase("peak", checkpoint, precision, *common)["gflops"]
@@ -268,9 +308,11 @@ def main() -> int:
                        flops / 1e12, cpp["peak_mb"], eager["peak_mb"])
                 print(" | ".join([preset, precision] + [f"{value:.3g}" for value in row]), flush=True)
     if training:
-        print(f"\npreset | train samples/s (batch {TRAIN_BATCH}) | train peak MB")
-        for preset, samples, peak_mb in training:
-            print(f"{preset} | {samples:.3g} | {peak_mb:.3g}")
+        print(f"\npreset | train samples/s (batch {TRAIN_BATCH}) | train peak MB | eager train samples/s | "
+              "eager train peak MB | C++ / eager")
+        for preset, samples, peak_mb, eager_samples, eager_mb in training:
+            print(f"{preset} | {samples:.3g} | {peak_mb:.3g} | {eager_samples:.3g} | {eager_mb:.3g} | "
+                  f"{samples / eager_samples:.2f}")
     return 0
 
 
