@@ -54,8 +54,8 @@ def _check_preview_model(preview_model: str) -> None:
     if not os.path.isfile(preview_model):
         raise SystemExit(f"no preview model at {preview_model}: the live preview's one-pass model is bundled "
                          "with the default model. Distil it from the default model (`flowmotion train "
-                         "--guidance-teacher models/flowmotion-default.pt`, then `flowmotion fit-lengths`), or "
-                         "give one with --preview-model")
+                         "--guidance-teacher models/flowmotion-default.pt`: it keeps the teacher's length "
+                         "estimator), or give one with --preview-model")
     try:
         problems = ADDON_PACKAGE.preview_model_problems(preview_model)
     except ADDON_PACKAGE.ModelUnavailable as error:

@@ -78,3 +78,12 @@ def test_the_panel_notes_the_arithmetic(addon, native):
     label = addon.panel.arithmetic_label()
     assert label.startswith(f"Arithmetic: {ARITHMETIC[native]}")
     assert ("native" in label) == native
+
+
+def test_drawing_the_panel_never_loads_the_engine(addon, monkeypatch):
+    # The first load must come from the preferences' engine folder, so the note waits for it.
+    import sys
+
+    monkeypatch.delitem(sys.modules, "flowmotion")
+    assert addon.panel.arithmetic_label() == ""
+    assert "flowmotion" not in sys.modules

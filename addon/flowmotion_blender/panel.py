@@ -8,6 +8,8 @@ generator's warnings, the expected time) are wrapped to the panel's width rather
 
 from __future__ import annotations
 
+import sys
+
 import blf
 import bpy
 
@@ -138,12 +140,12 @@ def expected_time_label(settings) -> str:
 
 
 def arithmetic_label() -> str:
-    """The network's arithmetic (properties.network_precision), shown under the expected time; "" while
-    there is no engine to ask."""
-    try:
-        precision = properties.network_precision()
-    except RuntimeError:  # the engine cannot be loaded (Generate says why)
+    """The network's arithmetic (properties.network_precision), shown under the expected time; "" until
+    the engine is loaded: drawing never loads it, as the first load must come from the preferences'
+    engine folder (and an engine that cannot be loaded would be tried again at every redraw)."""
+    if "flowmotion" not in sys.modules:
         return ""
+    precision = properties.network_precision()
     return f"Arithmetic: {precision}" + (" (native on this CPU)" if precision == "bfloat16" else "")
 
 
