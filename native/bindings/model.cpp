@@ -38,6 +38,8 @@ TrainOptions train_options(const py::dict& given) {
     else if (name == "text_encoder_from") o.text_encoder_from = value.cast<std::string>();
     else if (name == "init_from") o.init_from = value.cast<std::string>();
     else if (name == "guidance_teacher") o.guidance_teacher = value.cast<std::string>();
+    else if (name == "reflow_teacher") o.reflow_teacher = value.cast<std::string>();
+    else if (name == "reflow_teacher_steps") o.reflow_teacher_steps = value.cast<int>();
     else if (name == "word_tokens") o.word_tokens = value.cast<bool>();
     else if (name == "objective") o.objective = parse_objective(value.cast<std::string>());
     else if (name == "precision") o.precision = parse_precision(value.cast<std::string>());

@@ -25,7 +25,7 @@ CancelToken = _native.model.CancelToken
 # Keyword options passed through to the core as they are (see native/include/flowmotion/model/trainer.hpp).
 _INT_OPTIONS = ("width", "layers", "heads", "feedforward", "text_width", "text_layers", "text_heads",
                 "text_feedforward", "text_embedding", "text_max_tokens", "text_steps", "text_batch_size",
-                "decay_steps", "checkpoint_every", "log_every", "seed", "threads")
+                "decay_steps", "checkpoint_every", "log_every", "seed", "threads", "reflow_teacher_steps")
 _FLOAT_OPTIONS = ("sigma_min", "dropout", "learning_rate", "weight_decay", "clip_norm", "ema_decay",
                   "condition_dropout")
 
@@ -122,6 +122,7 @@ def train(
     text_encoder_from: str | os.PathLike | None = None,
     init_from: str | os.PathLike | None = None,
     guidance_teacher: str | os.PathLike | None = None,
+    reflow_teacher: str | os.PathLike | None = None,
     word_tokens: bool = False,
     distributed: Optional[Distributed] = None,
     progress: Optional[Callable[[dict], None]] = None,
@@ -147,6 +148,9 @@ def train(
     is a copy of it (text encoder, network, objective, word tokens) that also takes the guidance scale,
     trained at scales drawn from GUIDANCE_RANGE towards the teacher's guided output; every sample keeps
     its caption (no condition dropout). A resumed distillation needs the same teacher.
+    `reflow_teacher` (a checkpoint that guides in one pass) reflows it for sampling in a few steps: a
+    copy of it trained on the straight line from each sample's noise to where the teacher's sampler
+    takes it (`reflow_teacher_steps` Euler steps, default 10), so that 1-4 steps land near there too.
     Further keyword options: the names in _INT_OPTIONS and _FLOAT_OPTIONS (network and text-encoder
     sizes, optimiser, EMA, checkpoint interval, seed, threads). `distributed` makes this process one
     rank of a data-parallel run (Distributed; docs/training.md): `batch_size` is then the global batch,
@@ -182,6 +186,10 @@ def train(
         if not os.path.isfile(guidance_teacher):
             raise FileNotFoundError(f"guidance teacher checkpoint not found: {guidance_teacher}")
         given["guidance_teacher"] = os.fspath(guidance_teacher)
+    if reflow_teacher is not None:
+        if not os.path.isfile(reflow_teacher):
+            raise FileNotFoundError(f"reflow teacher checkpoint not found: {reflow_teacher}")
+        given["reflow_teacher"] = os.fspath(reflow_teacher)
     if not isinstance(word_tokens, bool):
         raise TypeError(f"word_tokens must be a bool, got {type(word_tokens).__name__}")
     given["word_tokens"] = word_tokens

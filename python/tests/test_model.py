@@ -283,14 +283,35 @@ def test_guidance_distillation_refuses_what_it_cannot_do(checkpoint, tmp_path):
     flowmotion.train(data, one_pass, steps=1, batch_size=4, guidance_teacher=checkpoint, threads=1)
     with pytest.raises(ValueError, match="already guides in one pass"):
         flowmotion.train(data, tmp_path / "m.pt", steps=2, batch_size=4, guidance_teacher=one_pass, threads=1)
-    with pytest.raises(ValueError, match="is a guidance distillation: resume it with its guidance_teacher"):
+    with pytest.raises(ValueError, match="is a distillation: resume it with its guidance_teacher or reflow_teacher"):
         flowmotion.train(data, one_pass, steps=2, batch_size=4, resume=one_pass, threads=1)
-    with pytest.raises(ValueError, match="is not a guidance distillation"):
+    with pytest.raises(ValueError, match="is not a distillation"):
         flowmotion.train(data, checkpoint, steps=4, batch_size=4, resume=checkpoint, guidance_teacher=checkpoint,
                          threads=1)
     # With its teacher the distillation resumes.
     assert flowmotion.train(data, one_pass, steps=2, batch_size=4, resume=one_pass, guidance_teacher=checkpoint,
                             threads=1)["step"] == 2
+
+
+def test_cli_train_reflows_a_one_pass_model_and_refuses_a_two_pass_teacher(checkpoint, tmp_path, capsys):
+    data = write_dataset(tmp_path / "data")
+    one_pass, reflowed = tmp_path / "one-pass.pt", tmp_path / "reflowed.pt"
+    flowmotion.train(data, one_pass, steps=1, batch_size=4, guidance_teacher=checkpoint, threads=1)
+    args = ["train", str(data), "--out", str(reflowed), "--steps", "2", "--batch-size", "4", "--threads", "1",
+            "--reflow-teacher", str(one_pass), "--reflow-teacher-steps", "3", "--json"]
+    assert cli.main(args) == cli.EXIT_OK
+    assert json.loads(capsys.readouterr().out)["step"] == 2
+    assert flowmotion.Generator.load(reflowed).guides_in_one_pass
+    assert flowmotion.train(data, reflowed, steps=3, batch_size=4, resume=reflowed, reflow_teacher=one_pass,
+                            reflow_teacher_steps=3, threads=1)["step"] == 3
+    with pytest.raises(ValueError, match="guides in two passes: distil its guidance first"):
+        flowmotion.train(data, tmp_path / "m.pt", steps=1, batch_size=4, reflow_teacher=checkpoint, threads=1)
+    with pytest.raises(ValueError, match="give guidance_teacher or reflow_teacher"):
+        flowmotion.train(data, tmp_path / "m.pt", guidance_teacher=checkpoint, reflow_teacher=one_pass)
+    with pytest.raises(ValueError, match="reflow_teacher_steps must be at least 1"):
+        flowmotion.train(data, tmp_path / "m.pt", reflow_teacher=one_pass, reflow_teacher_steps=0)
+    with pytest.raises(FileNotFoundError, match="reflow teacher"):
+        flowmotion.train(data, tmp_path / "m.pt", reflow_teacher=tmp_path / "absent.pt")
 
 
 def test_cli_train_passes_the_decay_to_the_core(tmp_path, capsys):

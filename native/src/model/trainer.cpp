@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -14,6 +15,7 @@
 #include "flowmotion/model/diffusion.hpp"
 #include "flowmotion/model/flow.hpp"
 #include "flowmotion/model/runtime.hpp"
+#include "flowmotion/model/sampler.hpp"
 
 namespace flowmotion {
 namespace {
@@ -116,6 +118,17 @@ flow::TrainingExample training_example(const FlowModelConfig& config, const torc
   throw std::invalid_argument("unknown objective");
 }
 
+// A reflow step's noise x0 ~ N(0, I) (in x_t; x0 first, then the times, as training_example draws them)
+// and reflow_time's times, for motions shaped like `like` [B, F, D]; the target waits for the teacher.
+flow::TrainingExample reflow_start(const torch::Tensor& like) {
+  const torch::Tensor x0 = torch::randn_like(like);
+  const torch::Tensor draws = torch::rand({like.size(0), 3}, torch::kFloat64);
+  const auto d = draws.accessor<double, 2>();
+  torch::Tensor time = torch::empty({like.size(0)});
+  for (int64_t b = 0; b < like.size(0); ++b) time[b] = reflow_time(d[b][0], d[b][1], d[b][2]);
+  return {x0, time, torch::Tensor()};
+}
+
 // Cuts every sample of the batch to the batch's shortest length (its first frames), so that no
 // frame is padding. Length-bucketed batches lose few frames this way (the loader's kBucketBatches).
 void crop_to_shortest(Batch& batch) {
@@ -213,6 +226,23 @@ torch::Tensor teacher_target(MotionTransformer& teacher, const StepInputs& in, c
   return flow::guided_prediction(both.slice(0, 0, B), both.slice(0, B), in.guidance);
 }
 
+// A one-pass teacher's sampler run from the noise in `in.x_t` at the rows' scales: Euler steps on the
+// sampler's default grid, without gradients; the last step lands on its final prediction.  -> [B, F, D] float32.
+torch::Tensor teacher_endpoint(MotionTransformer& teacher, const StepInputs& in, const BatchCondition& text, int steps,
+                               double sigma_min) {
+  torch::NoGradGuard no_grad;
+  const bool with_words = teacher->config().word_features > 0;
+  const flow::VelocityField field = [&](const torch::Tensor& x, double t) {
+    const torch::Tensor time = torch::full({x.size(0)}, t);
+    const torch::Tensor clean = teacher
+                                    ->forward(x, time, text.text, in.valid, with_words ? text.words : torch::Tensor(),
+                                              with_words ? text.word_valid : torch::Tensor(), in.guidance)
+                                    .to(torch::kFloat32);
+    return flow::velocity_from_target(clean, x, time, sigma_min);
+  };
+  return flow::integrate(field, in.x_t, flow::time_grid(steps, kDefaultTimeExponent), flow::Solver::euler);
+}
+
 template <typename T>
 std::string text_of(const T& value) {
   std::ostringstream out;
@@ -247,6 +277,7 @@ RunDescription run_description(const TrainOptions& o, const MotionDataset& datas
           {"text_encoder_from (file fingerprint)", file(o.text_encoder_from)},
           {"init_from (file fingerprint)", file(o.init_from)},
           {"guidance_teacher (file fingerprint)", file(o.guidance_teacher)},
+          {"reflow_teacher (file fingerprint), its steps", file(o.reflow_teacher) + " " + text_of(o.reflow_teacher_steps)},
           {"network (width, layers, heads, feedforward, dropout, max_frames)",
            text_of(n.width) + " " + text_of(n.layers) + " " + text_of(n.heads) + " " + text_of(n.feedforward) + " " +
                text_of(n.dropout) + " " + text_of(n.max_frames)},
@@ -282,6 +313,13 @@ double learning_rate_at(const TrainOptions& options, int64_t step) {
   return options.learning_rate * std::min(1.0, remaining);
 }
 
+double reflow_time(double uniform, double pick_steps, double pick_step) {
+  if (uniform >= 0.5) return pick_steps;
+  const int steps = 1 + std::min(kMaxReflowSteps - 1, static_cast<int>(pick_steps * kMaxReflowSteps));
+  const int step = std::min(steps - 1, static_cast<int>(pick_step * steps));
+  return std::pow(static_cast<double>(step) / steps, kDefaultTimeExponent);
+}
+
 void TrainOptions::validate() const {
   require(!data_dir.empty(), "training needs a data directory");
   require(!out.empty(), "training needs an output checkpoint path");
@@ -305,6 +343,12 @@ void TrainOptions::validate() const {
   require(guidance_teacher.empty() || (init_from.empty() && text_encoder_from.empty() && !word_tokens),
           "guidance_teacher starts from its teacher's weights, text encoder and word tokens: do not give init_from, "
           "text_encoder_from or word_tokens as well");
+  require(reflow_teacher.empty() || (init_from.empty() && text_encoder_from.empty() && !word_tokens),
+          "reflow_teacher starts from its teacher's weights, text encoder and word tokens: do not give init_from, "
+          "text_encoder_from or word_tokens as well");
+  require(guidance_teacher.empty() || reflow_teacher.empty(),
+          "give guidance_teacher or reflow_teacher: a reflow's teacher must already guide in one pass");
+  require(reflow_teacher_steps >= 1, "reflow_teacher_steps must be at least 1, got " + std::to_string(reflow_teacher_steps));
   distributed.validate();
   require(batch_size >= distributed.world_size, "batch_size (" + std::to_string(batch_size) +
                                                     ", the global batch) must be at least the number of ranks (" +
@@ -340,13 +384,22 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   if (writes) log.emplace(log_path, resuming);
   auto cancelled = [&] { return control.cancel && control.cancel->load(); };
 
+  // A distillation's teacher: its guided output (guidance_teacher) or its sampler's endpoints (reflow_teacher).
+  const bool reflow = !options.reflow_teacher.empty();
+  const std::string& teacher_path = reflow ? options.reflow_teacher : options.guidance_teacher;
   std::optional<FlowModel> teacher;
-  if (!options.guidance_teacher.empty()) {
-    teacher = load_checkpoint(options.guidance_teacher);
-    require_same_data(*teacher, dataset, options.guidance_teacher, options.data_dir);
-    if (teacher->config.network.guidance_input)
-      throw std::invalid_argument("checkpoint " + options.guidance_teacher +
+  if (!teacher_path.empty()) {
+    teacher = load_checkpoint(teacher_path);
+    require_same_data(*teacher, dataset, teacher_path, options.data_dir);
+    if (!reflow && teacher->config.network.guidance_input)
+      throw std::invalid_argument("checkpoint " + teacher_path +
                                   " already guides in one pass: distil from the two-pass model it was distilled from");
+    if (reflow && !teacher->config.network.guidance_input)
+      throw std::invalid_argument("checkpoint " + teacher_path +
+                                  " guides in two passes: distil its guidance first (guidance_teacher), then reflow that model");
+    if (reflow && teacher->config.objective != Objective::target)
+      throw std::invalid_argument("checkpoint " + teacher_path + " was trained with the " +
+                                  objective_name(teacher->config.objective) + " objective; reflow needs a target-predictive one");
   }
 
   FlowModel model;
@@ -368,7 +421,7 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     model.mean = torch::tensor(dataset.mean().data);
     model.std_dev = torch::tensor(dataset.std_dev().data);
     std::unique_ptr<FlowModel> warm_start;
-    const std::string& warm_path = teacher ? options.guidance_teacher : options.init_from;
+    const std::string& warm_path = teacher ? teacher_path : options.init_from;
     if (teacher) {
       warm_start = std::make_unique<FlowModel>(*teacher);
       model.config.objective = teacher->config.objective;
@@ -419,8 +472,8 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
   if (teacher.has_value() != static_cast<bool>(config.network.guidance_input)) {
     const std::string& source = resuming ? options.resume : options.init_from;
     throw std::invalid_argument(
-        teacher ? "checkpoint " + source + " is not a guidance distillation: resume it without guidance_teacher"
-                : "checkpoint " + source + " is a guidance distillation: resume it with its guidance_teacher");
+        teacher ? "checkpoint " + source + " is not a distillation: resume it without guidance_teacher or reflow_teacher"
+                : "checkpoint " + source + " is a distillation: resume it with its guidance_teacher or reflow_teacher");
   }
   // The teacher's passes: without dropout, at the training's precision.
   MotionTransformer teacher_network{nullptr};
@@ -428,7 +481,7 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     NetworkConfig expected = teacher->config.network;
     expected.guidance_input = 1;
     if (!(expected == config.network) || teacher->config.objective != config.objective)
-      throw std::invalid_argument("checkpoint " + options.resume + " was not distilled from " + options.guidance_teacher +
+      throw std::invalid_argument("checkpoint " + options.resume + " was not distilled from " + teacher_path +
                                   " (another network or objective)");
     teacher_network = options.precision == Precision::bfloat16 ? converted_copy(teacher->network, scalar_type(options.precision))
                                                                : teacher->network;
@@ -494,15 +547,21 @@ TrainResult train_on(const TrainOptions& options, const TrainControl& control, c
     if (options.precision == Precision::bfloat16) crop_to_shortest(batch);
     const int64_t B = batch.motion.size(0);
     const torch::Tensor keep = teacher ? torch::ones({B}) : (torch::rand({B}) >= options.condition_dropout).to(torch::kFloat32);
-    const flow::TrainingExample example = training_example(config, batch.motion);
-    StepInputs inputs{example.x_t, example.time, example.target, batch.valid, keep, batch.captions};
+    // A reflow's x_t holds the noise x0 until the teacher has run from it.
+    const flow::TrainingExample example = reflow ? reflow_start(batch.motion) : training_example(config, batch.motion);
+    StepInputs inputs{example.x_t, example.time, example.target, batch.valid, keep, batch.captions, torch::Tensor()};
     if (teacher) inputs.guidance = kMinDistilledGuidance + (kMaxDistilledGuidance - kMinDistilledGuidance) * torch::rand({B});
     if (group) {
       inputs = rows_of(inputs, batch.lengths, shard_rows(B, group->world_size(), group->rank()));
       torch::manual_seed(step_seed(step_seed(state.seed, step), group->rank() + 1));  // this rank's dropout
     }
     const BatchCondition text = condition(inputs.captions, inputs.keep);  // dropped rows: the empty condition
-    if (teacher) inputs.target = teacher_target(teacher_network, inputs, text);
+    if (reflow) {
+      inputs.target = teacher_endpoint(teacher_network, inputs, text, options.reflow_teacher_steps, config.sigma_min);
+      inputs.x_t = flow::interpolate(inputs.x_t, inputs.target, inputs.time, config.sigma_min);
+    } else if (teacher) {
+      inputs.target = teacher_target(teacher_network, inputs, text);
+    }
     if (compute.get() != trained.get()) copy_values(parameters, compute_parameters);
     const torch::Tensor prediction =
         compute

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <random>
 
 #include "flowmotion/common/error.hpp"
 #include "flowmotion/model/checkpoint_archive.hpp"
@@ -384,6 +385,69 @@ TEST(Generator, GuidanceDistillationLearnsTheTeachersGuidedPrediction) {
   const double start = (conditional - guided).pow(2).mean().item<double>(),
                now = (one_pass - guided).pow(2).mean().item<double>();
   EXPECT_LT(now, 0.25 * start) << "start " << start << ", now " << now;
+}
+
+TEST(Generator, ReflowTimesAreTheFewStepGridsPointsOrUniform) {
+  // (i / N)^2 for N = 1..4, i < N.
+  const std::vector<double> grid_points = {0.0, 1.0 / 16, 1.0 / 9, 1.0 / 4, 4.0 / 9, 9.0 / 16};
+  EXPECT_EQ(reflow_time(0.1, 0.0, 0.9), 0.0);           // N = 1
+  EXPECT_EQ(reflow_time(0.1, 0.3, 0.9), 1.0 / 4);       // N = 2, i = 1
+  EXPECT_EQ(reflow_time(0.1, 0.6, 0.5), 1.0 / 9);       // N = 3, i = 1
+  EXPECT_EQ(reflow_time(0.1, 0.999, 0.999), 9.0 / 16);  // N = 4, i = 3
+  EXPECT_EQ(reflow_time(0.7, 0.37, 0.2), 0.37);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> draw(0.0, 1.0);
+  for (int k = 0; k < 1000; ++k) {
+    const double t = reflow_time(0.49 * draw(rng), draw(rng), draw(rng));
+    EXPECT_NE(std::find(grid_points.begin(), grid_points.end(), t), grid_points.end()) << t;
+  }
+}
+
+TEST(Generator, ReflowBringsTheOneStepSampleToTheTeachersTenStepOne) {
+  const fs::path dir = flowmotion::testing::scratch_dir();
+  const fs::path data = write_clips(dir / "data");
+  // A teacher, its guidance in one pass, and that reflowed: each trained from the one before.
+  std::vector<fs::path> chain;
+  for (const auto& [name, steps] : {std::pair{"teacher.pt", 5}, {"one-pass.pt", 5}, {"reflowed.pt", 300}}) {
+    TrainOptions options = tiny_training(data, dir / name, steps);
+    if (chain.size() == 1) options.guidance_teacher = chain.back();
+    if (chain.size() == 2) options.reflow_teacher = chain.back();
+    chain.push_back(train(options).checkpoint);
+  }
+  EXPECT_EQ(load_checkpoint(chain[2]).config.network.guidance_input, 1);
+
+  GenerationRequest request;
+  request.frames = {kFrames};
+  request.seed = 2;
+  request.compose = false;
+  request.smoothing = 0.0;
+  Sampler teacher = Sampler::load(chain[1]), student = Sampler::load(chain[2]);
+  request.steps = 10;
+  const torch::Tensor endpoint = torch::tensor(values(generate(teacher, kCaptions, request)));
+  const auto distance = [&](Sampler& sampler, int steps) {
+    request.steps = steps;
+    return (torch::tensor(values(generate(sampler, kCaptions, request))) - endpoint).pow(2).mean().sqrt().item<double>();
+  };
+  // The student starts as the teacher, whose one step lands far from its ten; it has learnt most of the way.
+  for (int steps : {1, 2}) {
+    const double before = distance(teacher, steps), after = distance(student, steps);
+    EXPECT_LT(after, 0.5 * before) << steps << " steps: teacher " << before << ", student " << after;
+  }
+  // A reflow's teacher guides in one pass, and a reflow is not a guidance distillation as well.
+  TrainOptions wrong = tiny_training(data, dir / "wrong.pt", 1);
+  wrong.reflow_teacher = chain[0];
+  EXPECT_THROW(
+      {
+        try {
+          train(wrong);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_NE(std::string(e.what()).find("distil its guidance first"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      std::invalid_argument);
+  wrong.guidance_teacher = chain[0];
+  EXPECT_THROW(wrong.validate(), std::invalid_argument);
 }
 
 TEST(Generator, ResumeIsBitIdenticalWithAndWithoutEma) {

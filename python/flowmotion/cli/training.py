@@ -31,6 +31,11 @@ def add_train(subparsers) -> Runner:
     p.add_argument("--guidance-teacher", metavar="CHECKPOINT",
                    help="distil this checkpoint's classifier-free guidance into one pass: a copy of it that takes "
                         "the guidance scale as an input, trained towards its guided output (docs/training.md)")
+    p.add_argument("--reflow-teacher", metavar="CHECKPOINT",
+                   help="reflow this one-pass checkpoint for sampling in 1-4 steps: a copy of it trained towards "
+                        "where its own sampler takes each noise (docs/training.md)")
+    p.add_argument("--reflow-teacher-steps", type=int, default=10, metavar="N",
+                   help="the Euler steps of the reflow teacher's sampler (default 10)")
     p.add_argument("--word-tokens", action="store_true",
                    help="condition on the text encoder's per-word features as well as the sentence embedding")
     p.add_argument("--checkpoint-every", type=int, default=1000)
@@ -90,7 +95,9 @@ def _run_train(args: argparse.Namespace) -> int:
                    learning_rate=args.learning_rate,
                    decay_steps=args.decay_steps, ema_decay=args.ema_decay, text_steps=args.text_steps,
                    text_batch_size=args.text_batch_size, text_encoder_from=args.text_encoder_from,
-                   init_from=args.init_from, guidance_teacher=args.guidance_teacher, word_tokens=args.word_tokens,
+                   init_from=args.init_from, guidance_teacher=args.guidance_teacher,
+                   reflow_teacher=args.reflow_teacher, reflow_teacher_steps=args.reflow_teacher_steps,
+                   word_tokens=args.word_tokens,
                    checkpoint_every=args.checkpoint_every,
                    seed=args.seed, threads=args.threads, distributed=distributed,
                    progress=None if quiet else training_progress)

@@ -51,6 +51,16 @@ struct TrainOptions {
   // teacher without dropout, at `precision`). Every sample keeps its caption: condition_dropout does not
   // apply. A resumed distillation needs its teacher again. "" = train from the data.
   std::string guidance_teacher;
+  // Reflow (Liu et al. 2023, rectified flow) for few-step sampling: a checkpoint that guides in one pass
+  // (above) whose sampler's endpoints the new network learns to reach in a few steps. At each step the
+  // teacher integrates each sample's noise x0 at its caption and a scale w ~ U[kMinDistilledGuidance,
+  // kMaxDistilledGuidance] over reflow_teacher_steps Euler steps of the sampler's default grid, to its
+  // endpoint x1; the new network is trained at x_t = (1 - t) x0 + t x1 towards x1 (reflow_time says which
+  // t). When it predicts x1 from every point of that line, each Euler step stays on it, so any number of
+  // steps ends at the teacher's x1. The new network starts as a copy of the teacher (as with
+  // guidance_teacher); condition_dropout does not apply. A resumed reflow needs its teacher again.
+  std::string reflow_teacher;
+  int reflow_teacher_steps = 10;
   // Condition the network on the text encoder's per-word features as well (network.hpp).
   bool word_tokens = false;
   NetworkConfig network = NetworkConfig::preset("cpu");  // text_features is set from the text encoder
@@ -84,6 +94,15 @@ struct TrainOptions {
 // constant until the decay begins at steps - decay_steps, then falling linearly to
 // learning_rate / decay_steps at the last update.
 double learning_rate_at(const TrainOptions& options, int64_t step);
+
+// The most solver steps a reflowed network is trained for; reflow_time's grids are those of 1..kMaxReflowSteps.
+constexpr int kMaxReflowSteps = 4;
+
+// A reflow training time from three draws in [0, 1): with uniform < 0.5, a time t_i = (i / N)^2 (i < N)
+// at which a sampler of N = 1..kMaxReflowSteps Euler steps on the default grid calls the network,
+// N and then i chosen uniformly by `pick_steps` and `pick_step`; otherwise t = pick_steps itself, so that
+// the other times, which other step counts and constraints visit, are trained as well.
+double reflow_time(double uniform, double pick_steps, double pick_step);
 
 struct TrainProgress {
   std::string phase;  // "text" (text-encoder pre-training) or "generator"
