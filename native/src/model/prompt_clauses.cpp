@@ -4,6 +4,8 @@
 #include <cctype>
 #include <set>
 
+#include "flowmotion/model/lexicon.hpp"
+
 namespace flowmotion {
 namespace {
 
@@ -20,6 +22,14 @@ std::string lowered(std::string text) {
 
 bool ends_with(const std::string& text, const std::string& end) {
   return text.size() >= end.size() && text.compare(text.size() - end.size(), end.size(), end) == 0;
+}
+
+// The word the lexicon reads a word outside the vocabulary as, where that is one word ("stooping" as
+// "bending", "applauds" as "claps"), so that the joins below know it by its meaning; else the word.
+std::string meaning(const std::string& word) {
+  const Reading* reading = Lexicon::builtin().word(word);
+  if (!reading || reading->alternatives.empty() || reading->alternatives.front().size() != 1) return word;
+  return reading->alternatives.front().front();
 }
 
 // Words and commas; other punctuation stays on its word, and a final full stop goes.
@@ -47,7 +57,7 @@ std::vector<Token> tokenized(const std::string& prompt) {
     if (!last.empty()) break;
     tokens.pop_back();
   }
-  for (Token& t : tokens) t.lower = lowered(t.text);
+  for (Token& t : tokens) t.lower = meaning(lowered(t.text));
   return tokens;
 }
 

@@ -57,6 +57,16 @@ TEST(PromptClauses, AndJoinsNoActionToItsOwnStanceReachOrReturn) {
             (Clauses{"someone bends over", "someone kicks", "someone walks back"}));
 }
 
+TEST(PromptClauses, WordsOutsideTheVocabularyJoinByTheirMeaning) {
+  // "hunching" is read as "bending" and "elevating" as "lifting" (the lexicon): one action, as its reading is.
+  for (const std::string prompt : {"someone is hunching over and elevating something off the ground with their right mitt",
+                                   "a person stooping down and picking up an object"})
+    EXPECT_EQ(split_into_clauses(prompt), Clauses{prompt}) << prompt;
+  const auto at_once = flowmotion::split_simultaneous("a person ambles forward while applauding");
+  ASSERT_TRUE(at_once);
+  EXPECT_EQ(at_once->alongside, "a person applauding");
+}
+
 TEST(PromptClauses, ActionsAtOnceAreOneClause) {
   EXPECT_EQ(split_into_clauses("a person walks forward while waving, then jumps"),
             (Clauses{"a person walks forward while waving", "a person jumps"}));
