@@ -1,5 +1,5 @@
-// The procedural corpus: generation of a dataset directory, single clips, and the plausibility
-// report. Generation releases the GIL (it runs its own worker threads).
+// The procedural corpus: generation of a dataset directory, single clips (drawn, or of named
+// families), and the plausibility report. Generation releases the GIL (it runs its own worker threads).
 #include <pybind11/stl.h>
 
 #include "bindings.hpp"
@@ -9,8 +9,10 @@
 
 #include "flowmotion/corpus/actions.hpp"
 #include "flowmotion/corpus/bvh_import.hpp"
+#include "flowmotion/corpus/clip.hpp"
 #include "flowmotion/corpus/corpus.hpp"
 #include "flowmotion/corpus/plausibility.hpp"
+#include "flowmotion/motion/skeleton.hpp"
 
 namespace flowmotion::bindings {
 
@@ -40,13 +42,15 @@ py::dict report_to_dict(const corpus::PlausibilityReport& r) {
 void init_corpus(py::module_& m) {
   m.attr("CORPUS_FLOOR_TOLERANCE") = corpus::kFloorTolerance;
   m.attr("CORPUS_SLIDE_TOLERANCE") = corpus::kSlideTolerance;
+  m.attr("CORPUS_DEFAULT_REPERTOIRE") = corpus::kDefaultRepertoire;
+  m.attr("CORPUS_LATEST_REPERTOIRE") = corpus::kLatestRepertoire;
   m.def(
       "corpus_synthesize",
-      [](const std::string& out_dir, int clips, uint64_t seed, int threads) {
+      [](const std::string& out_dir, int clips, uint64_t seed, int threads, int repertoire) {
         corpus::CorpusSummary summary;
         {
           py::gil_scoped_release release;
-          summary = corpus::synthesize_corpus({out_dir, clips, seed, threads});
+          summary = corpus::synthesize_corpus({out_dir, clips, seed, threads, repertoire});
         }
         py::dict d;
         d["clips"] = summary.clips;
@@ -55,16 +59,17 @@ void init_corpus(py::module_& m) {
         d["val"] = summary.val;
         d["test"] = summary.test;
         d["seconds"] = summary.seconds;
+        d["actions_by_family"] = summary.actions_by_family;
         return d;
       },
-      py::arg("out_dir"), py::arg("clips"), py::arg("seed"), py::arg("threads"));
+      py::arg("out_dir"), py::arg("clips"), py::arg("seed"), py::arg("threads"), py::arg("repertoire"));
   m.def(
       "corpus_clip",
-      [](uint64_t seed, int index) {
+      [](uint64_t seed, int index, int repertoire) {
         corpus::SynthesizedClip clip;
         {
           py::gil_scoped_release release;
-          clip = corpus::synthesize_clip(seed, index);
+          clip = corpus::synthesize_clip(seed, index, repertoire);
         }
         py::list captions;
         for (const auto& caption : clip.captions) captions.append(corpus::caption_line(caption));
@@ -75,7 +80,28 @@ void init_corpus(py::module_& m) {
         d["labels_json"] = corpus::labels_to_json(clip.labels);
         return d;
       },
-      py::arg("seed"), py::arg("index"));
+      py::arg("seed"), py::arg("index"), py::arg("repertoire"));
+  m.def(
+      "corpus_family_clip",
+      [](const std::vector<std::string>& families, uint64_t seed) {
+        corpus::ClipLabels labels;
+        FloatArray joints;
+        {
+          py::gil_scoped_release release;
+          static const corpus::BodyModel body(humanml3d_skeleton());
+          std::mt19937_64 rng(seed);
+          const corpus::ClipMotion motion(body, families, rng);
+          joints = motion.joints();
+          labels.frames = motion.frames();
+          labels.fps = corpus::kCorpusFps;
+          labels.actions = motion.actions();
+        }
+        py::dict d;
+        d["joints"] = to_numpy(joints);
+        d["labels_json"] = corpus::labels_to_json(labels);
+        return d;
+      },
+      py::arg("families"), py::arg("seed"));
   m.def(
       "corpus_stats",
       [](const std::string& data_dir, double fps) {
@@ -87,7 +113,8 @@ void init_corpus(py::module_& m) {
         return report_to_dict(report);
       },
       py::arg("data_dir"), py::arg("fps"));
-  m.def("corpus_families", [] { return corpus::family_names(); });
+  m.def(
+      "corpus_families", [](int repertoire) { return corpus::family_names(repertoire); }, py::arg("repertoire"));
   m.def("corpus_mapping_presets", [] { return corpus::mapping_preset_names(); });
   m.def(
       "corpus_import_bvh",

@@ -1,8 +1,11 @@
 """The procedural text-labelled motion corpus (HumanML3D layout) and its plausibility report.
 
 ``synthesize`` writes ``new_joints/``, ``new_joint_vecs/``, ``texts/``, ``labels/``, the split lists and
-``Mean.npy``/``Std.npy`` into a directory; every clip depends only on (seed, clip index), so the same
-arguments give identical files whatever the thread count. ``write_clips`` adds clips of other motion
+``Mean.npy``/``Std.npy`` into a directory; every clip depends only on (seed, clip index, repertoire), so the
+same arguments give identical files whatever the thread count. A repertoire is a set of action families and
+phrasings: 1 (the default) is the one the shipped model was trained on, and each later one adds families
+(``families(repertoire)``) without changing what the earlier ones draw. ``family_clip`` builds a clip of
+named families. ``write_clips`` adds clips of other motion
 (``import_bvh``'s) to such a directory. ``corpus_stats`` measures floor penetration, stance foot slide,
 NaN, joint angles beyond human limits and jitter of a directory; ``plausibility_failures`` says which
 bars of a plausible corpus a report misses.
@@ -22,6 +25,8 @@ from ._native_loader import load_native
 _native = load_native()
 
 MAX_SEED = 2**64 - 1
+DEFAULT_REPERTOIRE = _native.CORPUS_DEFAULT_REPERTOIRE
+LATEST_REPERTOIRE = _native.CORPUS_LATEST_REPERTOIRE
 
 # The bars of a plausible corpus (metres, the core's tolerances; jitter as a ratio to that of real motion
 # capture converted the same way). Generated motion that sinks, slides or shakes more would teach the model to.
@@ -40,31 +45,48 @@ def _check_int(value: Any, name: str, low: int, high: int | None = None) -> int:
     return value
 
 
-def families() -> list[str]:
-    """Names of the action families the generator knows, in a fixed order."""
-    return list(_native.corpus_families())
+def families(repertoire: int = DEFAULT_REPERTOIRE) -> list[str]:
+    """Names of the action families of a repertoire, in a fixed order (a later repertoire's list begins
+    with the earlier one's)."""
+    _check_int(repertoire, "repertoire", 1, LATEST_REPERTOIRE)
+    return list(_native.corpus_families(repertoire))
 
 
-def synthesize(out: str | os.PathLike, clips: int = 1000, seed: int = 0, threads: int = 2) -> dict:
-    """Writes a corpus of `clips` clips drawn from `seed` into `out` (created if missing).
+def synthesize(out: str | os.PathLike, clips: int = 1000, seed: int = 0, threads: int = 2,
+               repertoire: int = DEFAULT_REPERTOIRE) -> dict:
+    """Writes a corpus of `clips` clips drawn from `seed` with the families of `repertoire` into `out`
+    (created if missing).
 
-    Returns a summary: clips, frames, train/val/test counts and the seconds it took.
+    Returns a summary: clips, frames, train/val/test counts, the seconds it took, and
+    actions_by_family (how many actions of each family the clips hold).
     """
     _check_int(clips, "clips", 1)
     _check_int(seed, "seed", 0, MAX_SEED)
     _check_int(threads, "threads", 1)
-    return dict(_native.corpus_synthesize(os.fspath(out), clips, seed, threads))
+    _check_int(repertoire, "repertoire", 1, LATEST_REPERTOIRE)
+    return dict(_native.corpus_synthesize(os.fspath(out), clips, seed, threads, repertoire))
 
 
-def clip(seed: int, index: int) -> dict:
-    """Clip `index` of the corpus drawn from `seed`, without writing it.
+def clip(seed: int, index: int, repertoire: int = DEFAULT_REPERTOIRE) -> dict:
+    """Clip `index` of the corpus drawn from `seed` with the families of `repertoire`, without writing it.
 
     Returns joints (F, 22, 3), features (F-1, 263), captions (HumanML3D text lines) and labels
     (the parsed labels/ID.json).
     """
     _check_int(seed, "seed", 0, MAX_SEED)
     _check_int(index, "index", 0, 2**31 - 1)
-    result = dict(_native.corpus_clip(seed, index))
+    _check_int(repertoire, "repertoire", 1, LATEST_REPERTOIRE)
+    result = dict(_native.corpus_clip(seed, index, repertoire))
+    result["labels"] = json.loads(result.pop("labels_json"))
+    return result
+
+
+def family_clip(names: Sequence[str], seed: int = 0) -> dict:
+    """A clip performing the families `names` (of any repertoire) in order, its parameters and style drawn
+    from `seed`: joints (F, 22, 3) and labels (as in labels/ID.json, without id and split). Raises
+    ValueError for an unknown family or when the families do not fit in one clip."""
+    _check_int(seed, "seed", 0, MAX_SEED)
+    result = dict(_native.corpus_family_clip(list(names), seed))
     result["labels"] = json.loads(result.pop("labels_json"))
     return result
 

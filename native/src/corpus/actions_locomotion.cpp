@@ -311,7 +311,116 @@ BuiltAction zigzag(Context& c) {
   return {label, make_locomotion(c.body, c.style, c.start, g)};
 }
 
+constexpr int kRepertoire = 2;  // the first repertoire of the gaits below
+
+// Stepping in place: the gait's steps at zero speed land where they lifted, so the root stays
+// within its sway. Marching lifts the knees high and swings the arms; jogging and running have a
+// flight phase and land on the forefoot.
+enum class InPlace { kWalk, kMarch, kJog, kRun };
+constexpr Range kWalkInPlaceClearance = {0.08, 0.12}, kMarchClearance = {0.3, 0.38};
+constexpr Range kMarchInPlaceClearance = {0.36, 0.44};  // no forward reach of the thigh: lift higher
+constexpr Range kJogInPlaceClearance = {0.14, 0.2}, kRunInPlaceClearance = {0.2, 0.26};
+constexpr double kForefootLanding = -0.2;  // heel up as the foot lands (negative heel strike)
+constexpr double kMarchArmSwing = 0.24, kMarchElbowBend = 0.12;
+
+BuiltAction build_in_place(Context& c, InPlace kind) {
+  ActionLabel label;
+  label.family = kind == InPlace::kWalk    ? "walk_in_place"
+                 : kind == InPlace::kMarch ? "march_in_place"
+                 : kind == InPlace::kJog   ? "jog_in_place"
+                                           : "run_in_place";
+  label.speed = kind == InPlace::kRun ? "fast" : "normal";
+  const bool running = kind == InPlace::kJog || kind == InPlace::kRun;
+  GaitSpec g = gait_for(c, running ? (kind == InPlace::kJog ? Gait::kJog : Gait::kRun) : Gait::kWalk, 1.2);
+  switch (kind) {
+    case InPlace::kWalk:
+      g.clearance = uniform(c.rng, kWalkInPlaceClearance);
+      break;
+    case InPlace::kMarch:
+      g.step_frequency = uniform(c.rng, 1.6, 2.0) * c.style.tempo;
+      g.clearance = uniform(c.rng, kMarchInPlaceClearance);
+      g.arm_swing = kMarchArmSwing * c.amp();
+      g.elbow_bend = kMarchElbowBend;
+      break;
+    case InPlace::kJog:
+      g.clearance = uniform(c.rng, kJogInPlaceClearance);
+      break;
+    case InPlace::kRun:
+      g.clearance = uniform(c.rng, kRunInPlaceClearance);
+      break;
+  }
+  g.heel_strike = running ? kForefootLanding : 0.05;
+  g.toe_off = running ? 0.4 : 0.2;
+  g.pelvis_twist *= 0.5;  // nothing to reach forward for
+  g.steps = steps_that_fit(g, c.max_seconds, 6, running ? 20 : 14);
+  if (g.steps == 0) return {label, nullptr};
+  g.steps = uniform_int(c.rng, std::min(g.steps, 8), g.steps);
+  g.speed = KeyCurve(0.0);
+  return {label, make_locomotion(c.body, c.style, c.start, g)};
+}
+BuiltAction walk_in_place(Context& c) { return build_in_place(c, InPlace::kWalk); }
+BuiltAction march_in_place(Context& c) { return build_in_place(c, InPlace::kMarch); }
+BuiltAction jog_in_place(Context& c) { return build_in_place(c, InPlace::kJog); }
+BuiltAction run_in_place(Context& c) { return build_in_place(c, InPlace::kRun); }
+
+// A forward walk of `family` at a speed drawn from `speed`, its gait shaped by `shape` before its
+// steps are counted.
+BuiltAction forward_gait(Context& c, const char* family, const char* speed_class, const Range& speed, int fewest, int most,
+                         void (*shape)(Context&, GaitSpec&)) {
+  const double v = uniform(c.rng, speed);
+  GaitSpec g = gait_for(c, Gait::kWalk, v);
+  shape(c, g);
+  const ActionLabel label{family, "none", "forward", speed_class};
+  g.steps = steps_that_fit(g, c.max_seconds, fewest, most);
+  if (g.steps == 0) return {label, nullptr};
+  g.steps = uniform_int(c.rng, std::min(g.steps, fewest + 2), g.steps);
+  g.speed = cruise_profile(g, v);
+  return {label, make_locomotion(c.body, c.style, c.start, g)};
+}
+
+// Marching forward: a walk whose knees come up high, with a big arm swing.
+constexpr Range kMarchSpeed = {0.8, 1.15};
+
+BuiltAction march_forward(Context& c) {
+  return forward_gait(c, "march_forward", "normal", kMarchSpeed, 4, 12, [](Context& c, GaitSpec& g) {
+    g.clearance = uniform(c.rng, kMarchClearance);
+    g.arm_swing = kMarchArmSwing * c.amp();
+    g.elbow_bend = kMarchElbowBend;
+    g.heel_strike = 0.1;
+  });
+}
+
+// Tiptoeing: short quick steps that land on the toes and keep the heels up, the pelvis raised
+// with them, the arms held still.
+constexpr Range kTiptoeSpeed = {0.35, 0.6}, kTiptoeHeel = {0.45, 0.6};
+constexpr double kTiptoeRise = -0.04;         // negative crouch: the pelvis rises on the toes
+constexpr double kToeLandingTravelEnd = 0.7;  // the toe lands first: the foot has stopped travelling
+
+BuiltAction tiptoe(Context& c) {
+  return forward_gait(c, "tiptoe", "slow", kTiptoeSpeed, 5, 14, [](Context& c, GaitSpec& g) {
+    g.step_frequency = uniform(c.rng, 1.7, 2.1) * c.style.tempo;
+    g.stance_pitch = uniform(c.rng, kTiptoeHeel);
+    g.heel_strike = -g.stance_pitch;
+    g.toe_off = 0.2;
+    g.clearance = 0.1;
+    g.travel_end = kToeLandingTravelEnd;
+    g.crouch = kTiptoeRise;
+    g.bob = 0.005;
+    g.arm_swing *= 0.3;
+    // The last landing lowers the heel over one stance.
+    g.settle = std::max(g.settle, (2.0 - g.swing_steps) / g.step_frequency + 0.15);
+  });
+}
+
 }  // namespace
+
+const std::vector<Family>& gait_families() {
+  static const std::vector<Family> group = {
+      {"walk_in_place", walk_in_place, false, kRepertoire}, {"march_in_place", march_in_place, false, kRepertoire},
+      {"jog_in_place", jog_in_place, false, kRepertoire},   {"run_in_place", run_in_place, false, kRepertoire},
+      {"march_forward", march_forward, false, kRepertoire}, {"tiptoe", tiptoe, false, kRepertoire}};
+  return group;
+}
 
 const std::vector<Family>& locomotion_families() {
   static const std::vector<Family> group = {{"walk_forward", walk_forward},

@@ -24,11 +24,13 @@ struct Word {
 struct Verb {
   std::string lemma, third, gerund;
 };
-// A clause body: words and verbs; every verb takes the sentence's form.
+// A clause body: words and verbs; every verb takes the sentence's form, a negated one with its
+// auxiliary ("does not move", "is not moving", "not moving").
 struct Part {
   bool is_verb = false;
   Word word;
   Verb verb;
+  bool negated = false;
 };
 using Phrase = std::vector<Part>;
 
@@ -93,7 +95,22 @@ Verb verb(const std::string& lemma) {
       {"rotate", {"rotates", "rotating"}},
       {"pivot", {"pivots", "pivoting"}},
       {"march", {"marches", "marching"}},
-      {"back", {"backs", "backing"}}};
+      {"back", {"backs", "backing"}},
+      {"keep", {"keeps", "keeping"}},
+      {"salute", {"salutes", "saluting"}},
+      {"give", {"gives", "giving"}},
+      {"point", {"points", "pointing"}},
+      {"extend", {"extends", "extending"}},
+      {"drink", {"drinks", "drinking"}},
+      {"bring", {"brings", "bringing"}},
+      {"talk", {"talks", "talking"}},
+      {"hold", {"holds", "holding"}},
+      {"answer", {"answers", "answering"}},
+      {"nod", {"nods", "nodding"}},
+      {"box", {"boxes", "boxing"}},
+      {"shadowbox", {"shadowboxes", "shadowboxing"}},
+      {"tiptoe", {"tiptoes", "tiptoeing"}},
+      {"sneak", {"sneaks", "sneaking"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -103,6 +120,10 @@ struct Builder {
   Phrase phrase;
   Builder& v(const std::string& lemma) {
     phrase.push_back({true, {}, verb(lemma)});
+    return *this;
+  }
+  Builder& not_v(const std::string& lemma) {
+    phrase.push_back({true, {}, verb(lemma), true});
     return *this;
   }
   Builder& w(const std::string& text, const std::string& pos) {
@@ -255,8 +276,10 @@ Phrase circle_direction(const ActionLabel& a, Rng& rng) {
 
 using PhraseMaker = std::function<Phrase(const ActionLabel&, Rng&)>;
 
-// Alternative phrasings per family; one is drawn for each caption.
-const std::map<std::string, std::vector<PhraseMaker>>& phrasebook() {
+using Phrasebook = std::map<std::string, std::vector<PhraseMaker>>;
+
+// Alternative phrasings per family of the first repertoire; one is drawn for each caption.
+const Phrasebook& first_phrasebook() {
   static const std::map<std::string, std::vector<PhraseMaker>> book = {
       {"walk_forward",
        {[](const ActionLabel& a, Rng& r) { return Builder().v("walk").add(forward_words(r)).add(speed_words(a.speed, r)).phrase; },
@@ -927,6 +950,241 @@ const std::map<std::string, std::vector<PhraseMaker>>& phrasebook() {
   return book;
 }
 
+Phrase in_place(Rng& rng) {
+  return chance(rng, 0.65) ? Builder().w("in", "ADP").w("place", "NOUN").phrase
+                           : Builder().w("on", "ADP").w("the", "DET").w("spot", "NOUN").phrase;
+}
+
+Phrase without(const std::string& gerund, const std::string& lemma) {
+  return Builder().w("without", "ADP").w(gerund, lemma, "VERB").phrase;
+}
+
+// "forward", "to the left": where a point is aimed.
+Phrase pointing_words(const ActionLabel& a, Rng& rng) {
+  if (a.direction != "forward") return towards(a.direction, rng);
+  return chance(rng, 0.5) ? forward_words(rng) : Builder().w("in", "ADP").w("front", "NOUN").phrase;
+}
+
+// "a sip", "two sips"
+Phrase counted(int count, const std::string& one, const std::string& many) {
+  return count == 1 ? Builder().w("a", "DET").w(one, "NOUN").phrase
+                    : Builder().w(number_word(count), "NUM").w(many, one, "NOUN").phrase;
+}
+
+// Stepping in place: "<verb> in place", "<verb> on the spot", and one family's own phrasings.
+std::vector<PhraseMaker> in_place_phrases(const std::string& lemma, std::vector<PhraseMaker> own) {
+  own.push_back([lemma](const ActionLabel&, Rng& r) { return Builder().v(lemma).add(in_place(r)).phrase; });
+  own.push_back([lemma](const ActionLabel&, Rng&) { return Builder().v(lemma).w("in", "ADP").w("place", "NOUN").phrase; });
+  own.push_back(
+      [lemma](const ActionLabel&, Rng&) { return Builder().v(lemma).w("on", "ADP").w("the", "DET").w("spot", "NOUN").phrase; });
+  return own;
+}
+
+// The phrasings repertoire `repertoire` adds to the one before it: its new families', and
+// stillness said with negation.
+const Phrasebook& added_phrases(int repertoire) {
+  static const Phrasebook none;
+  static const Phrasebook second = {
+      {"stand_still",
+       {[](const ActionLabel&, Rng&) { return Builder().not_v("move").phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().not_v("move").w("at", "ADP").w("all", "DET").phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("stay").w("still", "ADV").add(without("moving", "move")).phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("stand").w("motionless", "ADJ").phrase; },
+        [](const ActionLabel&, Rng& r) { return Builder().v("stand").add(in_place(r)).add(without("moving", "move")).phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("keep").w("still", "ADJ").phrase; }}},
+      {"walk_in_place",
+       in_place_phrases("walk",
+                        {[](const ActionLabel&, Rng& r) { return Builder().v("step").add(in_place(r)).phrase; },
+                         [](const ActionLabel&, Rng& r) {
+                           return Builder().v("walk").add(in_place(r)).add(without("moving", "move")).w("forward", "ADV").phrase;
+                         }})},
+      {"march_in_place",
+       in_place_phrases("march", {[](const ActionLabel&, Rng& r) {
+                                    return Builder()
+                                        .v("march")
+                                        .add(in_place(r))
+                                        .w("lifting", "lift", "VERB")
+                                        .poss()
+                                        .w("knees", "knee", "NOUN")
+                                        .w("high", "ADV")
+                                        .phrase;
+                                  },
+                                  [](const ActionLabel&, Rng&) {
+                                    return Builder().v("march").add(without("going", "go")).w("anywhere", "ADV").phrase;
+                                  }})},
+      {"jog_in_place",
+       in_place_phrases(
+           "jog", {[](const ActionLabel&, Rng& r) {
+                     return Builder().v("jog").add(in_place(r)).add(without("moving", "move")).w("forward", "ADV").phrase;
+                   },
+                   [](const ActionLabel&, Rng& r) { return Builder().v("run").w("lightly", "ADV").add(in_place(r)).phrase; }})},
+      {"run_in_place",
+       in_place_phrases("run",
+                        {[](const ActionLabel&, Rng& r) { return Builder().v("run").w("fast", "ADV").add(in_place(r)).phrase; },
+                         [](const ActionLabel&, Rng& r) {
+                           return Builder().v("sprint").add(in_place(r)).add(without("going", "go")).w("anywhere", "ADV").phrase;
+                         }})},
+      {"march_forward",
+       {[](const ActionLabel&, Rng& r) { return Builder().v("march").add(forward_words(r)).phrase; },
+        [](const ActionLabel&, Rng& r) {
+          return Builder()
+              .v("march")
+              .add(forward_words(r))
+              .w("lifting", "lift", "VERB")
+              .poss()
+              .w("knees", "knee", "NOUN")
+              .w("high", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng& r) {
+          return Builder().v("walk").add(forward_words(r)).w("with", "ADP").w("high", "ADJ").w("knees", "knee", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("march").w("ahead", "ADV").w("like", "ADP").w("a", "DET").w("soldier", "NOUN").phrase;
+        }}},
+      {"tiptoe",
+       {[](const ActionLabel&, Rng& r) { return Builder().v("tiptoe").add(forward_words(r)).phrase; },
+        [](const ActionLabel&, Rng& r) {
+          return Builder().v("walk").add(forward_words(r)).w("on", "ADP").w("tiptoe", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng& r) {
+          return Builder().v("walk").add(forward_words(r)).w("on", "ADP").poss().w("toes", "toe", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng& r) {
+          return Builder().v("sneak").add(forward_words(r)).w("on", "ADP").w("tiptoes", "tiptoe", "NOUN").phrase;
+        }}},
+      {"salute",
+       {[](const ActionLabel& a, Rng& r) { return Builder().v("salute").add(with_limb(a.side, "hand", "hands", r)).phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("salute").phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("give").w("a", "DET").w("salute", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("raise")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("hand", "NOUN")
+              .w("to", "ADP")
+              .poss()
+              .w("forehead", "NOUN")
+              .w("in", "ADP")
+              .w("a", "DET")
+              .w("salute", "NOUN")
+              .phrase;
+        }}},
+      {"point",
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder().v("point").add(pointing_words(a, r)).add(with_limb(a.side, "hand", "hands", r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("point").w("at", "ADP").w("something", "PRON").add(pointing_words(a, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("extend")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("arm", "NOUN")
+              .w("and", "CCONJ")
+              .v("point")
+              .add(pointing_words(a, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("point").add(with_limb(a.side, "arm", "arms", r)).add(pointing_words(a, r)).phrase;
+        }}},
+      {"drink",
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("drink")
+              .w("from", "ADP")
+              .w("a", "DET")
+              .w("cup", "NOUN")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder().v("take").add(counted(a.count, "sip", "sips")).w("from", "ADP").w("a", "DET").w("glass", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("bring")
+              .w("a", "DET")
+              .w("glass", "NOUN")
+              .w("to", "ADP")
+              .poss()
+              .w("mouth", "NOUN")
+              .w("and", "CCONJ")
+              .v("drink")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("drink").w("something", "PRON").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        }}},
+      {"talk_on_phone",
+       {[](const ActionLabel&, Rng&) { return Builder().v("talk").w("on", "ADP").w("the", "DET").w("phone", "NOUN").phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return Builder().v("hold").w("a", "DET").w("phone", "NOUN").w("to", "ADP").poss().w(a.side, "ADJ").w("ear", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("make").w("a", "DET").w("phone", "NOUN").w("call", "NOUN").phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("answer").w("the", "DET").w("phone", "NOUN").add(with_limb(a.side, "hand", "hands", r)).phrase;
+        }}},
+      {"clap_overhead",
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("clap")
+              .poss()
+              .w("hands", "hand", "NOUN")
+              .w("above", "ADP")
+              .poss()
+              .w("head", "NOUN")
+              .add(times(a.count, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("clap").w("over", "ADP").poss().w("head", "NOUN").add(times(a.count, r)).phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("clap").w("high", "ADV").w("above", "ADP").poss().w("head", "NOUN").add(times(a.count, r)).phrase;
+        }}},
+      {"nod",
+       {[](const ActionLabel& a, Rng& r) { return Builder().v("nod").add(times(a.count, r)).phrase; },
+        [](const ActionLabel& a, Rng& r) { return Builder().v("nod").poss().w("head", "NOUN").add(times(a.count, r)).phrase; },
+        [](const ActionLabel& a, Rng& r) { return Builder().v("nod").w("yes", "INTJ").add(times(a.count, r)).phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("nod").w("in", "ADP").w("agreement", "NOUN").add(times(a.count, r)).phrase;
+        }}},
+      {"box",
+       {[](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("box")
+              .w("with", "ADP")
+              .w("jabs", "jab", "NOUN")
+              .w("and", "CCONJ")
+              .w("crosses", "cross", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("throw")
+              .w(number_word(a.count), "NUM")
+              .w("punches", "punch", "NOUN")
+              .w("from", "ADP")
+              .w("a", "DET")
+              .w("boxing", "boxing", "NOUN")
+              .w("guard", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("shadowbox").phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("punch").w("with", "ADP").w("both", "DET").w("fists", "fist", "NOUN").add(times(a.count, r)).phrase;
+        }}},
+  };
+  return repertoire == 2 ? second : none;
+}
+
 struct Subject {
   std::vector<Word> words;
   std::string possessive;
@@ -966,7 +1224,13 @@ void append_clause(const Phrase& phrase, Form form, std::vector<Word>& out) {
     }
     if (form == Form::kProgressive && first_verb) out.push_back(word("is", "be", "AUX"));
     const Verb& v = part.verb;
-    out.push_back(word(form == Form::kPresent ? v.third : v.gerund, v.lemma, "VERB"));
+    if (part.negated) {
+      if (form == Form::kPresent) out.push_back(word("does", "do", "AUX"));
+      out.push_back(word("not", "PART"));
+      out.push_back(word(form == Form::kPresent ? v.lemma : v.gerund, v.lemma, "VERB"));
+    } else {
+      out.push_back(word(form == Form::kPresent ? v.third : v.gerund, v.lemma, "VERB"));
+    }
     first_verb = false;
   }
 }
@@ -1011,7 +1275,25 @@ Caption render(const std::vector<Word>& words, bool capitalise, bool full_stop) 
   return caption;
 }
 
-Caption write_one(const std::vector<ActionLabel>& actions, Rng& rng) {
+// The phrasings of a repertoire: the first one's, with those each later one adds after them.
+const Phrasebook& phrasebook(int repertoire) {
+  static const std::vector<Phrasebook> books = [] {
+    std::vector<Phrasebook> out(kLatestRepertoire + 1);
+    out[1] = first_phrasebook();
+    for (int r = 2; r <= kLatestRepertoire; ++r) {
+      out[static_cast<size_t>(r)] = out[static_cast<size_t>(r - 1)];
+      for (const auto& [family, makers] : added_phrases(r)) {
+        auto& all = out[static_cast<size_t>(r)][family];
+        all.insert(all.end(), makers.begin(), makers.end());
+      }
+    }
+    return out;
+  }();
+  require_repertoire(repertoire);
+  return books[static_cast<size_t>(repertoire)];
+}
+
+Caption write_one(const Phrasebook& book, const std::vector<ActionLabel>& actions, Rng& rng) {
   const Subject subject = pick_subject(rng);
   const int form_roll = roll(rng, 20);
   Form form = form_roll < 12 ? Form::kPresent : form_roll < 17 ? Form::kProgressive : Form::kGerund;
@@ -1019,7 +1301,7 @@ Caption write_one(const std::vector<ActionLabel>& actions, Rng& rng) {
   const bool first_then = actions.size() > 1 && form == Form::kPresent && chance(rng, 0.15);
   if (first_then) words.push_back(word("first", "ADV"));
   for (size_t i = 0; i < actions.size(); ++i) {
-    const auto& makers = phrasebook().at(actions[i].family);
+    const auto& makers = book.at(actions[i].family);
     const Phrase phrase = makers[static_cast<size_t>(roll(rng, static_cast<int>(makers.size())))](actions[i], rng);
     Form clause_form = form;
     if (i > 0) {
@@ -1035,15 +1317,16 @@ Caption write_one(const std::vector<ActionLabel>& actions, Rng& rng) {
 
 }  // namespace
 
-std::vector<Caption> write_captions(const std::vector<ActionLabel>& actions, std::mt19937_64& rng) {
+std::vector<Caption> write_captions(const std::vector<ActionLabel>& actions, std::mt19937_64& rng, int repertoire) {
   if (actions.empty()) throw std::invalid_argument("write_captions: a clip needs at least one action");
+  const Phrasebook& book = phrasebook(repertoire);
   for (const ActionLabel& a : actions)
-    if (!phrasebook().count(a.family)) throw std::invalid_argument("write_captions: no phrases for family '" + a.family + "'");
+    if (!book.count(a.family)) throw std::invalid_argument("write_captions: no phrases for family '" + a.family + "'");
   const int wanted = std::uniform_int_distribution<int>(kFewestCaptions, kMostCaptions)(rng);
   std::vector<Caption> captions;
   std::set<std::string> seen;
   for (int attempt = 0; attempt < wanted * kAttemptsPerCaption && static_cast<int>(captions.size()) < wanted; ++attempt) {
-    Caption caption = write_one(actions, rng);
+    Caption caption = write_one(book, actions, rng);
     // Captions differing only in capitals or the full stop count as one.
     std::string key;
     for (char ch : caption.text) key += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));

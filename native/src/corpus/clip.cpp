@@ -102,8 +102,8 @@ FloatArray ClipMotion::joints() const {
   return out;
 }
 
-std::vector<std::string> choose_families(std::mt19937_64& rng) {
-  const auto& names = family_names();
+std::vector<std::string> choose_families(std::mt19937_64& rng, int repertoire) {
+  const auto& names = family_names(repertoire);
   std::uniform_int_distribution<size_t> any(0, names.size() - 1);
   const double roll = std::uniform_real_distribution<double>(0, 1)(rng);
   const int count = roll < 0.55 ? 1 : roll < 0.88 ? 2 : 3;

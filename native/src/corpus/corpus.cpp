@@ -52,7 +52,8 @@ std::string clip_id(int index) {
   return buffer;
 }
 
-SynthesizedClip synthesize_clip(uint64_t seed, int index) {
+SynthesizedClip synthesize_clip(uint64_t seed, int index, int repertoire) {
+  require_repertoire(repertoire);
   std::mt19937_64 rng(mix(mix(seed) ^ static_cast<uint64_t>(index)));
   SynthesizedClip clip;
   clip.labels.id = clip_id(index);
@@ -60,7 +61,7 @@ SynthesizedClip synthesize_clip(uint64_t seed, int index) {
   clip.labels.split = split < kTrainShare ? "train" : split < kTrainShare + kValShare ? "val" : "test";
   for (int attempt = 0; attempt < kPlanAttempts; ++attempt) {
     try {
-      const ClipMotion motion(body_model(), choose_families(rng), rng);
+      const ClipMotion motion(body_model(), choose_families(rng, repertoire), rng);
       clip.joints = motion.joints();
       clip.labels.frames = motion.frames();
       clip.labels.fps = kCorpusFps;
@@ -71,7 +72,7 @@ SynthesizedClip synthesize_clip(uint64_t seed, int index) {
     }
   }
   if (clip.labels.actions.empty()) throw std::logic_error("corpus: no plan fits for clip " + clip.labels.id);
-  clip.captions = write_captions(clip.labels.actions, rng);
+  clip.captions = write_captions(clip.labels.actions, rng, repertoire);
   clip.features = extract_features(clip.joints, humanml3d_skeleton());
   return clip;
 }
@@ -79,6 +80,7 @@ SynthesizedClip synthesize_clip(uint64_t seed, int index) {
 CorpusSummary synthesize_corpus(const CorpusOptions& options) {
   if (options.clips < 1) throw std::invalid_argument("synthesize_corpus: clips must be >= 1");
   if (options.threads < 1) throw std::invalid_argument("synthesize_corpus: threads must be >= 1");
+  require_repertoire(options.repertoire);
   namespace fs = std::filesystem;
   const auto started = std::chrono::steady_clock::now();
   const fs::path root(options.out_dir);
@@ -91,13 +93,14 @@ CorpusSummary synthesize_corpus(const CorpusOptions& options) {
   std::vector<FloatArray> features(static_cast<size_t>(options.clips));
   std::vector<std::string> splits(static_cast<size_t>(options.clips));
   std::vector<int64_t> frames(static_cast<size_t>(options.clips));
+  std::vector<std::vector<std::string>> families(static_cast<size_t>(options.clips));
   std::atomic<int> next{0};
   std::mutex failure_mutex;
   std::exception_ptr failure;
   auto worker = [&] {
     for (int i = next++; i < options.clips; i = next++) {
       try {
-        SynthesizedClip clip = synthesize_clip(options.seed, i);
+        SynthesizedClip clip = synthesize_clip(options.seed, i, options.repertoire);
         const std::string& id = clip.labels.id;
         write_npy((root / "new_joints" / (id + ".npy")).string(), clip.joints);
         write_npy((root / "new_joint_vecs" / (id + ".npy")).string(), clip.features);
@@ -107,6 +110,7 @@ CorpusSummary synthesize_corpus(const CorpusOptions& options) {
         write_text(root / "labels" / (id + ".json"), labels_to_json(clip.labels));
         splits[static_cast<size_t>(i)] = clip.labels.split;
         frames[static_cast<size_t>(i)] = clip.labels.frames;
+        for (const ActionLabel& action : clip.labels.actions) families[static_cast<size_t>(i)].push_back(action.family);
         features[static_cast<size_t>(i)] = std::move(clip.features);
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
@@ -129,6 +133,7 @@ CorpusSummary synthesize_corpus(const CorpusOptions& options) {
     lists[which] += clip_id(i) + "\n";
     (which == 0 ? summary.train : which == 1 ? summary.val : summary.test) += 1;
     summary.frames += frames[static_cast<size_t>(i)];
+    for (const std::string& family : families[static_cast<size_t>(i)]) ++summary.actions_by_family[family];
   }
   write_text(root / "train.txt", lists[0]);
   write_text(root / "val.txt", lists[1]);

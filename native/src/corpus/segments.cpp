@@ -175,6 +175,11 @@ class LocomotionSegment : public Segment {
             const double roll = std::min(kToeRollShare * stance, p.lift - std::max(p.land, 0.0));
             pitch += gait_.toe_off * smootherstep((t - (p.lift - roll)) / roll);
           }
+          if (gait_.stance_pitch != 0.0 && p.land > -1e29) {  // landed on the toes: stays up there
+            const double rolled_in = kHeelRollShare * stance;
+            const double lowering = p.lift < 1e29 ? 0.0 : smootherstep((t - p.land - rolled_in) / (stance - rolled_in));
+            pitch += gait_.stance_pitch * smootherstep((t - p.land) / rolled_in) * (1.0 - lowering);
+          }
           set_ankle(pose, side, rolled_ankle(body_, side, p.toe, p.yaw, pitch), pitch, p.yaw, 1.0);
         } else {  // swing from the previous placement
           const Placement& from = steps[k - 1];
@@ -182,13 +187,16 @@ class LocomotionSegment : public Segment {
           const double s = smootherstep(u);
           // The foot travels while it is well clear of the floor: up first, down last.
           const double travel = smootherstep((u - kSwingTravelStart) / (gait_.travel_end - kSwingTravelStart));
-          const Vec3 lift_ankle = rolled_ankle(body_, side, from.toe, from.yaw, gait_.toe_off);
+          // A tiptoeing foot lifts off from its raised heel.
+          const double lift_pitch =
+              gait_.stance_pitch != 0.0 && from.land > -1e29 ? gait_.toe_off + gait_.stance_pitch : gait_.toe_off;
+          const Vec3 lift_ankle = rolled_ankle(body_, side, from.toe, from.yaw, lift_pitch);
           const Vec3 land_ankle = rolled_ankle(body_, side, p.toe, p.yaw, -gait_.heel_strike);
           Vec3 ankle = lerp(lift_ankle, land_ankle, travel);
           ankle.y = lift_ankle.y + (land_ankle.y - lift_ankle.y) * s;
           // Lift early in the swing (the knee folds), then reach forward to land.
           ankle.y += gait_.clearance * smooth_bump(std::pow(u, 0.8));
-          const double pitch = gait_.toe_off + (-gait_.heel_strike - gait_.toe_off) * s;
+          const double pitch = lift_pitch + (-gait_.heel_strike - lift_pitch) * s;
           // Contact fades out over the start of the swing and back in over its end.
           const double contact = 1.0 - smootherstep(u / kContactFade) * smootherstep((1.0 - u) / kContactFade);
           set_ankle(pose, side, ankle, pitch, from.yaw + (p.yaw - from.yaw) * travel, contact);

@@ -12,17 +12,21 @@
 namespace flowmotion::metrics {
 namespace {
 
-const std::set<std::string> kTravelFamilies = {"walk_forward", "walk_backward", "walk_sideways", "jog",
-                                               "run",          "walk_and_stop", "zigzag",        "jump_forward"};
+const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
+                                               "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle"};
-const std::set<std::string> kMovingHandFamilies = {"wave", "raise_arms", "clap", "stretch"};
-const std::set<std::string> kReachingHandFamilies = {"punch", "throw"};
+const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms", "clap",          "stretch",      "salute",
+                                                   "point", "drink",      "talk_on_phone", "clap_overhead"};
+const std::set<std::string> kReachingHandFamilies = {"punch", "throw", "box"};
+const std::set<std::string> kInPlaceFamilies = {"walk_in_place", "march_in_place", "jog_in_place", "run_in_place"};
+const std::set<std::string> kHighKneeFamilies = {"march_in_place", "march_forward"};
+const std::set<std::string> kHandAtHeadFamilies = {"salute", "drink", "talk_on_phone"};
 const std::set<std::string> kMovingLegFamilies = {"kick", "lunge"};
 const std::set<std::string> kJumpFamilies = {"jump_in_place", "jump_forward", "hop", "jumping_jacks"};
 
 // Smallest prominence of a repetition's peak, metres.
 constexpr double kPelvisRise = 0.04, kPelvisDip = 0.05, kSquatDip = 0.1, kLimbSwing = 0.1, kArmsOverhead = 0.2,
-                 kClapClosing = 0.05, kBowDip = 0.05;
+                 kClapClosing = 0.05, kBowDip = 0.05, kNodDip = 0.012, kSipRise = 0.15, kBoxingPunch = 0.2;
 
 // "left_wrist" for ("left", "wrist").
 int side_joint(const std::string& side, const std::string& part) {
@@ -87,11 +91,15 @@ bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& acti
     signal = joint_height(joints, side_joint(action.side, "ankle")), min_prominence = kLimbSwing;
   } else if (f == "punch") {
     signal = forward_reach(joints, side_joint(action.side, "wrist")), min_prominence = kLimbSwing;
-  } else if (f == "clap") {
+  } else if (f == "clap" || f == "clap_overhead") {
     signal = negated(joint_distance(joints, humanml3d_joint("left_wrist"), humanml3d_joint("right_wrist")));
     min_prominence = kClapClosing;
   } else if (f == "bow") {
     signal = negated(joint_height(joints, humanml3d_joint("head"))), min_prominence = kBowDip;
+  } else if (f == "nod") {
+    signal = head_tilt(joints), min_prominence = kNodDip;
+  } else if (f == "drink") {  // each sip lifts the cup from the chest to the mouth
+    signal = joint_height(joints, side_joint(action.side, "wrist")), min_prominence = kSipRise;
   } else {
     return false;
   }
@@ -133,7 +141,12 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
   double min_prominence = 0.0;
-  if (action.count > 0 && repetition_signal(joints, action, signal, min_prominence)) {
+  if (family == "box" && action.count > 0) {  // jabs and crosses alternate hands: both wrists' punches
+    const int count = count_repetitions(forward_reach(joints, humanml3d_joint("left_wrist")), kBoxingPunch) +
+                      count_repetitions(forward_reach(joints, humanml3d_joint("right_wrist")), kBoxingPunch);
+    checks.push_back(
+        make_check(action_index, "count", std::to_string(action.count), std::to_string(count), count == action.count));
+  } else if (action.count > 0 && repetition_signal(joints, action, signal, min_prominence)) {
     const int count = count_repetitions(signal, min_prominence);
     checks.push_back(
         make_check(action_index, "count", std::to_string(action.count), std::to_string(count), count == action.count));
@@ -141,6 +154,36 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (kJumpFamilies.count(family)) {
     const double height = jump_height(joints);
     checks.push_back(make_check(action_index, "jump", ">= " + metres(kMinJumpHeight), metres(height), height >= kMinJumpHeight));
+  }
+  if (kInPlaceFamilies.count(family)) {
+    const double excursion = root_excursion(joints);
+    checks.push_back(
+        make_check(action_index, "in_place", "< " + metres(kInPlaceTravel), metres(excursion), excursion < kInPlaceTravel));
+    const int steps = step_count(joints);
+    checks.push_back(
+        make_check(action_index, "stepping", ">= " + std::to_string(kMinSteps), std::to_string(steps), steps >= kMinSteps));
+  }
+  if (kHighKneeFamilies.count(family)) {
+    const double lift = knee_lift(joints);
+    checks.push_back(make_check(action_index, "knee_lift", ">= " + metres(kHighKneeLift), metres(lift), lift >= kHighKneeLift));
+  }
+  if (family == "tiptoe") {
+    const double heel = heel_height(joints);
+    checks.push_back(make_check(action_index, "on_toes", ">= " + metres(kOnToesHeight), metres(heel), heel >= kOnToesHeight));
+  }
+  if (kHandAtHeadFamilies.count(family)) {
+    const double share = near_head_share(joints, side_joint(action.side, "wrist"));
+    checks.push_back(make_check(action_index, "at_head", ">= " + formatted(kAtHeadShare, "%.2f"), formatted(share, "%.2f"),
+                                share >= kAtHeadShare));
+  }
+  if (family == "clap_overhead") {
+    const double share = overhead_share(joints);
+    checks.push_back(make_check(action_index, "overhead", ">= " + formatted(kOverheadShare, "%.2f"), formatted(share, "%.2f"),
+                                share >= kOverheadShare));
+  }
+  if (family == "point") {
+    const std::string aimed = pointing_direction(joints, side_joint(action.side, "wrist"));
+    checks.push_back(make_check(action_index, "direction", action.direction, aimed, aimed == action.direction));
   }
   if (family == "stand_still") {
     const double speed = mean_joint_speed(joints);

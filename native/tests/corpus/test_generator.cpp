@@ -179,16 +179,76 @@ TEST(Generator, RejectsBadOptions) {
   EXPECT_THROW(synthesize_corpus({"unused", 3, 1, 0}), std::invalid_argument);
 }
 
+// The families of the corpus the shipped model was trained on (models/flowmotion-default.pt, made by
+// `make model`): repertoire 1 must keep drawing exactly these, in this order.
+const std::vector<std::string> kShippedModelsFamilies = {
+    "walk_forward",  "walk_backward", "walk_sideways", "jog",         "run",           "walk_circle",
+    "turn_in_place", "walk_and_turn", "walk_and_stop", "zigzag",      "jump_in_place", "jump_forward",
+    "hop",           "jumping_jacks", "squat",         "lunge",       "kick",          "sit_down",
+    "kneel",         "pick_up",       "wave",          "raise_arms",  "clap",          "punch",
+    "throw",         "stretch",       "bow",           "look_around", "stand_still",   "idle_shift"};
+
+bool contains(const std::vector<std::string>& names, const std::string& name) {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+TEST(Repertoires, TheFirstIsTheShippedModelsAndTheDefault) {
+  EXPECT_EQ(family_names(1), kShippedModelsFamilies);
+  EXPECT_EQ(family_names(), family_names(1));
+  for (int i : {0, 5, 17}) {
+    const SynthesizedClip by_default = synthesize_clip(3, i), first = synthesize_clip(3, i, 1);
+    EXPECT_EQ(by_default.joints.data, first.joints.data);
+    EXPECT_EQ(labels_to_json(by_default.labels), labels_to_json(first.labels));
+    ASSERT_EQ(by_default.captions.size(), first.captions.size());
+    for (size_t k = 0; k < first.captions.size(); ++k) EXPECT_EQ(by_default.captions[k].text, first.captions[k].text);
+  }
+}
+
+TEST(Repertoires, EachBeginsWithThePreviousOneAndAddsFamilies) {
+  for (int r = 2; r <= kLatestRepertoire; ++r) {
+    const auto &earlier = family_names(r - 1), &later = family_names(r);
+    ASSERT_GT(later.size(), earlier.size()) << r;
+    EXPECT_TRUE(std::equal(earlier.begin(), earlier.end(), later.begin())) << r;
+    EXPECT_EQ(std::set<std::string>(later.begin(), later.end()).size(), later.size()) << r;
+  }
+}
+
+TEST(Repertoires, UnknownRepertoiresAreRefused) {
+  for (int r : {0, kLatestRepertoire + 1}) {
+    EXPECT_THROW(family_names(r), std::invalid_argument);
+    EXPECT_THROW(synthesize_clip(1, 0, r), std::invalid_argument);
+    EXPECT_THROW(synthesize_corpus({"unused", 3, 1, 1, r}), std::invalid_argument);
+  }
+}
+
+TEST(Repertoires, SummaryCountsTheActionsOfEachFamily) {
+  const fs::path root = testing::scratch_dir();
+  const CorpusSummary summary = synthesize_corpus({(root / "c").string(), 20, 4, 2, kLatestRepertoire});
+  int actions = 0;
+  for (int i = 0; i < 20; ++i) actions += static_cast<int>(synthesize_clip(4, i, kLatestRepertoire).labels.actions.size());
+  int counted = 0;
+  for (const auto& [family, count] : summary.actions_by_family) {
+    EXPECT_TRUE(contains(family_names(kLatestRepertoire), family)) << family;
+    counted += count;
+  }
+  EXPECT_EQ(counted, actions);
+}
+
 // Word sequences in a caption's tokens.
 bool has(const std::vector<Token>& tokens, const std::string& lemma) {
   return std::any_of(tokens.begin(), tokens.end(), [&](const Token& t) { return t.lemma == lemma; });
 }
 
-TEST(Generator, CaptionsAgreeWithTheLabels) {
+class EveryRepertoire : public ::testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(Generator, EveryRepertoire, ::testing::Range(1, kLatestRepertoire + 1));
+
+TEST_P(EveryRepertoire, CaptionsAgreeWithTheLabels) {
   const std::map<std::string, int> numbers = {{"two", 2}, {"three", 3}, {"four", 4}, {"five", 5}, {"six", 6}};
+  // Negation says stillness; "without" says staying where one is.
+  const std::set<std::string> unmoving = {"stand_still", "walk_in_place", "march_in_place", "jog_in_place", "run_in_place"};
   int checked_sides = 0, checked_counts = 0;
   for (int i = 0; i < 400; ++i) {
-    const SynthesizedClip clip = synthesize_clip(77, i);
+    const SynthesizedClip clip = synthesize_clip(77, i, GetParam());
     const auto& actions = clip.labels.actions;
     auto any = [&](auto predicate) { return std::any_of(actions.begin(), actions.end(), predicate); };
     for (const Caption& caption : clip.captions) {
@@ -210,6 +270,9 @@ TEST(Generator, CaptionsAgreeWithTheLabels) {
         EXPECT_TRUE(any([&](const ActionLabel& a) { return a.count == 2; })) << caption.text;
       }
       if (has(tokens, "once")) EXPECT_TRUE(any([&](const ActionLabel& a) { return a.count == 1; })) << caption.text;
+      if (has(tokens, "not")) EXPECT_TRUE(any([&](const ActionLabel& a) { return a.family == "stand_still"; })) << caption.text;
+      if (has(tokens, "without"))
+        EXPECT_TRUE(any([&](const ActionLabel& a) { return unmoving.count(a.family) > 0; })) << caption.text;
       for (size_t k = 0; k + 1 < tokens.size(); ++k) {
         const auto number = numbers.find(tokens[k].lemma);
         if (number == numbers.end() || tokens[k].pos != "NUM") continue;
@@ -222,20 +285,21 @@ TEST(Generator, CaptionsAgreeWithTheLabels) {
   EXPECT_GT(checked_counts, 50);
 }
 
-TEST(Generator, EveryFamilyAppearsAndCaptionsVary) {
+TEST_P(EveryRepertoire, EveryFamilyAppearsAndCaptionsVary) {
   std::map<std::string, int> families;
   std::set<std::string> texts;
   int captions = 0;
-  for (int i = 0; i < 600; ++i) {
-    const SynthesizedClip clip = synthesize_clip(5, i);
+  for (int i = 0; i < 600 * GetParam(); ++i) {
+    const SynthesizedClip clip = synthesize_clip(5, i, GetParam());
     for (const ActionLabel& a : clip.labels.actions) ++families[a.family];
     for (const Caption& c : clip.captions) {
       texts.insert(c.text);
       ++captions;
     }
   }
-  EXPECT_GE(family_names().size(), 30u);
-  for (const std::string& name : family_names()) EXPECT_GT(families[name], 0) << name;
+  EXPECT_GE(family_names(GetParam()).size(), 30u);
+  for (const std::string& name : family_names(GetParam())) EXPECT_GT(families[name], 0) << name;
+  for (const auto& [name, count] : families) EXPECT_TRUE(contains(family_names(GetParam()), name)) << name << " drawn";
   EXPECT_GT(texts.size(), 0.95 * captions);
 }
 
@@ -244,7 +308,7 @@ TEST(Generator, EveryFamilyAppearsAndCaptionsVary) {
 TEST(Generator, EverySegmentStartsAndEndsAtRest) {
   const BodyModel body(humanml3d_skeleton());
   const double h = 1e-3;
-  for (const std::string& family : family_names()) {
+  for (const std::string& family : family_names(kLatestRepertoire)) {
     std::mt19937_64 rng(std::hash<std::string>{}(family));
     const Style style = sample_style(body, rng);
     const BodyState start = initial_state(body, style);

@@ -14,6 +14,10 @@ def add_synth(subparsers) -> Runner:
     parser.add_argument("--clips", type=int, default=1000, help="number of clips (default 1000)")
     parser.add_argument("--seed", type=int, default=0, help="generator seed (default 0)")
     parser.add_argument("--threads", type=int, default=2, help="worker threads (default 2)")
+    parser.add_argument("--repertoire", type=int, default=None,
+                        help="the action families and phrasings to draw from: 1 (the default) is the shipped "
+                        "model's, 2 adds locomotion in place, stillness with negation, gestures, boxing, "
+                        "marching and tiptoeing")
     parser.add_argument("--out", required=True, help="output directory (created if missing)")
     return _run_synth
 
@@ -21,10 +25,16 @@ def add_synth(subparsers) -> Runner:
 def _run_synth(args: argparse.Namespace) -> int:
     from .. import corpus
 
-    summary = corpus.synthesize(args.out, clips=args.clips, seed=args.seed, threads=args.threads)
+    repertoire = corpus.DEFAULT_REPERTOIRE if args.repertoire is None else args.repertoire
+    summary = corpus.synthesize(args.out, clips=args.clips, seed=args.seed, threads=args.threads,
+                                repertoire=repertoire)
+    counts = summary["actions_by_family"]
     print(f"wrote {summary['clips']} clips ({summary['frames']} frames) to {args.out} in "
           f"{summary['seconds']:.1f} s ({summary['clips'] / max(summary['seconds'], 1e-9):.0f} clips/s); "
           f"train {summary['train']}, val {summary['val']}, test {summary['test']}")
+    print(f"repertoire {repertoire}: {len(counts)} of {len(corpus.families(repertoire))} families drawn, "
+          f"{sum(counts.values())} actions: " + ", ".join(f"{name} {counts.get(name, 0)}"
+                                                         for name in corpus.families(repertoire)))
     return EXIT_OK
 
 

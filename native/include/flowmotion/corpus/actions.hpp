@@ -13,8 +13,17 @@
 
 namespace flowmotion::corpus {
 
-// All family names, in a fixed order.
-const std::vector<std::string>& family_names();
+// Repertoires: 1 is the families and phrasings the shipped model was trained on; 2 adds
+// locomotion in place, stillness said with negation, gestures, boxing and gait variants. A
+// repertoire draws only its own families, and repertoire 1 draws exactly as it always has.
+constexpr int kDefaultRepertoire = 1;
+constexpr int kLatestRepertoire = 2;
+// Throws std::invalid_argument unless 1 <= repertoire <= kLatestRepertoire.
+void require_repertoire(int repertoire);
+
+// The family names of a repertoire, in a fixed order: each repertoire's list begins with the
+// previous one's.
+const std::vector<std::string>& family_names(int repertoire = kDefaultRepertoire);
 // Families that make a clip on their own (they are long or end far from where they began).
 bool family_is_solo(const std::string& family);
 

@@ -79,11 +79,13 @@ struct Context {
 // context's time budget.
 BuiltAction keyframed(Context& c, ActionLabel label, Keyframer& k, double duration);
 
-// One action family: its name, its builder, and whether it makes a clip on its own.
+// One action family: its name, its builder, whether it makes a clip on its own, and the first
+// repertoire that draws it.
 struct Family {
   const char* name;
   BuiltAction (*build)(Context&);
   bool solo = false;
+  int repertoire = kDefaultRepertoire;
 };
 
 }  // namespace flowmotion::corpus::families

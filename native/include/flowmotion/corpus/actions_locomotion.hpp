@@ -11,5 +11,8 @@ namespace flowmotion::corpus::families {
 
 // In registry order; the long ones and those ending far from their start are solo.
 const std::vector<Family>& locomotion_families();
+// Repertoire 2's gaits: walking, marching, jogging and running in place, marching forward,
+// tiptoeing.
+const std::vector<Family>& gait_families();
 
 }  // namespace flowmotion::corpus::families

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "flowmotion/corpus/actions.hpp"
 #include "flowmotion/corpus/labels.hpp"
 
 namespace flowmotion::corpus {
@@ -22,8 +23,10 @@ struct Caption {
   std::vector<Token> tokens;  // its words (no punctuation)
 };
 
-// 3 to 5 distinct captions for a clip performing `actions` in order.
-std::vector<Caption> write_captions(const std::vector<ActionLabel>& actions, std::mt19937_64& rng);
+// 3 to 5 distinct captions for a clip performing `actions` in order, in the phrasings of
+// `repertoire` (actions.hpp: a later repertoire adds phrasings, e.g. stillness with negation).
+std::vector<Caption> write_captions(const std::vector<ActionLabel>& actions, std::mt19937_64& rng,
+                                    int repertoire = kDefaultRepertoire);
 
 // "text#lemma/POS ...#0.0#0.0"
 std::string caption_line(const Caption& caption);

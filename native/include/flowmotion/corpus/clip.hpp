@@ -44,7 +44,7 @@ class ClipMotion {
   int frames_ = 0;
 };
 
-// A random sequence of 1 to 3 families (the solo families only alone).
-std::vector<std::string> choose_families(std::mt19937_64& rng);
+// A random sequence of 1 to 3 families of the repertoire (the solo families only alone).
+std::vector<std::string> choose_families(std::mt19937_64& rng, int repertoire = kDefaultRepertoire);
 
 }  // namespace flowmotion::corpus

@@ -9,9 +9,11 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "flowmotion/corpus/actions.hpp"
 #include "flowmotion/corpus/captions.hpp"
 #include "flowmotion/corpus/labels.hpp"
 #include "flowmotion/motion/array.hpp"
@@ -25,25 +27,28 @@ struct SynthesizedClip {
   std::vector<Caption> captions;
 };
 
-// Clip `index` of the corpus drawn from `seed`.
-SynthesizedClip synthesize_clip(uint64_t seed, int index);
+// Clip `index` of the corpus drawn from `seed` with the families and phrasings of `repertoire`
+// (actions.hpp); throws std::invalid_argument for an unknown repertoire.
+SynthesizedClip synthesize_clip(uint64_t seed, int index, int repertoire = kDefaultRepertoire);
 
 struct CorpusOptions {
   std::string out_dir;
   int clips = 0;
   uint64_t seed = 0;
   int threads = 2;
+  int repertoire = kDefaultRepertoire;
 };
 
 struct CorpusSummary {
   int clips = 0;
   int64_t frames = 0;
   int train = 0, val = 0, test = 0;
-  double seconds = 0.0;  // wall-clock time of the generation
+  double seconds = 0.0;                          // wall-clock time of the generation
+  std::map<std::string, int> actions_by_family;  // how many actions of each family the clips hold
 };
 
-// Writes the corpus; throws std::invalid_argument for clips < 1 or threads < 1 and IoError when
-// the directory or a file cannot be written.
+// Writes the corpus; throws std::invalid_argument for clips < 1, threads < 1 or an unknown
+// repertoire, and IoError when the directory or a file cannot be written.
 CorpusSummary synthesize_corpus(const CorpusOptions& options);
 
 // "000042"

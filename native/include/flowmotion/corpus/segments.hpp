@@ -78,6 +78,9 @@ struct GaitSpec {
                                 // to the push-off onto the toes
   double heel_strike = 0.25;    // foot pitch at landing (toe up), radians
   double toe_off = 0.5;         // foot pitch at lift-off (heel up), radians
+  double stance_pitch = 0.0;    // heel up through each stance after the first (tiptoeing), radians;
+                                // the last landing lowers the heel over one stance, which the
+                                // settle must cover
   double bob = 0.02;            // pelvis vertical oscillation, metres (signed: < 0 for running)
   double crouch = 0.02;         // pelvis lowered while moving, metres
   double sway = 0.025;          // pelvis lateral shift towards the stance foot, metres

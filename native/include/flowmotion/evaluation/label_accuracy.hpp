@@ -2,25 +2,34 @@
 // procedural corpus (labels/ID.json) is checked against measurements on the motion's joints
 // (action_measures.hpp), not by a network. Which attributes a family is checked on:
 //   direction of travel  walk_forward, walk_backward, walk_sideways, jog, run, walk_and_stop,
-//                        zigzag, jump_forward: the dominant root displacement relative to the
-//                        initial facing equals the label's direction
+//                        zigzag, jump_forward, march_forward, tiptoe: the dominant root
+//                        displacement relative to the initial facing equals the label's direction;
+//                        point: where the pointing wrist goes (pointing_direction)
 //   turn                 turn_in_place, walk_and_turn, walk_circle: heading change within
 //                        kTurnToleranceDegrees of turn_degrees ("around": of 180 either way)
 //   circle               walk_circle: clockwise / counterclockwise seen from above
-//   side                 wave, raise_arms, clap, stretch: the wrist that moves most relative to
-//                        the body (both when the weaker moves half as much); punch, throw: the
-//                        wrist whose forward reach spans more; kick, lunge: the ankle that moves
+//   side                 wave, raise_arms, clap, stretch, salute, point, drink, talk_on_phone,
+//                        clap_overhead: the wrist that moves most relative to the body (both when
+//                        the weaker moves half as much); punch, throw, box: the faster wrist; kick, lunge: the ankle that moves
 //                        most in the world; pick_up, kneel: the lower wrist / knee at its lowest
 //                        (both within kBothHeightMargin); hop: the standing foot is the lower
 //                        ankle on average
 //   count                peaks (action_measures.hpp) of: the pelvis height for jumps and hops,
 //                        the wrist height for jumping jacks (a jack is two hops but one arm swing),
 //                        the pelvis dips for squats and lunges, the kicking ankle's height, the
-//                        punching wrist's forward reach, the wrists' distance dips for claps, the
-//                        head's dips for bows
+//                        punching wrist's forward reach (both wrists' for boxing), the wrists'
+//                        distance dips for claps (overhead too), the head's dips for bows, the
+//                        head's tilt for nods, the drinking wrist's height for sips
 //   jump                 jump_in_place, jump_forward, hop, jumping_jacks: jump height at least
 //                        kMinJumpHeight
 //   still                stand_still: mean joint speed below kStillSpeed
+//   in_place, stepping   walk_in_place, march_in_place, jog_in_place, run_in_place: the root's
+//                        excursion below kInPlaceTravel, and at least kMinSteps steps
+//   knee_lift            march_in_place, march_forward: knee_lift at least kHighKneeLift
+//   on_toes              tiptoe: heel_height at least kOnToesHeight
+//   at_head              salute, drink, talk_on_phone: the labelled wrist near the head in at least
+//                        kAtHeadShare of the frames
+//   overhead             clap_overhead: both wrists above the head in kOverheadShare of the frames
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -36,10 +45,17 @@ namespace flowmotion::metrics {
 constexpr double kTurnToleranceDegrees = 45.0;
 constexpr double kBothHeightMargin = 0.05;  // metres between the mean heights of the two sides
 constexpr double kMinJumpHeight = 0.03;     // metres the lowest foot must rise
+constexpr double kInPlaceTravel = 0.3;      // metres the root may stray stepping in place
+constexpr int kMinSteps = 4;
+constexpr double kHighKneeLift = 0.22;  // metres (knee_lift); walking stays below about 0.19
+constexpr double kOnToesHeight = 0.08;  // metres of ankle above the toe; flat feet give 0.05
+constexpr double kAtHeadShare = 0.2;
+constexpr double kOverheadShare = 0.25;
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
-  std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still"
+  std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
+                          // "stepping", "knee_lift", "on_toes", "at_head", "overhead"
   std::string expected;
   std::string measured;
   bool passed = false;

@@ -57,14 +57,16 @@ Vec3 initial_facing(const FloatArray& joints) {
 
 // Moves of each side's joint as seen in the per-frame body frame (origin pelvis, axes left, up,
 // facing) or in the world, the largest over the frames of its distance from frame 0.
+// Joint j of frame f in that frame's body frame: (left, up, facing) from the pelvis.
+Vec3 in_body_frame(const FloatArray& joints, int64_t f, int j) {
+  const Vec3 forward = facing(joints, f), left = left_of(forward);
+  const Vec3 d = at(joints, f, j) - at(joints, f, 0);
+  return {dot(d, left), d.y, dot(d, forward)};
+}
+
 SideActivity side_activity(const FloatArray& joints, int left_joint, int right_joint, bool body_frame) {
   require_joints(joints, 1);
-  const auto position = [&](int64_t f, int j) {
-    if (!body_frame) return at(joints, f, j);
-    const Vec3 forward = facing(joints, f), left = left_of(forward);
-    const Vec3 d = at(joints, f, j) - at(joints, f, 0);
-    return Vec3{dot(d, left), d.y, dot(d, forward)};
-  };
+  const auto position = [&](int64_t f, int j) { return body_frame ? in_body_frame(joints, f, j) : at(joints, f, j); };
   const auto activity = [&](int j) {
     const Vec3 rest = position(0, j);
     double largest = 0.0;
@@ -224,6 +226,85 @@ double mean_joint_speed(const FloatArray& joints) {
   for (int64_t f = 0; f + 1 < joints.dim(0); ++f)
     for (int j = 0; j < joints.dim(1); ++j) sum += norm(at(joints, f + 1, j) - at(joints, f, j));
   return sum * skeleton().fps / static_cast<double>((joints.dim(0) - 1) * joints.dim(1));
+}
+
+double root_excursion(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const Vec3 start = horizontal(at(joints, 0, 0));
+  double largest = 0.0;
+  for (int64_t f = 1; f < joints.dim(0); ++f) largest = std::max(largest, norm(horizontal(at(joints, f, 0)) - start));
+  return largest;
+}
+
+int step_count(const FloatArray& joints) {
+  return count_repetitions(joint_height(joints, skeleton().left_foot[0]), kStepLift) +
+         count_repetitions(joint_height(joints, skeleton().right_foot[0]), kStepLift);
+}
+
+double knee_lift(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const int hips[2] = {humanml3d_joint("left_hip"), humanml3d_joint("right_hip")};
+  const int knees[2] = {humanml3d_joint("left_knee"), humanml3d_joint("right_knee")};
+  double highest = 0.0;
+  for (int64_t f = 0; f < joints.dim(0); ++f)
+    for (int s = 0; s < 2; ++s) {
+      const Vec3 thigh = at(joints, f, knees[s]) - at(joints, f, hips[s]);
+      highest = std::max(highest, thigh.y + norm(thigh));
+    }
+  return highest;
+}
+
+double heel_height(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const int ankles[2] = {skeleton().left_foot[0], skeleton().right_foot[0]};
+  const int toes[2] = {skeleton().left_foot[1], skeleton().right_foot[1]};
+  std::vector<double> heights;
+  for (int64_t f = 0; f < joints.dim(0); ++f) {
+    const int s = at(joints, f, toes[0]).y <= at(joints, f, toes[1]).y ? 0 : 1;
+    heights.push_back(at(joints, f, ankles[s]).y - at(joints, f, toes[s]).y);
+  }
+  std::nth_element(heights.begin(), heights.begin() + static_cast<int64_t>(heights.size() / 2), heights.end());
+  return heights[heights.size() / 2];
+}
+
+double near_head_share(const FloatArray& joints, int wrist) {
+  require_joints(joints, 1);
+  const int head = humanml3d_joint("head");
+  int64_t near = 0;
+  for (int64_t f = 0; f < joints.dim(0); ++f) near += norm(at(joints, f, wrist) - at(joints, f, head)) < kNearHead;
+  return static_cast<double>(near) / static_cast<double>(joints.dim(0));
+}
+
+double overhead_share(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const int head = humanml3d_joint("head"), left = humanml3d_joint("left_wrist"), right = humanml3d_joint("right_wrist");
+  int64_t over = 0;
+  for (int64_t f = 0; f < joints.dim(0); ++f) {
+    const double top = at(joints, f, head).y;
+    over += at(joints, f, left).y > top && at(joints, f, right).y > top;
+  }
+  return static_cast<double>(over) / static_cast<double>(joints.dim(0));
+}
+
+std::string pointing_direction(const FloatArray& joints, int wrist) {
+  require_joints(joints, 1);
+  const Vec3 rest = in_body_frame(joints, 0, wrist);
+  Vec3 farthest;
+  for (int64_t f = 1; f < joints.dim(0); ++f) {
+    const Vec3 d = in_body_frame(joints, f, wrist) - rest;
+    if (norm(d) > norm(farthest)) farthest = d;
+  }
+  if (norm(farthest) < kMinLimbActivity) return "none";
+  if (std::abs(farthest.z) >= std::abs(farthest.x)) return farthest.z > 0 ? "forward" : "backward";
+  return farthest.x > 0 ? "left" : "right";
+}
+
+std::vector<double> head_tilt(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const int head = humanml3d_joint("head"), neck = humanml3d_joint("neck");
+  std::vector<double> tilt;
+  for (int64_t f = 0; f < joints.dim(0); ++f) tilt.push_back(dot(at(joints, f, head) - at(joints, f, neck), facing(joints, f)));
+  return tilt;
 }
 
 }  // namespace flowmotion::metrics

@@ -22,6 +22,8 @@ constexpr double kMinCircleArea = 0.1;       // square metres enclosed by the ro
 constexpr double kMinLimbActivity = 0.1;     // metres a wrist or ankle must move to count
 constexpr double kBothSidesRatio = 0.5;      // weaker side at least half the stronger: both
 constexpr double kStillSpeed = 0.1;          // metres per second, mean over joints and frames
+constexpr double kStepLift = 0.04;           // metres an ankle rises for a step to count
+constexpr double kNearHead = 0.25;           // metres between a wrist and the head joint: at the head
 
 // Index of a HumanML3D joint by its skeleton name ("left_wrist"); throws std::invalid_argument for
 // an unknown name.
@@ -85,5 +87,36 @@ double peak_joint_speed(const FloatArray& joints, int joint);
 
 // Mean speed of the joints over frames and joints, metres per second.
 double mean_joint_speed(const FloatArray& joints);
+
+// The largest horizontal distance of the root from where it was in frame 0, metres (stepping in
+// place stays within its sway; Travel measures only where the root ends).
+double root_excursion(const FloatArray& joints);
+
+// Steps: the peaks of each ankle's height with a prominence of at least kStepLift, both ankles
+// together.
+int step_count(const FloatArray& joints);
+
+// How high a knee comes up: the largest, over the frames and the two legs, of the knee's height
+// above the point a thigh length straight below its hip (0 with the thigh hanging, the thigh
+// length with the thigh level). Walking stays near 0.15 m, marching goes higher.
+double knee_lift(const FloatArray& joints);
+
+// The median, over the frames, of the ankle's height above its toe for the foot whose toe is the
+// lower one: about 0.05 m flat-footed on the HumanML3D skeleton, more on the toes.
+double heel_height(const FloatArray& joints);
+
+// Share of the frames in which `wrist` is within kNearHead of the head joint.
+double near_head_share(const FloatArray& joints, int wrist);
+// Share of the frames in which both wrists are above the head joint.
+double overhead_share(const FloatArray& joints);
+
+// Where a hand points: of `wrist`'s largest displacement from frame 0 in the per-frame body frame
+// (origin pelvis, axes left, up, facing), the dominant horizontal component: "forward", "backward",
+// "left" or "right"; "none" below kMinLimbActivity.
+std::string pointing_direction(const FloatArray& joints, int wrist);
+
+// The head's lean: the head joint's offset from the neck joint along the per-frame facing, metres
+// [F]; a nod is one of its peaks.
+std::vector<double> head_tilt(const FloatArray& joints);
 
 }  // namespace flowmotion::metrics
