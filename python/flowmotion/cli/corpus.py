@@ -32,9 +32,10 @@ def _run_synth(args: argparse.Namespace) -> int:
     print(f"wrote {summary['clips']} clips ({summary['frames']} frames) to {args.out} in "
           f"{summary['seconds']:.1f} s ({summary['clips'] / max(summary['seconds'], 1e-9):.0f} clips/s); "
           f"train {summary['train']}, val {summary['val']}, test {summary['test']}")
-    print(f"repertoire {repertoire}: {len(counts)} of {len(corpus.families(repertoire))} families drawn, "
-          f"{sum(counts.values())} actions: " + ", ".join(f"{name} {counts.get(name, 0)}"
-                                                         for name in corpus.families(repertoire)))
+    names = corpus.families(repertoire)
+    per_family = ", ".join(f"{name} {counts.get(name, 0)}" for name in names)
+    print(f"repertoire {repertoire}: {len(counts)} of {len(names)} families drawn, "
+          f"{sum(counts.values())} actions: {per_family}")
     return EXIT_OK
 
 
