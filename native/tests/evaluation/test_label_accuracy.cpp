@@ -162,6 +162,50 @@ TEST(LabelAccuracy, StandingStill) {
   EXPECT_EQ(verdicts(walk(40, 2.0), label("stand_still")), (Verdicts{{"still", false}}));
 }
 
+TEST(LabelAccuracy, SteppingInPlaceMustStayAndStep) {
+  // Eight steps of 15 cm ankle lifts in 80 frames, the thigh coming up level.
+  const FloatArray marching = ft::motion(80, [](int64_t f) {
+    ft::Placement p;
+    const bool right = (f / 10) % 2;
+    const double lift = std::sin(kPi * (f % 10) / 10.0);
+    p.pose[right ? ft::kRightAnkle : ft::kLeftAnkle].y += 0.15 * lift;
+    p.pose[right ? ft::kRightKnee : ft::kLeftKnee] += Vec3{0, 0.4, 0.4} * lift;
+    return p;
+  });
+  EXPECT_EQ(verdicts(marching, label("march_in_place")), (Verdicts{{"in_place", true}, {"stepping", true}, {"knee_lift", true}}));
+  EXPECT_EQ(verdicts(walk(40, 2.0), label("jog_in_place")), (Verdicts{{"in_place", false}, {"stepping", false}}));
+  const FloatArray still = ft::motion(40, [](int64_t) { return ft::Placement{}; });
+  EXPECT_EQ(verdicts(still, label("march_forward", "none", "forward")), (Verdicts{{"direction", false}, {"knee_lift", false}}));
+  EXPECT_EQ(verdicts(still, label("tiptoe", "none", "forward")), (Verdicts{{"direction", false}, {"on_toes", false}}));
+}
+
+TEST(LabelAccuracy, HandsAtTheHeadOverheadAndPointing) {
+  const FloatArray salute = ft::motion(30, [](int64_t f) {
+    ft::Placement p;
+    if (f >= 10) p.pose[ft::kRightWrist] = {-0.1, 1.6, 0.1};
+    return p;
+  });
+  EXPECT_EQ(verdicts(salute, label("salute", "right")), (Verdicts{{"side", true}, {"at_head", true}}));
+  EXPECT_EQ(verdicts(salute, label("talk_on_phone", "left")), (Verdicts{{"side", false}, {"at_head", false}}));
+  // Three claps with both hands 30 cm above the head.
+  const FloatArray overhead = ft::motion(61, [](int64_t f) {
+    ft::Placement p;
+    const double closing = 0.18 * ft::bumps(f, 61, 3);
+    p.pose[ft::kLeftWrist] = {0.2 - closing, 1.95, 0.05};
+    p.pose[ft::kRightWrist] = {-0.2 + closing, 1.95, 0.05};
+    return p;
+  });
+  EXPECT_EQ(verdicts(overhead, label("clap_overhead", "both", "none", 3)),
+            (Verdicts{{"side", true}, {"count", true}, {"overhead", true}}));
+  const FloatArray point_left = ft::motion(30, [](int64_t f) {
+    ft::Placement p;
+    p.pose[ft::kLeftWrist] += Vec3{0.45, 0.5, 0.05} * std::min(1.0, f / 10.0);
+    return p;
+  });
+  EXPECT_EQ(verdicts(point_left, label("point", "left", "left")), (Verdicts{{"side", true}, {"direction", true}}));
+  EXPECT_EQ(verdicts(point_left, label("point", "left", "forward")), (Verdicts{{"side", true}, {"direction", false}}));
+}
+
 TEST(LabelAccuracy, ClipActionsAreCheckedOnTheirWindowsScaledToTheMotionsLength) {
   // Labelled clip: 2 s walking forward 2 m, then 2 s turning left by 90 degrees, 81 frames at 20 fps.
   flowmotion::corpus::ClipLabels labels;

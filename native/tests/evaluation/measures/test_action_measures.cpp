@@ -143,3 +143,79 @@ TEST(ActionMeasures, JointSpeeds) {
 }
 
 TEST(ActionMeasures, RejectOtherSkeletons) { EXPECT_THROW(mx::measure_travel(FloatArray({10, 21, 3})), std::invalid_argument); }
+
+TEST(ActionMeasures, SteppingInPlaceStaysWithinItsSwayAndCountsItsSteps) {
+  // Four steps in 80 frames, the ankles lifting 10 cm in turn while the pelvis sways 5 cm.
+  const FloatArray in_place = motion(80, [](int64_t f) {
+    Placement p{{0.05 * std::sin(kPi * f / 20.0), 0, 0}};
+    p.pose[(f / 20) % 2 ? kRightAnkle : kLeftAnkle].y += 0.1 * std::sin(kPi * (f % 20) / 20.0);
+    return p;
+  });
+  EXPECT_NEAR(mx::root_excursion(in_place), 0.05, 1e-3);
+  EXPECT_EQ(mx::step_count(in_place), 4);
+  EXPECT_NEAR(mx::root_excursion(motion(40, [](int64_t f) { return Placement{{0, 0, 0.05 * f}}; })), 1.95, 1e-5);
+  EXPECT_EQ(mx::step_count(motion(40, [](int64_t) { return Placement{}; })), 0);
+}
+
+TEST(ActionMeasures, KneeLiftIsTheKneesRiseAboveAHangingThigh) {
+  EXPECT_NEAR(mx::knee_lift(motion(10, [](int64_t) { return Placement{}; })), 0.0, 1e-6);
+  // The left thigh (40 cm) raised level in the middle frame.
+  const FloatArray march = motion(11, [](int64_t f) {
+    Placement p;
+    if (f == 5) p.pose[kLeftKnee] = {0.1, 0.9, 0.4};
+    return p;
+  });
+  EXPECT_NEAR(mx::knee_lift(march), 0.4, 1e-6);
+}
+
+TEST(ActionMeasures, HeelHeightOfTheStandingFoot) {
+  // The synthetic feet stand with the ankle 6 cm above the toe; on the toes the ankles rise 7 cm.
+  EXPECT_NEAR(mx::heel_height(motion(10, [](int64_t) { return Placement{}; })), 0.06, 1e-6);
+  const FloatArray on_toes = motion(10, [](int64_t) {
+    Placement p;
+    for (int ankle : {kLeftAnkle, kRightAnkle}) p.pose[static_cast<size_t>(ankle)].y += 0.07;
+    return p;
+  });
+  EXPECT_NEAR(mx::heel_height(on_toes), 0.13, 1e-6);
+}
+
+TEST(ActionMeasures, HandsAtTheHeadAndOverhead) {
+  // The right wrist at the head in the last 6 of 10 frames; both wrists overhead in the last 3.
+  const FloatArray hands = motion(10, [](int64_t f) {
+    Placement p;
+    if (f >= 4) p.pose[kRightWrist] = {-0.1, 1.6, 0.1};
+    if (f >= 7)
+      for (int wrist : {kLeftWrist, kRightWrist}) p.pose[static_cast<size_t>(wrist)].y = 1.9;
+    return p;
+  });
+  EXPECT_NEAR(mx::near_head_share(hands, kRightWrist), 0.3, 1e-6);  // overhead is 25 cm above the head
+  EXPECT_NEAR(mx::near_head_share(hands, kLeftWrist), 0.0, 1e-6);
+  EXPECT_NEAR(mx::overhead_share(hands), 0.3, 1e-6);
+}
+
+TEST(ActionMeasures, PointingDirectionInTheBodyFrame) {
+  // Turned 90 degrees to the left, the body points its right arm ahead of it or out to its right.
+  const auto pointing = [](Vec3 reach) {
+    return mx::pointing_direction(motion(20,
+                                         [=](int64_t f) {
+                                           Placement p{{2, 0, 1}, kPi / 2};
+                                           p.pose[kRightWrist] += reach * (f / 19.0);
+                                           return p;
+                                         }),
+                                  kRightWrist);
+  };
+  EXPECT_EQ(pointing({0, 0.5, 0.5}), "forward");
+  EXPECT_EQ(pointing({-0.5, 0.5, 0.1}), "right");
+  EXPECT_EQ(pointing({0, 0, 0.05}), "none");
+}
+
+TEST(ActionMeasures, HeadTiltRisesWithEachNod) {
+  const FloatArray nods = motion(61, [](int64_t f) {
+    Placement p{{}, 1.0};
+    p.pose[kHead].z += 0.04 * bumps(f, 61, 3);
+    return p;
+  });
+  const std::vector<double> tilt = mx::head_tilt(nods);
+  EXPECT_NEAR(tilt.front(), 0.02, 1e-6);  // the synthetic head sits 2 cm ahead of the neck
+  EXPECT_EQ(mx::count_repetitions(tilt, 0.02), 3);
+}
