@@ -19,9 +19,9 @@ namespace {
 const std::vector<families::Family>& registry() {
   static const std::vector<families::Family> all = [] {
     std::vector<families::Family> out;
-    for (const auto* group :
-         {&families::locomotion_families(), &families::jump_families(), &families::body_families(), &families::arm_families(),
-          &families::standing_families(), &families::gait_families(), &families::gesture_families()})
+    for (const auto* group : {&families::locomotion_families(), &families::jump_families(), &families::body_families(),
+                              &families::arm_families(), &families::standing_families(), &families::gait_families(),
+                              &families::gesture_families(), &families::kneeling_and_balance_families()})
       out.insert(out.end(), group->begin(), group->end());
     return out;
   }();

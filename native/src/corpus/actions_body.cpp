@@ -1,6 +1,7 @@
 #include "flowmotion/corpus/actions_body.hpp"
 
 #include <algorithm>
+#include <tuple>
 
 namespace flowmotion::corpus::families {
 
@@ -214,6 +215,25 @@ constexpr double kLiftingPitch = 0.15, kHighPitch = 0.3, kBackPitch = 0.7, kLowe
 constexpr double kKneelHalfwayRoot = -0.12, kKneelHalfwayBack = -0.1, kKneelingBack = -0.18, kKneelingSpinePitch = 0.15;
 constexpr Range kStillAfterKneeling = {0.1, 0.3};
 
+// The kneeling foot lifts before it travels back, and comes down after it has come forward: its
+// way down to the knee, from `step` to `down`, and up again, from `raise` to `end`, reaching
+// `further` metres further back than kneeling on one knee does (its high point half as much).
+Vec3 shifted_back(const Vec3& shift, double further) { return {shift.x, shift.y, shift.z - further}; }
+void kneeling_foot_down(Keyframer& k, int knee, double s, double step, double lower, double down, double further = 0.0) {
+  k.foot(knee, step - 0.25 * s, kKneelFootLifting, kLiftingPitch);
+  k.foot(knee, step, shifted_back(kKneelFootHigh, 0.5 * further), kHighPitch);
+  k.foot(knee, step + 0.3 * s, shifted_back(kKneelFootBack, further), kBackPitch);
+  k.foot(knee, lower, shifted_back(kKneelFootDown, further), kLoweringPitch);
+  k.foot(knee, down, shifted_back(kKneelFootDown, further), kKneelingPitch);
+}
+void kneeling_foot_up(Keyframer& k, int knee, double s, double raise, double back, double end, double further = 0.0) {
+  k.foot(knee, raise, shifted_back(kKneelFootDown, further), kLoweringPitch);
+  k.foot(knee, raise + 0.2 * s, shifted_back(kKneelFootBack, further), kBackPitch);
+  k.foot(knee, back, shifted_back(kKneelFootHigh, 0.5 * further), kHighPitch);
+  k.foot(knee, back + 0.25 * s, kKneelFootLifting, kLiftingPitch);
+  k.foot(knee, end, {0, 0, 0}, 0.0);
+}
+
 BuiltAction kneel(Context& c) {
   ActionLabel label;
   label.family = "kneel";
@@ -226,18 +246,9 @@ BuiltAction kneel(Context& c) {
   const double hold = down + uniform(c.rng, kKneelingSeconds);
   const double raise = hold + 0.7 * s, back = raise + 0.5 * s, end = back + 0.5 * s;
   const double kneeling_root = kKneelingPelvisHeight - c.style.pelvis_height;
-  // The kneeling foot lifts before it travels back, and comes down after it has come forward.
-  k.foot(knee, step - 0.25 * s, kKneelFootLifting, kLiftingPitch);
-  k.foot(knee, step, kKneelFootHigh, kHighPitch);
-  k.foot(knee, step + 0.3 * s, kKneelFootBack, kBackPitch);
-  k.foot(knee, lower, kKneelFootDown, kLoweringPitch);
-  k.foot(knee, down, kKneelFootDown, kKneelingPitch);
+  kneeling_foot_down(k, knee, s, step, lower, down);
   k.foot(knee, hold, kKneelFootDown, kKneelingPitch);
-  k.foot(knee, raise, kKneelFootDown, kLoweringPitch);
-  k.foot(knee, raise + 0.2 * s, kKneelFootBack, kBackPitch);
-  k.foot(knee, back, kKneelFootHigh, kHighPitch);
-  k.foot(knee, back + 0.25 * s, kKneelFootLifting, kLiftingPitch);
-  k.foot(knee, end, {0, 0, 0}, 0.0);
+  kneeling_foot_up(k, knee, s, raise, back, end);
   k.offset(kRootY, lower, kKneelHalfwayRoot);
   k.offset(kRootZ, lower, kKneelHalfwayBack);
   k.offset(kRootY, down, kneeling_root);
@@ -292,7 +303,105 @@ BuiltAction pick_up(Context& c) {
   return keyframed(c, label, k, end);
 }
 
+constexpr int kRepertoire = 2;  // the first repertoire of the families below
+
+// Kneeling on both knees: down on one knee as above, then the other foot goes back beside it, the
+// pelvis staying over the knees, the trunk upright; up again the other foot first.
+constexpr double kKneelingUprightSpine = 0.05;
+// Both shins lie on the floor behind knees under the hips: the feet reach further back (metres).
+constexpr double kBothKneesBack = 0.15;
+
+BuiltAction kneel_both(Context& c) {
+  const int first = chance(c.rng, 0.5) ? kLeft : kRight, second = 1 - first;
+  const ActionLabel label{"kneel_both", "both"};
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double step = uniform(c.rng, kStillBefore) + 0.5 * s, lower = step + 0.5 * s, down = lower + 0.7 * s;
+  const double second_step = down + 0.5 * s, second_lower = second_step + 0.5 * s, second_down = second_lower + 0.6 * s;
+  const double hold = second_down + uniform(c.rng, kKneelingSeconds);
+  const double second_raise = hold + 0.4 * s, second_back = second_raise + 0.5 * s, second_end = second_back + 0.5 * s;
+  const double raise = second_end + 0.7 * s, back = raise + 0.5 * s, end = back + 0.5 * s;
+  const double kneeling_root = kKneelingPelvisHeight - c.style.pelvis_height;
+  kneeling_foot_down(k, first, s, step, lower, down, kBothKneesBack);
+  k.foot(first, second_end, shifted_back(kKneelFootDown, kBothKneesBack), kKneelingPitch);
+  kneeling_foot_up(k, first, s, raise, back, end, kBothKneesBack);
+  k.foot(second, second_step - 0.25 * s, {0, 0, 0}, 0.0);
+  kneeling_foot_down(k, second, s, second_step, second_lower, second_down, kBothKneesBack);
+  k.foot(second, hold, shifted_back(kKneelFootDown, kBothKneesBack), kKneelingPitch);
+  kneeling_foot_up(k, second, s, second_raise, second_back, second_end, kBothKneesBack);
+  for (double t : {lower, raise}) {
+    k.offset(kRootY, t, kKneelHalfwayRoot);
+    k.offset(kRootZ, t, kKneelHalfwayBack);
+  }
+  for (double t : {down, second_end}) {
+    k.offset(kRootY, t, kneeling_root);
+    k.offset(kRootZ, t, kKneelingBack);
+  }
+  for (double t : {second_down, hold}) k.offset(kSpinePitch, t, kKneelingUprightSpine);
+  for (const auto& [side, from, to] : {std::tuple{first, step, raise}, std::tuple{second, second_step, second_raise}}) {
+    k.offset(leg_channel(side, kKneeDown), from, 0.0);
+    k.offset(leg_channel(side, kKneeOut), from, 0.0);
+    for (double t : {from + 0.5 * s, to + 0.3 * s}) {
+      k.offset(leg_channel(side, kKneeDown), t, 1.0);
+      k.offset(leg_channel(side, kKneeOut), t, -c.style.knee_out - c.style.toe_out);  // knees straight ahead
+    }
+  }
+  for (int side : {kLeft, kRight})
+    for (int channel : {kKneeDown, kKneeOut}) k.offset(leg_channel(side, static_cast<LegChannel>(channel)), end, 0.0);
+  k.offset(kRootY, end, 0.0);
+  k.offset(kRootZ, end, 0.0);
+  return keyframed(c, label, k, end + uniform(c.rng, kStillAfterKneeling));
+}
+
+// The tree pose of yoga: the weight over the standing foot, the other foot lifted and turned out
+// with its sole against the standing leg's calf or knee, the hands together at the chest and then
+// overhead, held; and back.
+constexpr double kTreeShiftShare = 0.9;         // of the stance half-width: the pelvis over the standing foot
+constexpr Range kTreeFootHeight = {0.25, 0.4};  // the lifted ankle, metres above the floor
+constexpr double kTreeFootAcross = 0.07;        // metres the lifted ankle stays from the standing one
+constexpr double kTreeFootPitch = 0.7, kTreeKneeOut = 0.9, kTreeHeelUp = 0.4;
+constexpr Vec3 kPrayerHands = {-0.15, -0.18, 0.2}, kOverheadPalms = {-0.13, 0.45, 0.04};
+constexpr Range kTreeHeld = {1.5, 3.0};
+
+BuiltAction tree_pose(Context& c) {
+  const int stand = chance(c.rng, 0.5) ? kLeft : kRight, free = 1 - stand;
+  const ActionLabel label{"tree_pose", side_name(stand)};
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double shifted = uniform(c.rng, kStillBefore) + 0.6 * s, lifted = shifted + 0.8 * s, hands_up = lifted + 0.7 * s;
+  const double held = hands_up + uniform(c.rng, kTreeHeld), hands_down = held + 0.7 * s, lowered = hands_down + 0.7 * s,
+               back = lowered + 0.6 * s;
+  const double across = side_sign(stand) * (2.0 * c.style.stance_half_width - kTreeFootAcross);
+  const Vec3 raised = {across, uniform(c.rng, kTreeFootHeight), 0.02};
+  for (double t : {shifted, lowered}) {
+    k.offset(kRootX, t, side_sign(stand) * c.style.stance_half_width * kTreeShiftShare);
+    k.foot(free, t, {0, 0, 0}, 0.0);
+  }
+  // The heel first, rolling over the toe, then the foot up, and only then across; and back.
+  for (double t : {shifted + 0.15 * s, lowered - 0.15 * s}) k.foot(free, t, {0, 0, 0}, kTreeHeelUp);
+  for (double t : {shifted + 0.3 * s, lowered - 0.3 * s}) k.foot(free, t, {0, 0.06, 0}, kTreeHeelUp);
+  for (double t : {shifted + 0.45 * s, lowered - 0.45 * s}) k.foot(free, t, {0.3 * across, 0.12, 0.02}, kTreeHeelUp);
+  for (double t : {lifted, hands_down}) {
+    k.foot(free, t, raised, kTreeFootPitch);
+    k.offset(leg_channel(free, kKneeOut), t, kTreeKneeOut);
+  }
+  k.offset(leg_channel(free, kKneeOut), lowered, 0.0);
+  for (int side : {kLeft, kRight}) {
+    for (double t : {lifted, hands_down}) k.hand(side, t, kPrayerHands);
+    for (double t : {hands_up, held}) k.hand(side, t, kOverheadPalms);
+    k.hand_rest(side, lowered);
+  }
+  k.offset(kRootX, back, 0.0);
+  return keyframed(c, label, k, back + uniform(c.rng, kStillAfter));
+}
+
 }  // namespace
+
+const std::vector<Family>& kneeling_and_balance_families() {
+  static const std::vector<Family> group = {{"kneel_both", kneel_both, false, kRepertoire},
+                                            {"tree_pose", tree_pose, false, kRepertoire}};
+  return group;
+}
 
 const std::vector<Family>& body_families() {
   static const std::vector<Family> group = {{"squat", squat},       {"lunge", lunge}, {"kick", kick},

@@ -155,7 +155,8 @@ JointPositions BodyModel::joints(const Pose& pose) const {
     const double knee_yaw = foot_yaw + s * pose[leg_channel(side, kKneeOut)];
     // Knees point forward, and up when the ankle is in front of the hip (sitting, kicking), where
     // a purely forward pole would be parallel to the leg and leave the bend undefined.
-    const Vec3 pole = {std::sin(knee_yaw), kKneePoleLift, std::cos(knee_yaw)};
+    // Kneeling, the ankle lies behind and below the hip, across that lifted pole: it is lowered.
+    const Vec3 pole = {std::sin(knee_yaw), kKneePoleLift * (1.0 - pose[leg_channel(side, kKneeDown)]), std::cos(knee_yaw)};
     p[kKnee[side]] =
         two_bone_ik(p[kHip[side]], ankle, pole, norm(bone_[kKnee[side]]), norm(bone_[kAnkle[side]]), &p[kAnkle[side]]);
     p[kToe[side]] = p[kAnkle[side]] + foot_vector(side, foot_yaw, pose[leg_channel(side, kFootPitch)]);

@@ -110,7 +110,9 @@ Verb verb(const std::string& lemma) {
       {"box", {"boxes", "boxing"}},
       {"shadowbox", {"shadowboxes", "shadowboxing"}},
       {"tiptoe", {"tiptoes", "tiptoeing"}},
-      {"sneak", {"sneaks", "sneaking"}}};
+      {"sneak", {"sneaks", "sneaking"}},
+      {"drop", {"drops", "dropping"}},
+      {"balance", {"balances", "balancing"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -1180,6 +1182,82 @@ const Phrasebook& added_phrases(int repertoire) {
         [](const ActionLabel&, Rng&) { return Builder().v("shadowbox").phrase; },
         [](const ActionLabel& a, Rng& r) {
           return Builder().v("punch").w("with", "ADP").w("both", "DET").w("fists", "fist", "NOUN").add(times(a.count, r)).phrase;
+        }}},
+      {"kneel_both",
+       {[](const ActionLabel&, Rng&) {
+          return Builder().v("kneel").w("on", "ADP").w("both", "DET").w("knees", "knee", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("kneel")
+              .w("down", "ADV")
+              .w("on", "ADP")
+              .w("both", "DET")
+              .w("knees", "knee", "NOUN")
+              .w("and", "CCONJ")
+              .v("get")
+              .w("back", "ADV")
+              .w("up", "ADP")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("go").w("down", "ADV").w("on", "ADP").poss().w("knees", "knee", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("drop").w("to", "ADP").poss().w("knees", "knee", "NOUN").phrase; }}},
+      {"tree_pose",
+       {[](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("do")
+              .w("a", "DET")
+              .w("tree", "NOUN")
+              .w("pose", "NOUN")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("leg", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("stand")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("leg", "NOUN")
+              .w("in", "ADP")
+              .w("a", "DET")
+              .w("yoga", "NOUN")
+              .w("tree", "NOUN")
+              .w("pose", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("balance")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("foot", "NOUN")
+              .w("with", "ADP")
+              .poss()
+              .w("hands", "hand", "NOUN")
+              .w("above", "ADP")
+              .poss()
+              .w("head", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("do")
+              .w("a", "DET")
+              .w("yoga", "NOUN")
+              .w("pose", "NOUN")
+              .w("standing", "stand", "VERB")
+              .w("on", "ADP")
+              .w("the", "DET")
+              .w(a.side, "ADJ")
+              .w("leg", "NOUN")
+              .phrase;
         }}},
   };
   return repertoire == 2 ? second : none;

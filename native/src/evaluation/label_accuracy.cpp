@@ -136,8 +136,9 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (kMovingLegFamilies.count(family)) side = leg_activity(joints).side;
   if (kReachingHandFamilies.count(family)) side = reaching_side(joints);
   if (family == "pick_up") side = lower_side(joints, "wrist", min_of);
-  if (family == "kneel") side = lower_side(joints, "knee", min_of);
-  if (family == "hop") side = lower_side(joints, "ankle", mean_of);  // the free foot is tucked up
+  if (family == "kneel" || family == "kneel_both") side = lower_side(joints, "knee", min_of);
+  if (family == "tree_pose") side = lower_side(joints, "ankle", mean_of);  // the lifted foot is the higher
+  if (family == "hop") side = lower_side(joints, "ankle", mean_of);        // the free foot is tucked up
   if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
   double min_prominence = 0.0;
@@ -184,6 +185,16 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (family == "point") {
     const std::string aimed = pointing_direction(joints, side_joint(action.side, "wrist"));
     checks.push_back(make_check(action_index, "direction", action.direction, aimed, aimed == action.direction));
+  }
+  if (family == "kneel_both") {
+    const double knees = kneeling_height(joints);
+    checks.push_back(
+        make_check(action_index, "kneeling", "<= " + metres(kKneelingKnees), metres(knees), knees <= kKneelingKnees));
+  }
+  if (family == "tree_pose") {
+    const double share = one_leg_share(joints);
+    checks.push_back(make_check(action_index, "one_leg", ">= " + formatted(kOneLegShare, "%.2f"), formatted(share, "%.2f"),
+                                share >= kOneLegShare));
   }
   if (family == "stand_still") {
     const double speed = mean_joint_speed(joints);

@@ -206,6 +206,25 @@ TEST(LabelAccuracy, HandsAtTheHeadOverheadAndPointing) {
   EXPECT_EQ(verdicts(point_left, label("point", "left", "forward")), (Verdicts{{"side", true}, {"direction", false}}));
 }
 
+TEST(LabelAccuracy, KneelingOnBothKneesAndTheTreePose) {
+  const FloatArray both = ft::motion(30, [](int64_t f) {
+    ft::Placement p;
+    for (int knee : {ft::kLeftKnee, ft::kRightKnee}) p.pose[static_cast<size_t>(knee)].y -= 0.45 * std::min(1.0, f / 10.0);
+    return p;
+  });
+  EXPECT_EQ(verdicts(both, label("kneel_both", "both")), (Verdicts{{"side", true}, {"kneeling", true}}));
+  const FloatArray still = ft::motion(30, [](int64_t) { return ft::Placement{}; });
+  EXPECT_EQ(verdicts(still, label("kneel_both", "both")), (Verdicts{{"side", true}, {"kneeling", false}}));
+  // Standing on the left leg, the right ankle raised 30 cm for most of the motion.
+  const FloatArray tree = ft::motion(30, [](int64_t f) {
+    ft::Placement p;
+    p.pose[ft::kRightAnkle].y += 0.3 * std::min(1.0, f / 5.0);
+    return p;
+  });
+  EXPECT_EQ(verdicts(tree, label("tree_pose", "left")), (Verdicts{{"side", true}, {"one_leg", true}}));
+  EXPECT_EQ(verdicts(still, label("tree_pose", "left")), (Verdicts{{"side", false}, {"one_leg", false}}));
+}
+
 TEST(LabelAccuracy, ClipActionsAreCheckedOnTheirWindowsScaledToTheMotionsLength) {
   // Labelled clip: 2 s walking forward 2 m, then 2 s turning left by 90 degrees, 81 frames at 20 fps.
   flowmotion::corpus::ClipLabels labels;

@@ -10,5 +10,7 @@ namespace flowmotion::corpus::families {
 
 // In registry order.
 const std::vector<Family>& body_families();
+// Repertoire 2's: kneeling on both knees, and the tree pose of yoga (standing on one leg).
+const std::vector<Family>& kneeling_and_balance_families();
 
 }  // namespace flowmotion::corpus::families

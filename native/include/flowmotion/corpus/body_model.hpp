@@ -38,13 +38,15 @@ enum Channel : int {
   kArmChannels = 4,                        //   hand out, up, forward from the shoulder (chest
                                            //   frame, "out" towards the arm's side), elbow out
   kLegBase = kArmBase + 2 * kArmChannels,  // per leg (left, then right), kLegChannels each:
-  kLegChannels = 7,                        //   ankle x, y, z (world), foot pitch (> 0 heel up),
+  kLegChannels = 8,                        //   ankle x, y, z (world), foot pitch (> 0 heel up),
                                            //   foot yaw (world), knee out (radians), contact
-                                           //   (1 planted .. 0 free; weights the reach limit)
+                                           //   (1 planted .. 0 free; weights the reach limit),
+                                           //   knee down (0 .. 1: the knee bends forward, not up,
+                                           //   so that it reaches the floor kneeling)
   kChannelCount = kLegBase + 2 * kLegChannels
 };
 enum ArmChannel : int { kHandOut, kHandUp, kHandForward, kElbowOut };
-enum LegChannel : int { kAnkleX, kAnkleY, kAnkleZ, kFootPitch, kFootYaw, kKneeOut, kContact };
+enum LegChannel : int { kAnkleX, kAnkleY, kAnkleZ, kFootPitch, kFootYaw, kKneeOut, kContact, kKneeDown };
 inline int arm_channel(int side, ArmChannel c) { return kArmBase + side * kArmChannels + c; }
 inline int leg_channel(int side, LegChannel c) { return kLegBase + side * kLegChannels + c; }
 

@@ -12,8 +12,8 @@
 //                        clap_overhead: the wrist that moves most relative to the body (both when
 //                        the weaker moves half as much); punch, throw, box: the faster wrist; kick, lunge: the ankle that moves
 //                        most in the world; pick_up, kneel: the lower wrist / knee at its lowest
-//                        (both within kBothHeightMargin); hop: the standing foot is the lower
-//                        ankle on average
+//                        (both within kBothHeightMargin); kneel_both: the same, "both";
+//                        hop, tree_pose: the standing foot is the lower ankle on average
 //   count                peaks (action_measures.hpp) of: the pelvis height for jumps and hops,
 //                        the wrist height for jumping jacks (a jack is two hops but one arm swing),
 //                        the pelvis dips for squats and lunges, the kicking ankle's height, the
@@ -30,6 +30,8 @@
 //   at_head              salute, drink, talk_on_phone: the labelled wrist near the head in at least
 //                        kAtHeadShare of the frames
 //   overhead             clap_overhead: both wrists above the head in kOverheadShare of the frames
+//   kneeling             kneel_both: kneeling_height at most kKneelingKnees
+//   one_leg              tree_pose: one foot raised (one_leg_share) in kOneLegShare of the frames
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -51,11 +53,14 @@ constexpr double kHighKneeLift = 0.22;  // metres (knee_lift); walking stays bel
 constexpr double kOnToesHeight = 0.08;  // metres of ankle above the toe; flat feet give 0.05
 constexpr double kAtHeadShare = 0.2;
 constexpr double kOverheadShare = 0.25;
+constexpr double kKneelingKnees = 0.15;  // metres: the higher knee at its lowest, kneeling on both
+constexpr double kOneLegShare = 0.4;
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
-                          // "stepping", "knee_lift", "on_toes", "at_head", "overhead"
+                          // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
+                          // "one_leg"
   std::string expected;
   std::string measured;
   bool passed = false;

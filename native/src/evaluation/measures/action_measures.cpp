@@ -267,6 +267,20 @@ double heel_height(const FloatArray& joints) {
   return heights[heights.size() / 2];
 }
 
+double kneeling_height(const FloatArray& joints) {
+  const std::vector<double> left = joint_height(joints, humanml3d_joint("left_knee"));
+  const std::vector<double> right = joint_height(joints, humanml3d_joint("right_knee"));
+  return std::max(*std::min_element(left.begin(), left.end()), *std::min_element(right.begin(), right.end()));
+}
+
+double one_leg_share(const FloatArray& joints) {
+  const std::vector<double> left = joint_height(joints, skeleton().left_foot[0]);
+  const std::vector<double> right = joint_height(joints, skeleton().right_foot[0]);
+  int64_t raised = 0;
+  for (size_t f = 0; f < left.size(); ++f) raised += std::abs(left[f] - right[f]) >= kOneFootRaised;
+  return static_cast<double>(raised) / static_cast<double>(left.size());
+}
+
 double near_head_share(const FloatArray& joints, int wrist) {
   require_joints(joints, 1);
   const int head = humanml3d_joint("head");

@@ -219,3 +219,23 @@ TEST(ActionMeasures, HeadTiltRisesWithEachNod) {
   EXPECT_NEAR(tilt.front(), 0.02, 1e-6);  // the synthetic head sits 2 cm ahead of the neck
   EXPECT_EQ(mx::count_repetitions(tilt, 0.02), 3);
 }
+
+TEST(ActionMeasures, KneelingHeightAndStandingOnOneLeg) {
+  // Both knees come down 45 cm, the right one only to 10 cm above its standing height of 50 cm.
+  const FloatArray kneeling = motion(20, [](int64_t f) {
+    Placement p;
+    const double down = std::min(1.0, f / 10.0);
+    p.pose[kLeftKnee].y -= 0.45 * down;
+    p.pose[kRightKnee].y -= 0.4 * down;
+    return p;
+  });
+  EXPECT_NEAR(mx::kneeling_height(kneeling), 0.1, 1e-6);
+  // The right ankle 30 cm up in the last half of the frames.
+  const FloatArray one_leg = motion(20, [](int64_t f) {
+    Placement p;
+    if (f >= 10) p.pose[kRightAnkle].y += 0.3;
+    return p;
+  });
+  EXPECT_NEAR(mx::one_leg_share(one_leg), 0.5, 1e-6);
+  EXPECT_NEAR(mx::one_leg_share(motion(20, [](int64_t) { return Placement{}; })), 0.0, 1e-6);
+}

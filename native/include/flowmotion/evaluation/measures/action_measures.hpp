@@ -24,6 +24,7 @@ constexpr double kBothSidesRatio = 0.5;      // weaker side at least half the st
 constexpr double kStillSpeed = 0.1;          // metres per second, mean over joints and frames
 constexpr double kStepLift = 0.04;           // metres an ankle rises for a step to count
 constexpr double kNearHead = 0.25;           // metres between a wrist and the head joint: at the head
+constexpr double kOneFootRaised = 0.15;      // metres one ankle is above the other, standing on one leg
 
 // Index of a HumanML3D joint by its skeleton name ("left_wrist"); throws std::invalid_argument for
 // an unknown name.
@@ -104,6 +105,11 @@ double knee_lift(const FloatArray& joints);
 // The median, over the frames, of the ankle's height above its toe for the foot whose toe is the
 // lower one: about 0.05 m flat-footed on the HumanML3D skeleton, more on the toes.
 double heel_height(const FloatArray& joints);
+
+// Kneeling on both knees: the higher of the two knees' lowest heights over the frames, metres.
+double kneeling_height(const FloatArray& joints);
+// Share of the frames in which one ankle is at least kOneFootRaised higher than the other.
+double one_leg_share(const FloatArray& joints);
 
 // Share of the frames in which `wrist` is within kNearHead of the head joint.
 double near_head_share(const FloatArray& joints, int wrist);
