@@ -8,6 +8,7 @@
 #include "flowmotion/corpus/actions_gestures.hpp"
 #include "flowmotion/corpus/actions_jumps.hpp"
 #include "flowmotion/corpus/actions_locomotion.hpp"
+#include "flowmotion/corpus/actions_rhythm.hpp"
 #include "flowmotion/corpus/actions_standing.hpp"
 
 namespace flowmotion::corpus {
@@ -19,9 +20,10 @@ namespace {
 const std::vector<families::Family>& registry() {
   static const std::vector<families::Family> all = [] {
     std::vector<families::Family> out;
-    for (const auto* group : {&families::locomotion_families(), &families::jump_families(), &families::body_families(),
-                              &families::arm_families(), &families::standing_families(), &families::gait_families(),
-                              &families::gesture_families(), &families::kneeling_and_balance_families()})
+    for (const auto* group :
+         {&families::locomotion_families(), &families::jump_families(), &families::body_families(), &families::arm_families(),
+          &families::standing_families(), &families::gait_families(), &families::gesture_families(),
+          &families::kneeling_and_balance_families(), &families::rhythm_families()})
       out.insert(out.end(), group->begin(), group->end());
     return out;
   }();

@@ -230,6 +230,20 @@ BuiltAction walk_circle(Context& c) {
   return {label, make_locomotion(c.body, c.style, c.start, g)};
 }
 
+// Stepping round by `turn` degrees (> 0 to the left) on the spot, at most `degrees_per_step` a
+// step, at `cadence` times the turning gait's step frequency.
+BuiltAction turn_on_the_spot(Context& c, ActionLabel label, double turn, double degrees_per_step, double cadence) {
+  label.turn_degrees = turn;
+  GaitSpec g = gait_for(c, Gait::kTurn, 0.0);
+  g.step_frequency *= cadence;
+  g.steps = static_cast<int>(std::ceil(std::fabs(turn) / degrees_per_step)) + 1;
+  g.lead_side = turn > 0 ? kLeft : kRight;
+  if (gait_duration(g) > c.max_seconds) return {label, nullptr};
+  g.speed = KeyCurve(0.0);
+  g.heading_offset.add(0.0, 0.0).add(first_lift(g) - 0.05, 0.0).add(last_land(g), turn * kDegree);
+  return {label, make_locomotion(c.body, c.style, c.start, g)};
+}
+
 BuiltAction turn_in_place(Context& c) {
   ActionLabel label;
   label.family = "turn_in_place";
@@ -242,14 +256,7 @@ BuiltAction turn_in_place(Context& c) {
     label.direction = kind == 0 ? "left" : "right";
     turn = (kind == 0 ? 1 : -1) * uniform(c.rng, kQuarterTurnDegrees);
   }
-  label.turn_degrees = turn;
-  GaitSpec g = gait_for(c, Gait::kTurn, 0.0);
-  g.steps = static_cast<int>(std::ceil(std::fabs(turn) / kDegreesPerTurnStep)) + 1;
-  g.lead_side = turn > 0 ? kLeft : kRight;
-  if (gait_duration(g) > c.max_seconds) return {label, nullptr};
-  g.speed = KeyCurve(0.0);
-  g.heading_offset.add(0.0, 0.0).add(first_lift(g) - 0.05, 0.0).add(last_land(g), turn * kDegree);
-  return {label, make_locomotion(c.body, c.style, c.start, g)};
+  return turn_on_the_spot(c, label, turn, kDegreesPerTurnStep, 1.0);
 }
 
 BuiltAction walk_and_turn(Context& c) {
@@ -363,6 +370,16 @@ BuiltAction march_in_place(Context& c) { return build_in_place(c, InPlace::kMarc
 BuiltAction jog_in_place(Context& c) { return build_in_place(c, InPlace::kJog); }
 BuiltAction run_in_place(Context& c) { return build_in_place(c, InPlace::kRun); }
 
+// Spinning around: a full turn on the spot in quick pivoting steps.
+constexpr double kDegreesPerSpinStep = 80.0;
+constexpr Range kSpinCadence = {1.15, 1.35};
+
+BuiltAction spin(Context& c) {
+  const bool left = chance(c.rng, 0.5);  // counterclockwise seen from above
+  const ActionLabel label{"spin", "none", left ? "counterclockwise" : "clockwise", "none", 1};  // one full turn
+  return turn_on_the_spot(c, label, left ? 360.0 : -360.0, kDegreesPerSpinStep, uniform(c.rng, kSpinCadence));
+}
+
 // A forward walk of `family` at a speed drawn from `speed`, its gait shaped by `shape` before its
 // steps are counted.
 BuiltAction forward_gait(Context& c, const char* family, const char* speed_class, const Range& speed, int fewest, int most,
@@ -415,10 +432,13 @@ BuiltAction tiptoe(Context& c) {
 }  // namespace
 
 const std::vector<Family>& gait_families() {
-  static const std::vector<Family> group = {
-      {"walk_in_place", walk_in_place, false, kRepertoire}, {"march_in_place", march_in_place, false, kRepertoire},
-      {"jog_in_place", jog_in_place, false, kRepertoire},   {"run_in_place", run_in_place, false, kRepertoire},
-      {"march_forward", march_forward, false, kRepertoire}, {"tiptoe", tiptoe, false, kRepertoire}};
+  static const std::vector<Family> group = {{"walk_in_place", walk_in_place, false, kRepertoire},
+                                            {"march_in_place", march_in_place, false, kRepertoire},
+                                            {"jog_in_place", jog_in_place, false, kRepertoire},
+                                            {"run_in_place", run_in_place, false, kRepertoire},
+                                            {"march_forward", march_forward, false, kRepertoire},
+                                            {"tiptoe", tiptoe, false, kRepertoire},
+                                            {"spin", spin, false, kRepertoire}};
   return group;
 }
 

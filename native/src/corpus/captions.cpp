@@ -112,7 +112,10 @@ Verb verb(const std::string& lemma) {
       {"tiptoe", {"tiptoes", "tiptoeing"}},
       {"sneak", {"sneaks", "sneaking"}},
       {"drop", {"drops", "dropping"}},
-      {"balance", {"balances", "balancing"}}};
+      {"balance", {"balances", "balancing"}},
+      {"twirl", {"twirls", "twirling"}},
+      {"dance", {"dances", "dancing"}},
+      {"skip", {"skips", "skipping"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -1257,6 +1260,64 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("the", "DET")
               .w(a.side, "ADJ")
               .w("leg", "NOUN")
+              .phrase;
+        }}},
+      {"spin",
+       {[](const ActionLabel&, Rng&) { return Builder().v("spin").w("around", "ADV").phrase; },
+        [](const ActionLabel& a, Rng& r) { return Builder().v("spin").w("around", "ADV").add(circle_direction(a, r)).phrase; },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder().v("do").w("a", "DET").w("full", "ADJ").w("turn", "NOUN").add(circle_direction(a, r)).phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("turn").w("all", "ADV").w("the", "DET").w("way", "NOUN").w("around", "ADV").phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("twirl").w("around", "ADV").w("once", "ADV").phrase; }}},
+      {"dance",
+       {[](const ActionLabel&, Rng&) { return Builder().v("dance").phrase; },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("dance")
+              .w("swaying", "sway", "VERB")
+              .poss()
+              .w("hips", "hip", "NOUN")
+              .w("from", "ADP")
+              .w("side", "NOUN")
+              .w("to", "ADP")
+              .w("side", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("sway")
+              .w("from", "ADP")
+              .w("side", "NOUN")
+              .w("to", "ADP")
+              .w("side", "NOUN")
+              .w("with", "ADP")
+              .poss()
+              .w("arms", "arm", "NOUN")
+              .w("in", "ADP")
+              .w("the", "DET")
+              .w("air", "NOUN")
+              .add(times(a.count, r))
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("dance").w("with", "ADP").poss().w("hands", "hand", "NOUN").w("up", "ADV").phrase;
+        }}},
+      {"jump_rope",
+       {[](const ActionLabel&, Rng&) { return Builder().v("jump").w("rope", "NOUN").phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("skip").w("rope", "NOUN").phrase; },
+        [](const ActionLabel& a, Rng& r) { return Builder().v("jump").w("rope", "NOUN").add(times(a.count, r)).phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("do")
+              .w(number_word(a.count), "NUM")
+              .w("jumps", "jump", "NOUN")
+              .w("with", "ADP")
+              .w("a", "DET")
+              .w("jump", "NOUN")
+              .w("rope", "NOUN")
               .phrase;
         }}},
   };

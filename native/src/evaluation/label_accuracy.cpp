@@ -14,19 +14,19 @@ namespace {
 
 const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
                                                "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe"};
-const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle"};
-const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms", "clap",          "stretch",      "salute",
-                                                   "point", "drink",      "talk_on_phone", "clap_overhead"};
+const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle", "spin"};
+const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms", "clap",          "stretch",       "salute",
+                                                   "point", "drink",      "talk_on_phone", "clap_overhead", "dance"};
 const std::set<std::string> kReachingHandFamilies = {"punch", "throw", "box"};
 const std::set<std::string> kInPlaceFamilies = {"walk_in_place", "march_in_place", "jog_in_place", "run_in_place"};
 const std::set<std::string> kHighKneeFamilies = {"march_in_place", "march_forward"};
 const std::set<std::string> kHandAtHeadFamilies = {"salute", "drink", "talk_on_phone"};
 const std::set<std::string> kMovingLegFamilies = {"kick", "lunge"};
-const std::set<std::string> kJumpFamilies = {"jump_in_place", "jump_forward", "hop", "jumping_jacks"};
+const std::set<std::string> kJumpFamilies = {"jump_in_place", "jump_forward", "hop", "jumping_jacks", "jump_rope"};
 
 // Smallest prominence of a repetition's peak, metres.
 constexpr double kPelvisRise = 0.04, kPelvisDip = 0.05, kSquatDip = 0.1, kLimbSwing = 0.1, kArmsOverhead = 0.2,
-                 kClapClosing = 0.05, kBowDip = 0.05, kNodDip = 0.012, kSipRise = 0.15, kBoxingPunch = 0.2;
+                 kClapClosing = 0.05, kBowDip = 0.05, kNodDip = 0.012, kSipRise = 0.15, kBoxingPunch = 0.2, kSwayShift = 0.04;
 
 // "left_wrist" for ("left", "wrist").
 int side_joint(const std::string& side, const std::string& part) {
@@ -96,6 +96,8 @@ bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& acti
     min_prominence = kClapClosing;
   } else if (f == "bow") {
     signal = negated(joint_height(joints, humanml3d_joint("head"))), min_prominence = kBowDip;
+  } else if (f == "dance") {  // each sway goes to the left once
+    signal = sideways_offset(joints), min_prominence = kSwayShift;
   } else if (f == "nod") {
     signal = head_tilt(joints), min_prominence = kNodDip;
   } else if (f == "drink") {  // each sip lifts the cup from the chest to the mouth

@@ -5,11 +5,11 @@
 //                        zigzag, jump_forward, march_forward, tiptoe: the dominant root
 //                        displacement relative to the initial facing equals the label's direction;
 //                        point: where the pointing wrist goes (pointing_direction)
-//   turn                 turn_in_place, walk_and_turn, walk_circle: heading change within
+//   turn                 turn_in_place, walk_and_turn, walk_circle, spin: heading change within
 //                        kTurnToleranceDegrees of turn_degrees ("around": of 180 either way)
 //   circle               walk_circle: clockwise / counterclockwise seen from above
 //   side                 wave, raise_arms, clap, stretch, salute, point, drink, talk_on_phone,
-//                        clap_overhead: the wrist that moves most relative to the body (both when
+//                        clap_overhead, dance: the wrist that moves most relative to the body (both when
 //                        the weaker moves half as much); punch, throw, box: the faster wrist; kick, lunge: the ankle that moves
 //                        most in the world; pick_up, kneel: the lower wrist / knee at its lowest
 //                        (both within kBothHeightMargin); kneel_both: the same, "both";
@@ -19,8 +19,9 @@
 //                        the pelvis dips for squats and lunges, the kicking ankle's height, the
 //                        punching wrist's forward reach (both wrists' for boxing), the wrists'
 //                        distance dips for claps (overhead too), the head's dips for bows, the
-//                        head's tilt for nods, the drinking wrist's height for sips
-//   jump                 jump_in_place, jump_forward, hop, jumping_jacks: jump height at least
+//                        head's tilt for nods, the drinking wrist's height for sips, the
+//                        pelvis's sideways offset for dance sways
+//   jump                 jump_in_place, jump_forward, hop, jumping_jacks, jump_rope: jump height at least
 //                        kMinJumpHeight
 //   still                stand_still: mean joint speed below kStillSpeed
 //   in_place, stepping   walk_in_place, march_in_place, jog_in_place, run_in_place: the root's

@@ -313,6 +313,14 @@ std::string pointing_direction(const FloatArray& joints, int wrist) {
   return farthest.x > 0 ? "left" : "right";
 }
 
+std::vector<double> sideways_offset(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const Vec3 left = left_of(initial_facing(joints));
+  std::vector<double> offset;
+  for (int64_t f = 0; f < joints.dim(0); ++f) offset.push_back(dot(at(joints, f, 0) - at(joints, 0, 0), left));
+  return offset;
+}
+
 std::vector<double> head_tilt(const FloatArray& joints) {
   require_joints(joints, 1);
   const int head = humanml3d_joint("head"), neck = humanml3d_joint("neck");

@@ -239,3 +239,11 @@ TEST(ActionMeasures, KneelingHeightAndStandingOnOneLeg) {
   EXPECT_NEAR(mx::one_leg_share(one_leg), 0.5, 1e-6);
   EXPECT_NEAR(mx::one_leg_share(motion(20, [](int64_t) { return Placement{}; })), 0.0, 1e-6);
 }
+
+TEST(ActionMeasures, SidewaysOffsetAlongTheInitialLeft) {
+  // Facing +x (turned 90 degrees left), the body's left is -z: swaying 10 cm that way twice.
+  const FloatArray sway = motion(41, [](int64_t f) { return Placement{{0, 0, -0.1 * bumps(f, 41, 2)}, kPi / 2}; });
+  const std::vector<double> offset = mx::sideways_offset(sway);
+  EXPECT_NEAR(offset[10], 0.1, 1e-6);
+  EXPECT_EQ(mx::count_repetitions(offset, 0.05), 2);
+}

@@ -121,6 +121,9 @@ double overhead_share(const FloatArray& joints);
 // "left" or "right"; "none" below kMinLimbActivity.
 std::string pointing_direction(const FloatArray& joints, int wrist);
 
+// The root's horizontal offset from frame 0 along the initial facing's left, metres [F].
+std::vector<double> sideways_offset(const FloatArray& joints);
+
 // The head's lean: the head joint's offset from the neck joint along the per-frame facing, metres
 // [F]; a nod is one of its peaks.
 std::vector<double> head_tilt(const FloatArray& joints);
