@@ -9,6 +9,7 @@
 #include "flowmotion/corpus/actions_jumps.hpp"
 #include "flowmotion/corpus/actions_locomotion.hpp"
 #include "flowmotion/corpus/actions_rhythm.hpp"
+#include "flowmotion/corpus/actions_sport.hpp"
 #include "flowmotion/corpus/actions_standing.hpp"
 
 namespace flowmotion::corpus {
@@ -23,7 +24,7 @@ const std::vector<families::Family>& registry() {
     for (const auto* group :
          {&families::locomotion_families(), &families::jump_families(), &families::body_families(), &families::arm_families(),
           &families::standing_families(), &families::gait_families(), &families::gesture_families(),
-          &families::kneeling_and_balance_families(), &families::rhythm_families()})
+          &families::kneeling_and_balance_families(), &families::rhythm_families(), &families::sport_families()})
       out.insert(out.end(), group->begin(), group->end());
     return out;
   }();

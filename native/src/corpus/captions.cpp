@@ -115,7 +115,10 @@ Verb verb(const std::string& lemma) {
       {"balance", {"balances", "balancing"}},
       {"twirl", {"twirls", "twirling"}},
       {"dance", {"dances", "dancing"}},
-      {"skip", {"skips", "skipping"}}};
+      {"skip", {"skips", "skipping"}},
+      {"swing", {"swings", "swinging"}},
+      {"play", {"plays", "playing"}},
+      {"hit", {"hits", "hitting"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -1318,6 +1321,55 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("a", "DET")
               .w("jump", "NOUN")
               .w("rope", "NOUN")
+              .phrase;
+        }}},
+      {"golf_swing",
+       {[](const ActionLabel&, Rng&) { return Builder().v("swing").w("a", "DET").w("golf", "NOUN").w("club", "NOUN").phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("take").w("a", "DET").w("golf", "NOUN").w("swing", "NOUN").phrase; },
+        [](const ActionLabel&, Rng&) { return Builder().v("hit").w("a", "DET").w("golf", "NOUN").w("ball", "NOUN").phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return Builder().v("swing").w("a", "DET").w("golf", "NOUN").w("club", "NOUN").w(a.side, "ADJ").w("handed", "ADJ").phrase;
+        }}},
+      {"tennis_swing",
+       {[](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("swing")
+              .w("a", "DET")
+              .w("tennis", "NOUN")
+              .w("racket", "NOUN")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .add(times(a.count, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("hit")
+              .w("a", "DET")
+              .w("forehand", "NOUN")
+              .add(with_limb(a.side, "hand", "hands", r))
+              .add(times(a.count, r))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("play")
+              .w("tennis", "NOUN")
+              .w(",", "PUNCT")
+              .w("hitting", "hit", "VERB")
+              .add(counted(a.count, "forehand", "forehands"))
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("swing")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("arm", "NOUN")
+              .w("like", "ADP")
+              .w("a", "DET")
+              .w("tennis", "NOUN")
+              .w("player", "NOUN")
+              .add(times(a.count, r))
               .phrase;
         }}},
   };

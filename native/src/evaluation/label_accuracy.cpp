@@ -15,9 +15,10 @@ namespace {
 const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
                                                "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle", "spin"};
-const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms", "clap",          "stretch",       "salute",
-                                                   "point", "drink",      "talk_on_phone", "clap_overhead", "dance"};
+const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms",    "clap",          "stretch", "salute",      "point",
+                                                   "drink", "talk_on_phone", "clap_overhead", "dance",   "tennis_swing"};
 const std::set<std::string> kReachingHandFamilies = {"punch", "throw", "box"};
+const std::set<std::string> kSwingFamilies = {"golf_swing", "tennis_swing"};
 const std::set<std::string> kInPlaceFamilies = {"walk_in_place", "march_in_place", "jog_in_place", "run_in_place"};
 const std::set<std::string> kHighKneeFamilies = {"march_in_place", "march_forward"};
 const std::set<std::string> kHandAtHeadFamilies = {"salute", "drink", "talk_on_phone"};
@@ -26,7 +27,8 @@ const std::set<std::string> kJumpFamilies = {"jump_in_place", "jump_forward", "h
 
 // Smallest prominence of a repetition's peak, metres.
 constexpr double kPelvisRise = 0.04, kPelvisDip = 0.05, kSquatDip = 0.1, kLimbSwing = 0.1, kArmsOverhead = 0.2,
-                 kClapClosing = 0.05, kBowDip = 0.05, kNodDip = 0.012, kSipRise = 0.15, kBoxingPunch = 0.2, kSwayShift = 0.04;
+                 kClapClosing = 0.05, kBowDip = 0.05, kNodDip = 0.012, kSipRise = 0.15, kBoxingPunch = 0.2, kSwayShift = 0.04,
+                 kRacketSwing = 0.3;
 
 // "left_wrist" for ("left", "wrist").
 int side_joint(const std::string& side, const std::string& part) {
@@ -96,6 +98,8 @@ bool repetition_signal(const FloatArray& joints, const corpus::ActionLabel& acti
     min_prominence = kClapClosing;
   } else if (f == "bow") {
     signal = negated(joint_height(joints, humanml3d_joint("head"))), min_prominence = kBowDip;
+  } else if (f == "tennis_swing") {
+    signal = forward_reach(joints, side_joint(action.side, "wrist")), min_prominence = kRacketSwing;
   } else if (f == "dance") {  // each sway goes to the left once
     signal = sideways_offset(joints), min_prominence = kSwayShift;
   } else if (f == "nod") {
@@ -197,6 +201,18 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     const double share = one_leg_share(joints);
     checks.push_back(make_check(action_index, "one_leg", ">= " + formatted(kOneLegShare, "%.2f"), formatted(share, "%.2f"),
                                 share >= kOneLegShare));
+  }
+  if (kSwingFamilies.count(family)) {
+    const double speed =
+        std::max(peak_joint_speed(joints, humanml3d_joint("left_wrist")), peak_joint_speed(joints, humanml3d_joint("right_"
+                                                                                                                   "wrist")));
+    checks.push_back(make_check(action_index, "swing", ">= " + formatted(kSwingSpeed, "%.1f m/s"), formatted(speed, "%.1f m/s"),
+                                speed >= kSwingSpeed));
+  }
+  if (family == "golf_swing") {
+    const double share = hands_together_share(joints);
+    checks.push_back(make_check(action_index, "hands_together", ">= " + formatted(kHandsTogetherShare, "%.2f"),
+                                formatted(share, "%.2f"), share >= kHandsTogetherShare));
   }
   if (family == "stand_still") {
     const double speed = mean_joint_speed(joints);

@@ -9,7 +9,7 @@
 //                        kTurnToleranceDegrees of turn_degrees ("around": of 180 either way)
 //   circle               walk_circle: clockwise / counterclockwise seen from above
 //   side                 wave, raise_arms, clap, stretch, salute, point, drink, talk_on_phone,
-//                        clap_overhead, dance: the wrist that moves most relative to the body (both when
+//                        clap_overhead, dance, tennis_swing: the wrist that moves most relative to the body (both when
 //                        the weaker moves half as much); punch, throw, box: the faster wrist; kick, lunge: the ankle that moves
 //                        most in the world; pick_up, kneel: the lower wrist / knee at its lowest
 //                        (both within kBothHeightMargin); kneel_both: the same, "both";
@@ -20,7 +20,8 @@
 //                        punching wrist's forward reach (both wrists' for boxing), the wrists'
 //                        distance dips for claps (overhead too), the head's dips for bows, the
 //                        head's tilt for nods, the drinking wrist's height for sips, the
-//                        pelvis's sideways offset for dance sways
+//                        pelvis's sideways offset for dance sways, the racket wrist's forward
+//                        reach for forehands
 //   jump                 jump_in_place, jump_forward, hop, jumping_jacks, jump_rope: jump height at least
 //                        kMinJumpHeight
 //   still                stand_still: mean joint speed below kStillSpeed
@@ -33,6 +34,8 @@
 //   overhead             clap_overhead: both wrists above the head in kOverheadShare of the frames
 //   kneeling             kneel_both: kneeling_height at most kKneelingKnees
 //   one_leg              tree_pose: one foot raised (one_leg_share) in kOneLegShare of the frames
+//   swing                golf_swing, tennis_swing: a wrist's peak speed at least kSwingSpeed
+//   hands_together       golf_swing: the wrists within kHandsApart in kHandsTogetherShare of the frames
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -56,12 +59,14 @@ constexpr double kAtHeadShare = 0.2;
 constexpr double kOverheadShare = 0.25;
 constexpr double kKneelingKnees = 0.15;  // metres: the higher knee at its lowest, kneeling on both
 constexpr double kOneLegShare = 0.4;
+constexpr double kSwingSpeed = 2.5;  // metres per second: the faster wrist's peak, swinging a club or racket
+constexpr double kHandsTogetherShare = 0.4;
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg"
+                          // "one_leg", "swing", "hands_together"
   std::string expected;
   std::string measured;
   bool passed = false;

@@ -281,6 +281,13 @@ double one_leg_share(const FloatArray& joints) {
   return static_cast<double>(raised) / static_cast<double>(left.size());
 }
 
+double hands_together_share(const FloatArray& joints) {
+  const std::vector<double> apart = joint_distance(joints, humanml3d_joint("left_wrist"), humanml3d_joint("right_wrist"));
+  int64_t together = 0;
+  for (double d : apart) together += d < kHandsApart;
+  return static_cast<double>(together) / static_cast<double>(apart.size());
+}
+
 double near_head_share(const FloatArray& joints, int wrist) {
   require_joints(joints, 1);
   const int head = humanml3d_joint("head");

@@ -247,3 +247,14 @@ TEST(ActionMeasures, SidewaysOffsetAlongTheInitialLeft) {
   EXPECT_NEAR(offset[10], 0.1, 1e-6);
   EXPECT_EQ(mx::count_repetitions(offset, 0.05), 2);
 }
+
+TEST(ActionMeasures, HandsTogetherShare) {
+  // The wrists, 40 cm apart standing, meet in front in the last quarter of the frames.
+  const FloatArray grip = motion(20, [](int64_t f) {
+    Placement p;
+    if (f >= 15)
+      for (int wrist : {kLeftWrist, kRightWrist}) p.pose[static_cast<size_t>(wrist)] = {0, 1.0, 0.3};
+    return p;
+  });
+  EXPECT_NEAR(mx::hands_together_share(grip), 0.25, 1e-6);
+}

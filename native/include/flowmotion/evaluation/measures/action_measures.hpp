@@ -25,6 +25,7 @@ constexpr double kStillSpeed = 0.1;          // metres per second, mean over joi
 constexpr double kStepLift = 0.04;           // metres an ankle rises for a step to count
 constexpr double kNearHead = 0.25;           // metres between a wrist and the head joint: at the head
 constexpr double kOneFootRaised = 0.15;      // metres one ankle is above the other, standing on one leg
+constexpr double kHandsApart = 0.25;         // metres between the wrists holding one thing together
 
 // Index of a HumanML3D joint by its skeleton name ("left_wrist"); throws std::invalid_argument for
 // an unknown name.
@@ -110,6 +111,9 @@ double heel_height(const FloatArray& joints);
 double kneeling_height(const FloatArray& joints);
 // Share of the frames in which one ankle is at least kOneFootRaised higher than the other.
 double one_leg_share(const FloatArray& joints);
+
+// Share of the frames in which the two wrists are within kHandsApart of each other.
+double hands_together_share(const FloatArray& joints);
 
 // Share of the frames in which `wrist` is within kNearHead of the head joint.
 double near_head_share(const FloatArray& joints, int wrist);
