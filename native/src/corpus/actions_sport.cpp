@@ -1,5 +1,8 @@
 #include "flowmotion/corpus/actions_sport.hpp"
 
+#include <initializer_list>
+#include <utility>
+
 namespace flowmotion::corpus::families {
 
 namespace {
@@ -29,13 +32,15 @@ BuiltAction golf_swing(Context& c) {
   const double address = uniform(c.rng, kStillBefore) + 0.8 * s, ready = address + uniform(c.rng, kAddressSeconds);
   const double top = ready + 0.9 * s, impact = top + 0.25 * s, finish = impact + 0.35 * s;
   const double held = finish + uniform(c.rng, kFinishSeconds), back = held + 0.9 * s;
+  using ChannelValue = std::pair<int, double>;
+  const std::initializer_list<ChannelValue> at_address = {{kSpinePitch, kAddressSpinePitch},
+                                                          {kNeckPitch, kAddressNeckPitch},
+                                                          {kRootY, kAddressKnees},
+                                                          {kSpineYaw, 0.0},
+                                                          {kPelvisYaw, 0.0}};
   for (double t : {address, ready, impact}) {
     for (int side : {kLeft, kRight}) k.hand(side, t, kAddressHands);
-    k.offset(kSpinePitch, t, kAddressSpinePitch);
-    k.offset(kNeckPitch, t, kAddressNeckPitch);
-    k.offset(kRootY, t, kAddressKnees);
-    k.offset(kSpineYaw, t, 0.0);
-    k.offset(kPelvisYaw, t, 0.0);
+    for (const auto& [channel, value] : at_address) k.offset(channel, t, value);
   }
   k.hand(lead, top, kTopLeadHand);
   k.hand(trail, top, kTopTrailHand);
