@@ -24,7 +24,7 @@ const std::vector<families::Family>& registry() {
     for (const auto* group :
          {&families::locomotion_families(), &families::jump_families(), &families::body_families(), &families::arm_families(),
           &families::standing_families(), &families::gait_families(), &families::gesture_families(),
-          &families::kneeling_and_balance_families(), &families::rhythm_families(), &families::sport_families()})
+          &families::added_body_families(), &families::rhythm_families(), &families::sport_families()})
       out.insert(out.end(), group->begin(), group->end());
     return out;
   }();

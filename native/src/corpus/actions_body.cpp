@@ -395,11 +395,54 @@ BuiltAction tree_pose(Context& c) {
   return keyframed(c, label, k, back + uniform(c.rng, kStillAfter));
 }
 
+// Stepping up onto a box and back down: the leading foot lifts over the box's edge onto it, the
+// pelvis rises and comes forward over it as the other foot joins it; standing up there a moment,
+// the other foot steps back down first, then the leading one.
+constexpr Range kBoxHeight = {0.15, 0.3}, kBoxDistance = {0.3, 0.4};  // metres
+constexpr double kOverTheEdge = 0.08;                                 // the foot's clearance above the box
+constexpr Range kOnTheBoxSeconds = {0.6, 1.4};
+
+BuiltAction step_up(Context& c) {
+  const int lead = chance(c.rng, 0.5) ? kLeft : kRight, other = 1 - lead;
+  const ActionLabel label{"step_up", side_name(lead)};
+  const double s = c.slow();
+  const double height = uniform(c.rng, kBoxHeight), distance = uniform(c.rng, kBoxDistance);
+  Keyframer k(c.style);
+  const double lift = uniform(c.rng, kStillBefore) + 0.2 * s, on_box = lift + 0.5 * s, joined = on_box + 0.9 * s;
+  const double leave = joined + uniform(c.rng, kOnTheBoxSeconds), down = leave + 0.9 * s, both_down = down + 0.8 * s;
+  const Vec3 on_top = {0, height, distance}, over_edge = {0, height + kOverTheEdge, 0.5 * distance};
+  // Each foot: up over the edge and onto the box, later back over the edge and down where it stood.
+  for (const auto& [side, up_at, down_at] : {std::tuple{lead, lift, down}, std::tuple{other, on_box + 0.3 * s, leave}}) {
+    k.foot(side, up_at, {0, 0, 0}, 0.0);
+    k.foot(side, up_at + 0.25 * s, over_edge, 0.2);
+    k.foot(side, up_at + 0.5 * s, on_top, 0.0);
+    k.foot(side, down_at, on_top, 0.0);
+    k.foot(side, down_at + 0.3 * s, over_edge, 0.0);
+    k.foot(side, down_at + 0.55 * s, {0, 0, 0}, 0.0);
+  }
+  // The pelvis: halfway up and forward with one foot up, over the box with both.
+  for (double t : {on_box, down + 0.1 * s}) {
+    k.offset(kRootY, t, 0.4 * height);
+    k.offset(kRootZ, t, 0.55 * distance);
+    k.offset(kRootX, t, side_sign(lead) * 0.3 * c.style.stance_half_width);
+  }
+  for (double t : {joined, leave}) {
+    k.offset(kRootY, t, height);
+    k.offset(kRootZ, t, distance);
+    k.offset(kRootX, t, 0.0);
+  }
+  for (int ch : {kRootX, kRootY, kRootZ}) k.offset(ch, both_down, 0.0);
+  k.offset(kSpinePitch, on_box, 0.15);  // leaning into the step up
+  k.offset(kSpinePitch, joined, 0.0);
+  return keyframed(c, label, k, both_down + uniform(c.rng, kStillAfter));
+}
+
 }  // namespace
 
-const std::vector<Family>& kneeling_and_balance_families() {
+const std::vector<Family>& added_body_families() {
   static const std::vector<Family> group = {{"kneel_both", kneel_both, false, kRepertoire},
-                                            {"tree_pose", tree_pose, false, kRepertoire}};
+                                            {"tree_pose", tree_pose, false, kRepertoire},
+                                            {"step_up", step_up, false, kRepertoire}};
   return group;
 }
 

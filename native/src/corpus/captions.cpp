@@ -118,7 +118,8 @@ Verb verb(const std::string& lemma) {
       {"skip", {"skips", "skipping"}},
       {"swing", {"swings", "swinging"}},
       {"play", {"plays", "playing"}},
-      {"hit", {"hits", "hitting"}}};
+      {"hit", {"hits", "hitting"}},
+      {"climb", {"climbs", "climbing"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -1370,6 +1371,61 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("tennis", "NOUN")
               .w("player", "NOUN")
               .add(times(a.count, r))
+              .phrase;
+        }}},
+      {"step_up",
+       {[](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("step")
+              .w("up", "ADP")
+              .w("onto", "ADP")
+              .w("a", "DET")
+              .w("box", "NOUN")
+              .w("and", "CCONJ")
+              .v("step")
+              .w("back", "ADV")
+              .w("down", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng& r) {
+          return Builder()
+              .v("step")
+              .w("up", "ADP")
+              .w("onto", "ADP")
+              .w("a", "DET")
+              .w("platform", "NOUN")
+              .add(with_limb(a.side, "foot", "feet", r))
+              .w("and", "CCONJ")
+              .v("come")
+              .w("back", "ADV")
+              .w("down", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("climb")
+              .w("onto", "ADP")
+              .w("a", "DET")
+              .w("step", "NOUN")
+              .w("and", "CCONJ")
+              .v("get")
+              .w("down", "ADV")
+              .w("again", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("step")
+              .w("up", "ADV")
+              .w("with", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("foot", "NOUN")
+              .w("first", "ADV")
+              .w("and", "CCONJ")
+              .w("then", "ADV")
+              .v("step")
+              .w("down", "ADV")
               .phrase;
         }}},
   };

@@ -144,7 +144,8 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (family == "pick_up") side = lower_side(joints, "wrist", min_of);
   if (family == "kneel" || family == "kneel_both") side = lower_side(joints, "knee", min_of);
   if (family == "tree_pose") side = lower_side(joints, "ankle", mean_of);  // the lifted foot is the higher
-  if (family == "hop") side = lower_side(joints, "ankle", mean_of);        // the free foot is tucked up
+  if (family == "step_up") side = first_lifted_foot(joints);
+  if (family == "hop") side = lower_side(joints, "ankle", mean_of);  // the free foot is tucked up
   if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
   double min_prominence = 0.0;
@@ -201,6 +202,11 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     const double share = one_leg_share(joints);
     checks.push_back(make_check(action_index, "one_leg", ">= " + formatted(kOneLegShare, "%.2f"), formatted(share, "%.2f"),
                                 share >= kOneLegShare));
+  }
+  if (family == "step_up") {
+    const double share = raised_share(joints);
+    checks.push_back(make_check(action_index, "raised", ">= " + formatted(kRaisedShare, "%.2f"), formatted(share, "%.2f"),
+                                share >= kRaisedShare));
   }
   if (kSwingFamilies.count(family)) {
     const double speed =

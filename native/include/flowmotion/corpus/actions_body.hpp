@@ -10,7 +10,8 @@ namespace flowmotion::corpus::families {
 
 // In registry order.
 const std::vector<Family>& body_families();
-// Repertoire 2's: kneeling on both knees, and the tree pose of yoga (standing on one leg).
-const std::vector<Family>& kneeling_and_balance_families();
+// Repertoire 2's: kneeling on both knees, the tree pose of yoga (standing on one leg), and
+// stepping up onto a box and back down.
+const std::vector<Family>& added_body_families();
 
 }  // namespace flowmotion::corpus::families

@@ -36,6 +36,8 @@
 //   one_leg              tree_pose: one foot raised (one_leg_share) in kOneLegShare of the frames
 //   swing                golf_swing, tennis_swing: a wrist's peak speed at least kSwingSpeed
 //   hands_together       golf_swing: the wrists within kHandsApart in kHandsTogetherShare of the frames
+//   raised               step_up: both feet up on the box (raised_share) in kRaisedShare of the frames,
+//                        and its side is the foot that leaves the floor first
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -61,12 +63,13 @@ constexpr double kKneelingKnees = 0.15;  // metres: the higher knee at its lowes
 constexpr double kOneLegShare = 0.4;
 constexpr double kSwingSpeed = 2.5;  // metres per second: the faster wrist's peak, swinging a club or racket
 constexpr double kHandsTogetherShare = 0.4;
+constexpr double kRaisedShare = 0.15;
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg", "swing", "hands_together"
+                          // "one_leg", "swing", "hands_together", "raised"
   std::string expected;
   std::string measured;
   bool passed = false;

@@ -76,6 +76,18 @@ SideActivity side_activity(const FloatArray& joints, int left_joint, int right_j
   return decide_side(activity(left_joint), activity(right_joint));
 }
 
+// Per frame, the height of the lowest foot joint (ankles and toes): [F].
+std::vector<double> lowest_foot_heights(const FloatArray& joints) {
+  require_joints(joints, 1);
+  std::vector<double> lowest_foot;
+  for (int64_t f = 0; f < joints.dim(0); ++f) {
+    double lowest = at(joints, f, skeleton().contact_joints()[0]).y;
+    for (int j : skeleton().contact_joints()) lowest = std::min(lowest, at(joints, f, j).y);
+    lowest_foot.push_back(lowest);
+  }
+  return lowest_foot;
+}
+
 }  // namespace
 
 int humanml3d_joint(const std::string& name) {
@@ -201,13 +213,7 @@ std::vector<double> joint_distance(const FloatArray& joints, int a, int b) {
 }
 
 double jump_height(const FloatArray& joints) {
-  require_joints(joints, 1);
-  std::vector<double> lowest_foot;
-  for (int64_t f = 0; f < joints.dim(0); ++f) {
-    double lowest = at(joints, f, skeleton().contact_joints()[0]).y;
-    for (int j : skeleton().contact_joints()) lowest = std::min(lowest, at(joints, f, j).y);
-    lowest_foot.push_back(lowest);
-  }
+  const std::vector<double> lowest_foot = lowest_foot_heights(joints);
   const auto [lo, hi] = std::minmax_element(lowest_foot.begin(), lowest_foot.end());
   return *hi - *lo;
 }
@@ -279,6 +285,23 @@ double one_leg_share(const FloatArray& joints) {
   int64_t raised = 0;
   for (size_t f = 0; f < left.size(); ++f) raised += std::abs(left[f] - right[f]) >= kOneFootRaised;
   return static_cast<double>(raised) / static_cast<double>(left.size());
+}
+
+double raised_share(const FloatArray& joints) {
+  const std::vector<double> lowest_foot = lowest_foot_heights(joints);
+  const double floor = *std::min_element(lowest_foot.begin(), lowest_foot.end());
+  int64_t raised = 0;
+  for (double y : lowest_foot) raised += y - floor >= kStandingRaised;
+  return static_cast<double>(raised) / static_cast<double>(lowest_foot.size());
+}
+
+std::string first_lifted_foot(const FloatArray& joints) {
+  require_joints(joints, 1);
+  const int ankles[2] = {skeleton().left_foot[0], skeleton().right_foot[0]};
+  for (int64_t f = 0; f < joints.dim(0); ++f)
+    for (int s = 0; s < 2; ++s)
+      if (at(joints, f, ankles[s]).y - at(joints, 0, ankles[s]).y >= kStepLift) return s == 0 ? "left" : "right";
+  return "none";
 }
 
 double hands_together_share(const FloatArray& joints) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "flowmotion/evaluation/measures/action_measures.hpp"
 #include "synthetic_body.hpp"
@@ -257,4 +258,18 @@ TEST(ActionMeasures, HandsTogetherShare) {
     return p;
   });
   EXPECT_NEAR(mx::hands_together_share(grip), 0.25, 1e-6);
+}
+
+TEST(ActionMeasures, StandingUpOnSomethingAndTheFootThatLeadsThere) {
+  // The right foot steps up 20 cm at frame 5, the left joins it at frame 10, both stay up to 19.
+  const FloatArray step = motion(20, [](int64_t f) {
+    Placement p;
+    for (auto [ankle, toe, from] : {std::tuple{kRightAnkle, kRightToe, 5}, std::tuple{kLeftAnkle, kLeftToe, 10}})
+      if (f >= from)
+        for (int j : {ankle, toe}) p.pose[static_cast<size_t>(j)].y += 0.2;
+    return p;
+  });
+  EXPECT_NEAR(mx::raised_share(step), 0.5, 1e-6);
+  EXPECT_EQ(mx::first_lifted_foot(step), "right");
+  EXPECT_EQ(mx::first_lifted_foot(motion(10, [](int64_t) { return Placement{}; })), "none");
 }

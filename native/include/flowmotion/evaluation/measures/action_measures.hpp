@@ -26,6 +26,7 @@ constexpr double kStepLift = 0.04;           // metres an ankle rises for a step
 constexpr double kNearHead = 0.25;           // metres between a wrist and the head joint: at the head
 constexpr double kOneFootRaised = 0.15;      // metres one ankle is above the other, standing on one leg
 constexpr double kHandsApart = 0.25;         // metres between the wrists holding one thing together
+constexpr double kStandingRaised = 0.1;      // metres above the floor, both feet up on something
 
 // Index of a HumanML3D joint by its skeleton name ("left_wrist"); throws std::invalid_argument for
 // an unknown name.
@@ -111,6 +112,12 @@ double heel_height(const FloatArray& joints);
 double kneeling_height(const FloatArray& joints);
 // Share of the frames in which one ankle is at least kOneFootRaised higher than the other.
 double one_leg_share(const FloatArray& joints);
+
+// Share of the frames in which the lowest foot joint (ankles and toes) is at least kStandingRaised
+// above its lowest level in the motion: standing up on something (a jump leaves the floor briefly).
+double raised_share(const FloatArray& joints);
+// The foot whose ankle first rises kStepLift above where it began: "left", "right" or "none".
+std::string first_lifted_foot(const FloatArray& joints);
 
 // Share of the frames in which the two wrists are within kHandsApart of each other.
 double hands_together_share(const FloatArray& joints);
