@@ -172,35 +172,38 @@ constexpr double kSeatedBack = -0.45, kSeatedPelvisPitch = -0.35, kSeatedSpinePi
 constexpr Vec3 kSeatedHands = {0.12, -0.48, -0.12};
 constexpr Range kSeatedSeconds = {1.0, 2.0};
 
+// The squat on the way down to the floor (and up from it), and sitting there, at time t.
+void sitting_squat_keys(Keyframer& k, double t) {
+  k.offset(kRootY, t, kSitSquatRoot);
+  k.offset(kRootZ, t, kSitSquatBack);
+  k.offset(kPelvisPitch, t, kSitSquatPelvisPitch);
+  k.offset(kSpinePitch, t, kSitSquatSpinePitch);
+  k.offset(kNeckPitch, t, kSitSquatNeckPitch);
+  for (int side : {kLeft, kRight}) k.hand(side, t, kSitSquatHands);
+}
+void seated_keys(Keyframer& k, const Style& style, double t) {
+  k.offset(kRootY, t, kSeatedPelvisHeight - style.pelvis_height);
+  k.offset(kRootZ, t, kSeatedBack);
+  k.offset(kPelvisPitch, t, kSeatedPelvisPitch);
+  k.offset(kSpinePitch, t, kSeatedSpinePitch);
+  k.offset(kNeckPitch, t, 0.0);
+  for (int side : {kLeft, kRight}) {
+    k.hand(side, t, kSeatedHands);
+    k.offset(leg_channel(side, kKneeOut), t, kSeatedKneesOut);
+  }
+}
+
 BuiltAction sit_down(Context& c) {
   ActionLabel label;
   label.family = "sit_down";
   const double s = c.slow();
   Keyframer k(c.style);
-  const double seat = kSeatedPelvisHeight - c.style.pelvis_height;
   const double lead = uniform(c.rng, kStillBefore);
   const double squat = lead + 0.9 * s, sit = squat + 0.8 * s;
   const double hold = sit + uniform(c.rng, kSeatedSeconds);
   const double rise = hold + 0.9 * s, up = rise + 0.9 * s;
-  for (double t : {squat, rise}) {
-    k.offset(kRootY, t, kSitSquatRoot);
-    k.offset(kRootZ, t, kSitSquatBack);
-    k.offset(kPelvisPitch, t, kSitSquatPelvisPitch);
-    k.offset(kSpinePitch, t, kSitSquatSpinePitch);
-    k.offset(kNeckPitch, t, kSitSquatNeckPitch);
-    for (int side : {kLeft, kRight}) k.hand(side, t, kSitSquatHands);
-  }
-  for (double t : {sit, hold}) {
-    k.offset(kRootY, t, seat);
-    k.offset(kRootZ, t, kSeatedBack);
-    k.offset(kPelvisPitch, t, kSeatedPelvisPitch);
-    k.offset(kSpinePitch, t, kSeatedSpinePitch);
-    k.offset(kNeckPitch, t, 0.0);
-    for (int side : {kLeft, kRight}) {
-      k.hand(side, t, kSeatedHands);
-      k.offset(leg_channel(side, kKneeOut), t, kSeatedKneesOut);
-    }
-  }
+  for (double t : {squat, rise}) sitting_squat_keys(k, t);
+  for (double t : {sit, hold}) seated_keys(k, c.style, t);
   k.offset(kRootY, up, 0.0);
   return keyframed(c, label, k, up + uniform(c.rng, kStillAfter));
 }
@@ -395,6 +398,45 @@ BuiltAction tree_pose(Context& c) {
   return keyframed(c, label, k, back + uniform(c.rng, kStillAfter));
 }
 
+// Lying down on the back and getting up: down to sitting as above, then the trunk lies back
+// (the pelvis tipping back, the knees up, the feet where they stood, the hands by the sides),
+// held, and up the same way.
+constexpr double kLyingPelvisHeight = 0.13, kLyingBack = -0.5, kLyingPelvisPitch = -1.45, kLyingNeckPitch = 0.2;
+constexpr Vec3 kLyingHands = {0.1, -0.4, 0.12};      // on the belly's sides, off the floor
+constexpr Vec3 kRecliningHands = {0.1, -0.35, 0.2};  // lifted off the floor while the trunk lies back
+constexpr double kLyingElbowOut = 1.1;               // the elbows out to the sides, above the floor
+constexpr Range kLyingSeconds = {1.0, 2.0};
+
+BuiltAction lie_down(Context& c) {
+  const ActionLabel label{"lie_down"};
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double squat = uniform(c.rng, kStillBefore) + 0.9 * s, sit = squat + 0.8 * s, lying = sit + 1.1 * s;
+  const double held = lying + uniform(c.rng, kLyingSeconds), sit_up = held + 1.1 * s, rise = sit_up + 0.9 * s,
+               up = rise + 0.9 * s;
+  for (double t : {squat, rise}) sitting_squat_keys(k, t);
+  for (double t : {sit, sit_up}) seated_keys(k, c.style, t);
+  for (double t : {sit + 0.4 * s, held + 0.7 * s})
+    for (int side : {kLeft, kRight}) k.hand(side, t, kRecliningHands);
+  for (double t : {sit + 0.4 * s, held + 0.7 * s, lying, held})
+    for (int side : {kLeft, kRight}) k.elbow(side, t, kLyingElbowOut);
+  for (int side : {kLeft, kRight})
+    for (double t : {sit, sit_up}) k.elbow(side, t, c.style.elbow_out[side]);
+  for (double t : {lying, held}) {
+    k.offset(kRootY, t, kLyingPelvisHeight - c.style.pelvis_height);
+    k.offset(kRootZ, t, kLyingBack);
+    k.offset(kPelvisPitch, t, kLyingPelvisPitch);
+    k.offset(kSpinePitch, t, 0.0);
+    k.offset(kNeckPitch, t, kLyingNeckPitch);
+    for (int side : {kLeft, kRight}) {
+      k.hand(side, t, kLyingHands);
+      k.offset(leg_channel(side, kKneeOut), t, kSeatedKneesOut);
+    }
+  }
+  k.offset(kRootY, up, 0.0);
+  return keyframed(c, label, k, up + uniform(c.rng, kStillAfter));
+}
+
 // Stepping up onto a box and back down: the leading foot lifts over the box's edge onto it, the
 // pelvis rises and comes forward over it as the other foot joins it; standing up there a moment,
 // the other foot steps back down first, then the leading one.
@@ -442,7 +484,8 @@ BuiltAction step_up(Context& c) {
 const std::vector<Family>& added_body_families() {
   static const std::vector<Family> group = {{"kneel_both", kneel_both, false, kRepertoire},
                                             {"tree_pose", tree_pose, false, kRepertoire},
-                                            {"step_up", step_up, false, kRepertoire}};
+                                            {"step_up", step_up, false, kRepertoire},
+                                            {"lie_down", lie_down, false, kRepertoire}};
   return group;
 }
 

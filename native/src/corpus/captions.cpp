@@ -119,7 +119,8 @@ Verb verb(const std::string& lemma) {
       {"swing", {"swings", "swinging"}},
       {"play", {"plays", "playing"}},
       {"hit", {"hits", "hitting"}},
-      {"climb", {"climbs", "climbing"}}};
+      {"climb", {"climbs", "climbing"}},
+      {"lie", {"lies", "lying"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -964,6 +965,12 @@ Phrase in_place(Rng& rng) {
                            : Builder().w("on", "ADP").w("the", "DET").w("spot", "NOUN").phrase;
 }
 
+// "and gets back up"
+Phrase and_gets_back_up() { return Builder().w("and", "CCONJ").v("get").w("back", "ADV").w("up", "ADP").phrase; }
+
+// "on the floor"
+Phrase on_the(const std::string& noun) { return Builder().w("on", "ADP").w("the", "DET").w(noun, "NOUN").phrase; }
+
 Phrase without(const std::string& gerund, const std::string& lemma) {
   return Builder().w("without", "ADP").w(gerund, lemma, "VERB").phrase;
 }
@@ -1201,10 +1208,7 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("on", "ADP")
               .w("both", "DET")
               .w("knees", "knee", "NOUN")
-              .w("and", "CCONJ")
-              .v("get")
-              .w("back", "ADV")
-              .w("up", "ADP")
+              .add(and_gets_back_up())
               .phrase;
         },
         [](const ActionLabel&, Rng&) {
@@ -1427,6 +1431,36 @@ const Phrasebook& added_phrases(int repertoire) {
               .v("step")
               .w("down", "ADV")
               .phrase;
+        }}},
+      {"lie_down",
+       {[](const ActionLabel&, Rng&) {
+          return Builder().v("lie").w("down", "ADV").w("on", "ADP").poss().w("back", "NOUN").add(and_gets_back_up()).phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("lie")
+              .w("down", "ADV")
+              .add(on_the("floor"))
+              .w("and", "CCONJ")
+              .v("stand")
+              .w("up", "ADP")
+              .w("again", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("lie")
+              .add(on_the("ground"))
+              .w("for", "ADP")
+              .w("a", "DET")
+              .w("moment", "NOUN")
+              .w("and", "CCONJ")
+              .v("rise")
+              .w("again", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("lie").w("flat", "ADV").add(on_the("floor")).w("briefly", "ADV").phrase;
         }}},
   };
   return repertoire == 2 ? second : none;

@@ -203,6 +203,10 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     checks.push_back(make_check(action_index, "one_leg", ">= " + formatted(kOneLegShare, "%.2f"), formatted(share, "%.2f"),
                                 share >= kOneLegShare));
   }
+  if (family == "lie_down") {
+    const double head = min_of(joint_height(joints, humanml3d_joint("head")));
+    checks.push_back(make_check(action_index, "lying", "<= " + metres(kLyingHead), metres(head), head <= kLyingHead));
+  }
   if (family == "step_up") {
     const double share = raised_share(joints);
     checks.push_back(make_check(action_index, "raised", ">= " + formatted(kRaisedShare, "%.2f"), formatted(share, "%.2f"),

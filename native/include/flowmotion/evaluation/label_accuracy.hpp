@@ -38,6 +38,7 @@
 //   hands_together       golf_swing: the wrists within kHandsApart in kHandsTogetherShare of the frames
 //   raised               step_up: both feet up on the box (raised_share) in kRaisedShare of the frames,
 //                        and its side is the foot that leaves the floor first
+//   lying                lie_down: the head comes down to kLyingHead
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -64,12 +65,13 @@ constexpr double kOneLegShare = 0.4;
 constexpr double kSwingSpeed = 2.5;  // metres per second: the faster wrist's peak, swinging a club or racket
 constexpr double kHandsTogetherShare = 0.4;
 constexpr double kRaisedShare = 0.15;
+constexpr double kLyingHead = 0.4;  // metres: the head's lowest height, lying down (sitting keeps it near 0.9)
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg", "swing", "hands_together", "raised"
+                          // "one_leg", "swing", "hands_together", "raised", "lying"
   std::string expected;
   std::string measured;
   bool passed = false;
