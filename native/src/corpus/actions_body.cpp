@@ -1,6 +1,7 @@
 #include "flowmotion/corpus/actions_body.hpp"
 
 #include <algorithm>
+#include <array>
 #include <tuple>
 
 namespace flowmotion::corpus::families {
@@ -479,13 +480,69 @@ BuiltAction step_up(Context& c) {
   return keyframed(c, label, k, both_down + uniform(c.rng, kStillAfter));
 }
 
+// Climbing stairs: `count` stairs of a drawn rise and depth, the first starting a little ahead;
+// the feet take one stair each in turn (the last foot joins the other on the top stair), each
+// lifting over the next stair's edge, the pelvis rising and coming forward over the feet. It ends
+// up on the top stair, so it makes a clip on its own.
+constexpr Range kStairRise = {0.14, 0.18}, kStairDepth = {0.26, 0.32};  // metres
+constexpr double kFirstStairAhead = 0.15, kStairClearance = 0.07;
+constexpr Range kStairStepSeconds = {0.55, 0.7};  // per step at tempo 1
+constexpr double kClimbingLean = 0.12;
+// Between two stairs the pelvis is this share of a rise above the lower one, the knees bent.
+constexpr double kClimbingPelvisRise = 0.25, kClimbingCrouch = 0.03;
+
+BuiltAction climb_stairs(Context& c) {
+  const int lead = chance(c.rng, 0.5) ? kLeft : kRight;
+  const ActionLabel label{"climb_stairs", side_name(lead), "forward", "normal", uniform_int(c.rng, 3, 6)};
+  const double s = c.slow();
+  const double rise = uniform(c.rng, kStairRise), depth = uniform(c.rng, kStairDepth);
+  const double period = uniform(c.rng, kStairStepSeconds) * s;
+  Keyframer k(c.style);
+  const double begin = uniform(c.rng, kStillBefore);
+  // Stair i (1-based): its top at i * rise, its middle kFirstStairAhead + (i - 0.5) * depth ahead.
+  const auto stair = [&](int i) { return Vec3{0, i * rise, i == 0 ? 0.0 : kFirstStairAhead + (i - 0.5) * depth}; };
+  std::array<int, 2> on = {0, 0};  // the stair each foot stands on
+  double t = begin;
+  for (int step = 0; step <= label.count; ++step, t += period) {
+    const int side = step % 2 == 0 ? lead : 1 - lead;
+    const int to = std::min(step + 1, label.count);
+    const Vec3 from = stair(on[side]), target = stair(to);
+    k.foot(side, t, from, 0.0);
+    k.foot(side, t + 0.25 * period, {0, target.y + kStairClearance, 0.5 * (from.z + target.z)}, 0.15);
+    k.foot(side, t + 0.5 * period, target, 0.0);
+    k.ground(side, t, from.y);  // the foot stands on its stair (the height it leaves and lands on)
+    k.ground(side, t + 0.5 * period, target.y);
+    on[side] = to;
+    // The pelvis over the middle of the feet, a little above the lower foot's stair.
+    const Vec3 a = stair(on[0]), b = stair(on[1]);
+    k.offset(kRootY, t + 0.6 * period, std::min(a.y, b.y) + (a.y == b.y ? 0.0 : kClimbingPelvisRise * rise - kClimbingCrouch));
+    k.offset(kRootZ, t + 0.6 * period, 0.5 * (a.z + b.z));
+    k.offset(kSpinePitch, t + 0.6 * period, step < label.count ? kClimbingLean : 0.0);
+  }
+  const Vec3 top = stair(label.count);
+  for (int side : {kLeft, kRight}) k.foot(side, t + 0.3 * period, top, 0.0);
+  k.offset(kRootY, t + 0.3 * period, top.y);
+  k.offset(kRootZ, t + 0.3 * period, top.z);
+  k.offset(kSpinePitch, t, 0.0);
+  const double end = t + 0.3 * period + uniform(c.rng, kStillAfter);
+  // Standing on the top stair at the end: the keys hold there (the end state is up the stairs).
+  for (int side : {kLeft, kRight}) {
+    k.foot(side, end, top, 0.0);
+    k.ground(side, end, top.y);
+  }
+  k.offset(kRootY, end, top.y);
+  k.offset(kRootZ, end, top.z);
+  return keyframed(c, label, k, end);
+}
+
 }  // namespace
 
 const std::vector<Family>& added_body_families() {
   static const std::vector<Family> group = {{"kneel_both", kneel_both, false, kRepertoire},
                                             {"tree_pose", tree_pose, false, kRepertoire},
                                             {"step_up", step_up, false, kRepertoire},
-                                            {"lie_down", lie_down, false, kRepertoire}};
+                                            {"lie_down", lie_down, false, kRepertoire},
+                                            {"climb_stairs", climb_stairs, true, kRepertoire}};
   return group;
 }
 

@@ -38,7 +38,7 @@ KeyframedSpec Keyframer::finish(double duration) {
 }
 
 double Keyframer::rest_value(int track) const {
-  if (track >= kFootTrack) return 0.0;
+  if (track >= kFootTrack) return 0.0;  // feet and grounds rest where they began
   if (track >= kElbowTrack) return style_.elbow_out[track - kElbowTrack];
   if (track >= kHandTrack) {
     const Vec3& r = style_.hand_rest[(track - kHandTrack) / 3];
@@ -49,6 +49,7 @@ double Keyframer::rest_value(int track) const {
 }
 
 KeyCurve& Keyframer::curve_for(KeyframedSpec& spec, int track) {
+  if (track >= kGroundTrack) return spec.ground[track - kGroundTrack];
   if (track >= kFootTrack) {
     const int side = (track - kFootTrack) / 4, axis = (track - kFootTrack) % 4;
     return axis == 3 ? spec.foot_pitch[side] : spec.foot[side][axis];

@@ -1462,6 +1462,35 @@ const Phrasebook& added_phrases(int repertoire) {
         [](const ActionLabel&, Rng&) {
           return Builder().v("lie").w("flat", "ADV").add(on_the("floor")).w("briefly", "ADV").phrase;
         }}},
+      {"climb_stairs",
+       {[](const ActionLabel& a, Rng&) {
+          return Builder().v("climb").w("up", "ADP").w(number_word(a.count), "NUM").w("stairs", "stair", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("walk").w("up", "ADP").w("the", "DET").w("stairs", "stair", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("go")
+              .w("up", "ADP")
+              .w("a", "DET")
+              .w("flight", "NOUN")
+              .w("of", "ADP")
+              .w("stairs", "stair", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("climb")
+              .w("the", "DET")
+              .w("stairs", "stair", "NOUN")
+              .w("starting", "start", "VERB")
+              .w("with", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("foot", "NOUN")
+              .phrase;
+        }}},
   };
   return repertoire == 2 ? second : none;
 }

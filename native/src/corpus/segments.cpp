@@ -86,7 +86,7 @@ class LocomotionSegment : public Segment {
     const Vec3 ground = root_ground(t) + sway;
     pose[kRootX] = ground.x;
     pose[kRootZ] = ground.z;
-    pose[kRootY] = style_.pelvis_height - gait_.crouch * active + gait_.bob * active * std::cos(2 * kPi * phase);
+    pose[kRootY] = style_.pelvis_height + start_.floor - gait_.crouch * active + gait_.bob * active * std::cos(2 * kPi * phase);
     pose[kHeading] = yaw;
     const double pelvis_twist = -lead * gait_.pelvis_twist * active * twist_phase;
     pose[kPelvisYaw] = pelvis_twist;
@@ -227,10 +227,11 @@ class KeyframedSegment : public Segment {
     end_.root_ground = start.root_ground + root_shift;
     end_.heading = start.heading + spec_.offset[kHeading](t);
     for (int side : {kLeft, kRight}) {
-      const Vec3 shift = rotate(frame, {spec_.foot[side][0](t), 0, spec_.foot[side][2](t)});
+      const Vec3 shift = rotate(frame, {spec_.foot[side][0](t), spec_.foot[side][1](t), spec_.foot[side][2](t)});
       end_.toe[side] = start.toe[side] + shift;
       end_.foot_yaw[side] = start.foot_yaw[side];
     }
+    end_.floor = start.floor + spec_.offset[kRootY](t);  // on top of what the feet climbed
   }
 
   Pose evaluate(double t) const override {
@@ -253,7 +254,7 @@ class KeyframedSegment : public Segment {
       const double yaw = start_.foot_yaw[side];
       // A pitched foot rolls about its toe (heel up) or heel (toe up) while on the floor.
       const Vec3 ankle = rolled_ankle(body_, side, start_.toe[side], yaw, pitch) + shift;
-      const double contact = 1.0 - smootherstep((foot[1](t) - kKeyedContactLift) / kKeyedContactLift);
+      const double contact = 1.0 - smootherstep((foot[1](t) - spec_.ground[side](t) - kKeyedContactLift) / kKeyedContactLift);
       set_ankle(pose, side, ankle, pitch, yaw, contact);
     }
     return pose;
@@ -308,7 +309,7 @@ BodyState initial_state(const BodyModel& body, const Style& style) {
 Pose neutral_pose(const BodyModel& body, const Style& style, const BodyState& state) {
   Pose pose{};
   pose[kRootX] = state.root_ground.x;
-  pose[kRootY] = style.pelvis_height;
+  pose[kRootY] = style.pelvis_height + state.floor;
   pose[kRootZ] = state.root_ground.z;
   pose[kHeading] = state.heading;
   pose[kSpinePitch] = style.spine_pitch;

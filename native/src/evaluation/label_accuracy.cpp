@@ -12,8 +12,9 @@
 namespace flowmotion::metrics {
 namespace {
 
-const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
-                                               "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe"};
+const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",
+                                               "run",           "walk_and_stop", "zigzag",        "jump_forward",
+                                               "march_forward", "tiptoe",        "climb_stairs"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle", "spin"};
 const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms",    "clap",          "stretch", "salute",      "point",
                                                    "drink", "talk_on_phone", "clap_overhead", "dance",   "tennis_swing"};
@@ -58,6 +59,10 @@ double mean_of(const std::vector<double>& v) {
 }
 
 double min_of(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
+// The first and the last `n` values (all of them when there are fewer).
+std::vector<double> head(const std::vector<double>& v, size_t n) { return {v.begin(), v.begin() + std::min(n, v.size())}; }
+std::vector<double> tail(const std::vector<double>& v, size_t n) { return {v.end() - std::min(n, v.size()), v.end()}; }
 
 // The side whose joint is lower by `statistic` of its height; both within kBothHeightMargin.
 std::string lower_side(const FloatArray& joints, const std::string& part, double (*statistic)(const std::vector<double>&)) {
@@ -144,7 +149,7 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (family == "pick_up") side = lower_side(joints, "wrist", min_of);
   if (family == "kneel" || family == "kneel_both") side = lower_side(joints, "knee", min_of);
   if (family == "tree_pose") side = lower_side(joints, "ankle", mean_of);  // the lifted foot is the higher
-  if (family == "step_up") side = first_lifted_foot(joints);
+  if (family == "step_up" || family == "climb_stairs") side = first_lifted_foot(joints);
   if (family == "hop") side = lower_side(joints, "ankle", mean_of);  // the free foot is tucked up
   if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
@@ -202,6 +207,11 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     const double share = one_leg_share(joints);
     checks.push_back(make_check(action_index, "one_leg", ">= " + formatted(kOneLegShare, "%.2f"), formatted(share, "%.2f"),
                                 share >= kOneLegShare));
+  }
+  if (family == "climb_stairs") {
+    const std::vector<double> pelvis = joint_height(joints, 0);
+    const double rise = mean_of(tail(pelvis, kEndFrames)) - mean_of(head(pelvis, kEndFrames));
+    checks.push_back(make_check(action_index, "climb", ">= " + metres(kMinClimb), metres(rise), rise >= kMinClimb));
   }
   if (family == "lie_down") {
     const double head = min_of(joint_height(joints, humanml3d_joint("head")));

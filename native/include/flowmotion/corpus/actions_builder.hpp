@@ -52,11 +52,13 @@ class Keyframer {
   void elbow(int side, double t, double value) { keys_[kElbowTrack + side][t] = value; }
   void foot(int side, double t, const Vec3& shift, double pitch);
   void foot_pitch(int side, double t, double pitch) { keys_[kFootTrack + 4 * side + 3][t] = pitch; }
+  // The height of what the foot stands on (stairs), metres above the start floor.
+  void ground(int side, double t, double height) { keys_[kGroundTrack + side][t] = height; }
 
   KeyframedSpec finish(double duration);
 
  private:
-  static constexpr int kHandTrack = 1000, kElbowTrack = 1100, kFootTrack = 1200;
+  static constexpr int kHandTrack = 1000, kElbowTrack = 1100, kFootTrack = 1200, kGroundTrack = 1300;
 
   double rest_value(int track) const;
   static KeyCurve& curve_for(KeyframedSpec& spec, int track);

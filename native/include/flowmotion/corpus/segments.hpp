@@ -37,6 +37,7 @@ struct BodyState {
   double heading = 0.0;
   std::array<Vec3, 2> toe{};  // toe joints, on the floor
   std::array<double, 2> foot_yaw{};
+  double floor = 0.0;  // height of what the feet stand on (0 but at the top of stairs)
 };
 
 // Standing neutrally at the origin facing +Z.
@@ -99,7 +100,8 @@ std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& sty
 
 // Keyframed action: curves of channel offsets from the neutral pose of the start state. Root and
 // feet offsets are in the start body frame (x left, z forward). A curve left empty means no
-// offset. The final offsets of root and feet define the end state (e.g. after a jump forward),
+// offset. The final offsets of root and feet define the end state (e.g. after a jump forward; up
+// stairs, the root's final height offset is the new floor's height),
 // the final heading offset turns the end state; every other curve must end at 0.
 struct KeyframedSpec {
   double duration = 1.0;
@@ -110,6 +112,8 @@ struct KeyframedSpec {
   // Feet: ankle offset (x, y, z) in the start body frame, and pitch.
   std::array<std::array<KeyCurve, 3>, 2> foot;
   std::array<KeyCurve, 2> foot_pitch;
+  // Height (start body frame) of what each foot stands on, for its contact; empty: the start floor.
+  std::array<KeyCurve, 2> ground;
 };
 
 std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec);

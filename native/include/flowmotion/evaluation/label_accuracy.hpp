@@ -2,7 +2,7 @@
 // procedural corpus (labels/ID.json) is checked against measurements on the motion's joints
 // (action_measures.hpp), not by a network. Which attributes a family is checked on:
 //   direction of travel  walk_forward, walk_backward, walk_sideways, jog, run, walk_and_stop,
-//                        zigzag, jump_forward, march_forward, tiptoe: the dominant root
+//                        zigzag, jump_forward, march_forward, tiptoe, climb_stairs: the dominant root
 //                        displacement relative to the initial facing equals the label's direction;
 //                        point: where the pointing wrist goes (pointing_direction)
 //   turn                 turn_in_place, walk_and_turn, walk_circle, spin: heading change within
@@ -39,6 +39,8 @@
 //   raised               step_up: both feet up on the box (raised_share) in kRaisedShare of the frames,
 //                        and its side is the foot that leaves the floor first
 //   lying                lie_down: the head comes down to kLyingHead
+//   climb                climb_stairs: the pelvis ends at least kMinClimb higher (means over kEndFrames
+//                        frames at each end); its side is the foot that leaves the floor first
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
 #pragma once
 
@@ -65,13 +67,14 @@ constexpr double kOneLegShare = 0.4;
 constexpr double kSwingSpeed = 2.5;  // metres per second: the faster wrist's peak, swinging a club or racket
 constexpr double kHandsTogetherShare = 0.4;
 constexpr double kRaisedShare = 0.15;
+constexpr double kMinClimb = 0.3;   // metres the pelvis ends higher than it began, climbing stairs
 constexpr double kLyingHead = 0.4;  // metres: the head's lowest height, lying down (sitting keeps it near 0.9)
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg", "swing", "hands_together", "raised", "lying"
+                          // "one_leg", "swing", "hands_together", "raised", "lying", "climb"
   std::string expected;
   std::string measured;
   bool passed = false;
