@@ -16,8 +16,8 @@ def add_synth(subparsers) -> Runner:
     parser.add_argument("--threads", type=int, default=2, help="worker threads (default 2)")
     parser.add_argument("--repertoire", type=int, default=None,
                         help="the action families and phrasings to draw from: 1 (the default) is the shipped "
-                        "model's, 2 adds locomotion in place, stillness with negation, gestures, boxing, "
-                        "marching and tiptoeing")
+                        "model's, 2 adds stepping in place, stillness said with negation, gestures, sport swings, "
+                        "kneeling, lying down, stairs and dance (docs/limits.md)")
     parser.add_argument("--out", required=True, help="output directory (created if missing)")
     return _run_synth
 

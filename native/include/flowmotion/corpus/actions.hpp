@@ -14,8 +14,9 @@
 namespace flowmotion::corpus {
 
 // Repertoires: 1 is the families and phrasings the shipped model was trained on; 2 adds
-// locomotion in place, stillness said with negation, gestures, boxing and gait variants. A
-// repertoire draws only its own families, and repertoire 1 draws exactly as it always has.
+// stepping in place, stillness said with negation, gestures, sport swings, kneeling, lying down,
+// stairs and dance. A repertoire draws only its own families, and repertoire 1 draws exactly as it
+// always has.
 constexpr int kDefaultRepertoire = 1;
 constexpr int kLatestRepertoire = 2;
 // Throws std::invalid_argument unless 1 <= repertoire <= kLatestRepertoire.
