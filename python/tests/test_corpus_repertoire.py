@@ -59,3 +59,18 @@ def test_an_added_family_is_plausible_and_passes_its_own_label_checks(family, tm
     report = corpus.corpus_stats(tmp_path)
     assert corpus.plausibility_failures(report) == []
     assert report["frames_beyond_limits"] < 0.001
+
+
+def test_the_later_repertoire_layers_arm_and_head_actions_on_gaits_and_says_so():
+    at_once = [c for c in (corpus.clip(6, i, repertoire=2) for i in range(120))
+               if any(a.get("at_once") for a in c["labels"]["actions"])]
+    assert len(at_once) >= 4
+    for c in at_once:
+        gait, layered = c["labels"]["actions"]
+        assert layered["at_once"] and "at_once" not in gait
+        assert gait["start_seconds"] <= layered["start_seconds"] < layered["end_seconds"] <= gait["end_seconds"]
+        for line in c["captions"]:
+            text = line.split("#")[0].lower()
+            assert " while " in text or " as he " in text or " as she " in text or "at the same time" in text
+    result = metrics.label_accuracy([c["joints"] for c in at_once], [c["labels"] for c in at_once])
+    assert result["passed"] >= 0.9 * result["total"]

@@ -1568,6 +1568,29 @@ std::vector<Word> joiner(Rng& rng, bool last, Form form, Form* next_form) {
   }
 }
 
+// A clause done at the same time as the one before, said the ways the sampler reads as at once:
+// "while waving", "as he waves" (he or she only: "as they wave" would need the plural verb), or
+// "and waves at the same time".
+void append_at_once(const Phrase& phrase, Form form, const Subject& subject, Rng& rng, std::vector<Word>& words) {
+  const bool pronoun = subject.possessive == "his" || subject.possessive == "her";
+  switch (roll(rng, pronoun ? 3 : 2)) {
+    case 0:
+      words.push_back(word("while", "SCONJ"));
+      append_clause(phrase, Form::kGerund, words);
+      break;
+    case 1:
+      words.push_back(word("and", "CCONJ"));
+      append_clause(phrase, form, words);
+      words.insert(words.end(), {word("at", "ADP"), word("the", "DET"), word("same", "ADJ"), word("time", "NOUN")});
+      break;
+    default:
+      words.push_back(word("as", "SCONJ"));
+      words.push_back(subject.possessive == "his" ? word("he", "PRON") : word("she", "PRON"));
+      append_clause(phrase, Form::kPresent, words);
+      break;
+  }
+}
+
 Caption render(const std::vector<Word>& words, bool capitalise, bool full_stop) {
   Caption caption;
   for (const Word& w : words) {
@@ -1608,12 +1631,17 @@ Caption write_one(const Phrasebook& book, const std::vector<ActionLabel>& action
   const int form_roll = roll(rng, 20);
   Form form = form_roll < 12 ? Form::kPresent : form_roll < 17 ? Form::kProgressive : Form::kGerund;
   std::vector<Word> words = subject.words;
-  const bool first_then = actions.size() > 1 && form == Form::kPresent && chance(rng, 0.15);
+  const bool at_once = std::any_of(actions.begin(), actions.end(), [](const ActionLabel& a) { return a.at_once; });
+  const bool first_then = actions.size() > 1 && form == Form::kPresent && chance(rng, 0.15) && !at_once;
   if (first_then) words.push_back(word("first", "ADV"));
   for (size_t i = 0; i < actions.size(); ++i) {
     const auto& makers = book.at(actions[i].family);
     const Phrase phrase = makers[static_cast<size_t>(roll(rng, static_cast<int>(makers.size())))](actions[i], rng);
     Form clause_form = form;
+    if (i > 0 && actions[i].at_once) {
+      append_at_once(phrase, form, subject, rng, words);
+      continue;
+    }
     if (i > 0) {
       const auto join = joiner(rng, i + 1 == actions.size(), form, &clause_form);
       words.insert(words.end(), join.begin(), join.end());

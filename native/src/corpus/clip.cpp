@@ -45,6 +45,31 @@ std::vector<NoiseSpec> noise_specs() {
   return specs;
 }
 
+// Seconds a layered action keeps from either end of the gait it is layered on.
+constexpr double kLayerMargin = 0.3;
+
+double uniform_real(std::mt19937_64& rng, double low, double high) {
+  return std::uniform_real_distribution<double>(low, high)(rng);
+}
+
+// The family's action, drawn up to kFitAttempts times until it fits in `seconds`.
+BuiltAction fitted_action(const BodyModel& body, const Style& style, const std::string& family, const BodyState& state,
+                          double seconds, std::mt19937_64& rng) {
+  BuiltAction action;
+  for (int attempt = 0; attempt < kFitAttempts && !action.segment; ++attempt)
+    action = build_action(family, body, style, state, seconds, rng);
+  if (!action.segment) throw std::invalid_argument("action '" + family + "' does not fit in the clip");
+  return action;
+}
+
+// From repertoire 2 on: the share of clips that are a gait with an arm or head action at once,
+// and the pairs they are drawn from.
+constexpr double kAtOnceShare = 0.1;
+const std::vector<std::string> kLayerGaits = {"walk_forward",  "walk_backward", "walk_circle",    "jog",
+                                              "turn_in_place", "walk_in_place", "march_in_place", "jog_in_place"};
+const std::vector<std::string> kLayeredActions = {"wave",  "clap",   "look_around", "talk_on_phone", "clap_overhead",
+                                                  "punch", "salute", "raise_arms",  "point",         "nod"};
+
 }  // namespace
 
 ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& families, std::mt19937_64& rng)
@@ -54,15 +79,25 @@ ClipMotion::ClipMotion(const BodyModel& body, const std::vector<std::string>& fa
   for (size_t i = 0; i < families.size(); ++i) {
     // Leave time for each action still to come.
     const double left = kMaxSeconds - t - kReservePerAction * static_cast<double>(families.size() - 1 - i);
-    BuiltAction action;
-    for (int attempt = 0; attempt < kFitAttempts && !action.segment; ++attempt)
-      action = build_action(families[i], body, style_, state, left, rng);
-    if (!action.segment) throw std::invalid_argument("action '" + families[i] + "' does not fit in the clip");
+    const size_t bar = families[i].find(kAtOnce);
+    const std::string base_family = families[i].substr(0, bar);
+    BuiltAction action = fitted_action(body, style_, base_family, state, left, rng);
     action.label.start_seconds = t;
+    action.label.end_seconds = t + action.segment->duration();
+    if (bar != std::string::npos) {  // an arm or head action layered on the gait, inside its time
+      const double room = action.segment->duration() - 2.0 * kLayerMargin;
+      BuiltAction upper = fitted_action(body, style_, families[i].substr(bar + 1), state, room, rng);
+      const double delay = kLayerMargin + uniform_real(rng, 0.0, room - upper.segment->duration());
+      upper.label.start_seconds = t + delay;
+      upper.label.end_seconds = upper.label.start_seconds + upper.segment->duration();
+      upper.label.at_once = true;
+      action.segment = make_layered(std::move(action.segment), std::move(upper.segment), delay);
+      actions_.push_back(action.label);
+      action.label = upper.label;
+    }
+    starts_.push_back(t);
     t += action.segment->duration();
-    action.label.end_seconds = t;
     state = action.segment->end_state();
-    starts_.push_back(action.label.start_seconds);
     actions_.push_back(action.label);
     segments_.push_back(std::move(action.segment));
   }
@@ -104,6 +139,13 @@ FloatArray ClipMotion::joints() const {
 
 std::vector<std::string> choose_families(std::mt19937_64& rng, int repertoire) {
   const auto& names = family_names(repertoire);
+  if (repertoire >= 2 && std::bernoulli_distribution(kAtOnceShare)(rng)) {  // repertoire 1 draws nothing here
+    const auto pick = [&](const std::vector<std::string>& from) {
+      return from[std::uniform_int_distribution<size_t>(0, from.size() - 1)(rng)];
+    };
+    const std::string gait = pick(kLayerGaits);
+    return {gait + kAtOnce + pick(kLayeredActions)};
+  }
   std::uniform_int_distribution<size_t> any(0, names.size() - 1);
   const double roll = std::uniform_real_distribution<double>(0, 1)(rng);
   const int count = roll < 0.55 ? 1 : roll < 0.88 ? 2 : 3;

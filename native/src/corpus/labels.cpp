@@ -28,7 +28,7 @@ std::string labels_to_json(const ClipLabels& labels) {
     out << (i ? "," : "") << "\n    {\"order\": " << i << ", \"family\": " << quoted(a.family) << ", \"side\": " << quoted(a.side)
         << ", \"direction\": " << quoted(a.direction) << ", \"speed\": " << quoted(a.speed) << ", \"count\": " << a.count
         << ", \"turn_degrees\": " << number(a.turn_degrees) << ", \"start_seconds\": " << number(a.start_seconds)
-        << ", \"end_seconds\": " << number(a.end_seconds) << "}";
+        << ", \"end_seconds\": " << number(a.end_seconds) << (a.at_once ? ", \"at_once\": true" : "") << "}";
   }
   out << "\n  ]\n}\n";
   return out.str();

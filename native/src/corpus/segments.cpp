@@ -268,6 +268,42 @@ class KeyframedSegment : public Segment {
   Pose neutral_;
 };
 
+// Seconds over which the base's arm swing fades out before a layered action and back in after it.
+constexpr double kLayerFade = 0.4;
+
+class LayeredSegment : public Segment {
+ public:
+  LayeredSegment(std::unique_ptr<Segment> base, std::unique_ptr<Segment> upper, double delay)
+      : base_(std::move(base)), upper_(std::move(upper)), delay_(delay) {
+    if (delay_ < 0 || delay_ + upper_->duration() > base_->duration() + 1e-9)
+      throw std::invalid_argument("make_layered: the upper action must lie within the base's duration");
+    duration_ = base_->duration();
+    end_ = base_->end_state();
+    upper_rest_ = upper_->evaluate(0.0);
+  }
+
+  Pose evaluate(double t) const override {
+    Pose pose = base_->evaluate(t);
+    const double u = std::clamp(t - delay_, 0.0, upper_->duration());
+    const Pose upper = upper_->evaluate(u);
+    const double fade = std::min(kLayerFade, 0.5 * upper_->duration());
+    const double layered = smooth_window(t, delay_ - fade, delay_ + upper_->duration() + fade, fade);
+    for (int side : {kLeft, kRight}) {
+      for (ArmChannel a : {kHandOut, kHandUp, kHandForward, kElbowOut}) {
+        const int c = arm_channel(side, a);
+        pose[c] = upper_rest_[c] + (pose[c] - upper_rest_[c]) * (1.0 - layered) + (upper[c] - upper_rest_[c]);
+      }
+    }
+    for (int c : {kNeckPitch, kNeckYaw, kNeckRoll}) pose[c] += upper[c] - upper_rest_[c];
+    return pose;
+  }
+
+ private:
+  std::unique_ptr<Segment> base_, upper_;
+  double delay_;
+  Pose upper_rest_{};
+};
+
 }  // namespace
 
 Style sample_style(const BodyModel& body, std::mt19937_64& rng) {
@@ -337,6 +373,10 @@ std::unique_ptr<Segment> make_locomotion(const BodyModel& body, const Style& sty
 
 std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec) {
   return std::make_unique<KeyframedSegment>(body, style, start, std::move(spec));
+}
+
+std::unique_ptr<Segment> make_layered(std::unique_ptr<Segment> base, std::unique_ptr<Segment> upper, double delay) {
+  return std::make_unique<LayeredSegment>(std::move(base), std::move(upper), delay);
 }
 
 }  // namespace flowmotion::corpus

@@ -271,6 +271,12 @@ TEST_P(EveryRepertoire, CaptionsAgreeWithTheLabels) {
       }
       if (has(tokens, "once")) EXPECT_TRUE(any([&](const ActionLabel& a) { return a.count == 1; })) << caption.text;
       if (has(tokens, "not")) EXPECT_TRUE(any([&](const ActionLabel& a) { return a.family == "stand_still"; })) << caption.text;
+      // Actions at once are said so, the ways the sampler reads as at once; "while" says nothing else
+      // but in the weight shifting's "sways slightly while standing".
+      const bool at_once = any([](const ActionLabel& a) { return a.at_once; });
+      if (at_once) EXPECT_TRUE(has(tokens, "while") || has(tokens, "as") || has(tokens, "same")) << caption.text;
+      if (has(tokens, "while"))
+        EXPECT_TRUE(at_once || any([](const ActionLabel& a) { return a.family == "idle_shift"; })) << caption.text;
       if (has(tokens, "without"))
         EXPECT_TRUE(any([&](const ActionLabel& a) { return unmoving.count(a.family) > 0; })) << caption.text;
       for (size_t k = 0; k + 1 < tokens.size(); ++k) {

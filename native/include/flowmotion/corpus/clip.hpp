@@ -19,8 +19,8 @@ constexpr int kMaxFrames = 196;  // 9.8 s
 
 class ClipMotion {
  public:
-  // Plans the clip of `families` (in order) with a random style; throws std::invalid_argument
-  // when they do not fit in kMaxFrames.
+  // Plans the clip of `families` (in order; an entry "gait|action" layers the action on the gait)
+  // with a random style; throws std::invalid_argument when they do not fit in kMaxFrames.
   ClipMotion(const BodyModel& body, const std::vector<std::string>& families, std::mt19937_64& rng);
 
   double duration() const { return duration_; }  // seconds covered by the frames
@@ -44,7 +44,12 @@ class ClipMotion {
   int frames_ = 0;
 };
 
-// A random sequence of 1 to 3 families of the repertoire (the solo families only alone).
+// "walk_forward|wave": a gait and an arm or head action done at the same time, in one entry of
+// the families a clip performs.
+constexpr char kAtOnce = '|';
+
+// A random sequence of 1 to 3 families of the repertoire (the solo families only alone); from
+// repertoire 2 on, some clips are instead one gait with an arm or head action at the same time.
 std::vector<std::string> choose_families(std::mt19937_64& rng, int repertoire = kDefaultRepertoire);
 
 }  // namespace flowmotion::corpus

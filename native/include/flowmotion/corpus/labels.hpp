@@ -18,6 +18,9 @@ struct ActionLabel {
   int count = 0;                   // repetitions; 0 when the action is not counted
   double turn_degrees = 0.0;       // heading change, > 0 to the left
   double start_seconds = 0.0, end_seconds = 0.0;
+  // Done at the same time as the action before it (an arm or head action layered on a gait),
+  // within that action's time; written to labels/ID.json only when true.
+  bool at_once = false;
 };
 
 struct ClipLabels {

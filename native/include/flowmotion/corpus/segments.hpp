@@ -118,4 +118,9 @@ struct KeyframedSpec {
 
 std::unique_ptr<Segment> make_keyframed(const BodyModel& body, const Style& style, const BodyState& start, KeyframedSpec spec);
 
+// `upper`'s arms and head layered on `base` from `delay` seconds on: while `upper` runs, the arm
+// channels are its own (the base's arm swing fading out and back in) and the neck channels add its
+// offsets from rest to the base's. Duration and end state are the base's; upper must end by then.
+std::unique_ptr<Segment> make_layered(std::unique_ptr<Segment> base, std::unique_ptr<Segment> upper, double delay);
+
 }  // namespace flowmotion::corpus
