@@ -361,5 +361,27 @@ TEST(Generator, ClipPosesAreC2AcrossTransitions) {
   EXPECT_EQ(boundaries, 12);
 }
 
+// An arm action layered on a gait joins it smoothly: around the layered action's start and end
+// the joints' velocities stay continuous (central differences agree with one-sided ones).
+TEST(Generator, LayeredActionsJoinTheirGaitSmoothly) {
+  const BodyModel body(humanml3d_skeleton());
+  int joins = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    std::mt19937_64 rng(300 + trial);
+    const ClipMotion clip(body, {trial % 2 ? "walk_forward|wave" : "jog_in_place|clap"}, rng);
+    ASSERT_EQ(clip.actions().size(), 2u);
+    EXPECT_TRUE(clip.actions()[1].at_once);
+    EXPECT_LE(clip.actions()[0].start_seconds, clip.actions()[1].start_seconds);
+    EXPECT_LE(clip.actions()[1].end_seconds, clip.actions()[0].end_seconds);
+    for (double t : {clip.actions()[1].start_seconds, clip.actions()[1].end_seconds}) {
+      ++joins;
+      const double h = 1e-4;
+      const JointPositions m1 = body.joints(clip.pose(t - h)), p0 = body.joints(clip.pose(t)), p1 = body.joints(clip.pose(t + h));
+      for (int j = 0; j < kJointCount; ++j) EXPECT_LT(norm((p1[j] - m1[j]) / (2 * h) - (p0[j] - m1[j]) / h), 1e-2) << j;
+    }
+  }
+  EXPECT_EQ(joins, 8);
+}
+
 }  // namespace
 }  // namespace flowmotion::corpus
