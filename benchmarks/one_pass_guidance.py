@@ -16,11 +16,10 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import time
 import warnings
 
 import flowmotion
-from benchmark_support import machine_line, mean_joint_distance_cm
+from benchmark_support import machine_line, mean_joint_distance_cm, time_generations
 
 REPOSITORY = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SECONDS = 6.0
@@ -41,22 +40,8 @@ def main() -> None:
     if not models["one pass"].guides_in_one_pass or models["two passes"].guides_in_one_pass:
         raise SystemExit("--one-pass must guide in one pass and --model in two")
     warnings.simplefilter("ignore")  # the prompts' words are the models'; nothing to report
-    for generator in models.values():
-        for precision in ("float32", "bfloat16"):  # the first call's set-up, bfloat16's weight copy
-            generator.generate(PROMPTS[0], seconds=SECONDS, steps=1, precision=precision)
-
     runs = [(name, steps, precision) for steps in STEPS for precision in ("float32", "bfloat16") for name in models]
-    times = {run: [] for run in runs}
-    joints = {}
-    for repeat in range(args.repeats):
-        for seed, prompt in enumerate(PROMPTS):
-            for name, steps, precision in runs:
-                started = time.perf_counter()
-                motion = models[name].generate(prompt, seconds=SECONDS, steps=steps, seed=seed, precision=precision)[0]
-                positions = motion.joints
-                times[name, steps, precision].append(time.perf_counter() - started)
-                if repeat == 0:
-                    joints.setdefault((name, steps, precision), []).append(positions)
+    times, joints = time_generations(models, runs, PROMPTS, SECONDS, args.repeats)
     joints["two passes", 50, "float32"] = [
         models["two passes"].generate(prompt, seconds=SECONDS, steps=50, seed=seed)[0].joints
         for seed, prompt in enumerate(PROMPTS)]

@@ -41,7 +41,8 @@ def main():
     models = {path: flowmotion.Generator.load(path)
               for path in {package.model_file(args.model), package.preview_model_file(args.model)}}
     precision = properties.network_precision()
-    presets = {"preview": (preview_schedule.PREVIEW_STEPS, package.preview_model_file(args.model)),
+    preview_steps = preview_schedule.OWN_MODEL_PREVIEW_STEPS if args.model else preview_schedule.PREVIEW_STEPS
+    presets = {"preview": (preview_steps, package.preview_model_file(args.model)),
                "draft": (properties.QUALITY_PRESETS["DRAFT"][0], package.model_file(args.model)),
                "standard": (properties.QUALITY_PRESETS["STANDARD"][0], package.model_file(args.model))}
     warnings.simplefilter("ignore")  # the prompts' words are the model's; nothing to report

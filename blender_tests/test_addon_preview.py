@@ -204,7 +204,8 @@ def test_with_a_model_file_the_preview_uses_that_file(preview, addon, tiny_check
         assert job.generator.path == tiny_checkpoint and not job.generator.guides_in_one_pass
         assert addon.preferences.loaded_generator(prefs) is job.generator
         status = bpy.context.window_manager.flowmotion_preview.status
-        assert f"({preview.PREVIEW_STEPS} steps)" in status and "one-pass" not in status
+        assert job.request.steps == preview.OWN_MODEL_PREVIEW_STEPS != preview.PREVIEW_STEPS
+        assert f"({preview.OWN_MODEL_PREVIEW_STEPS} steps)" in status and "one-pass" not in status
         assert len(addon.preferences.measured_runs().runs) == 1
     finally:
         prefs.model_path = ""

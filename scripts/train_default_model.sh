@@ -10,7 +10,8 @@
 # 5. generation-only copies, each given a length estimator (fit-lengths: durations read from the words,
 # which size the clauses of a composed prompt), and the default model's guidance distilled into one
 # network pass a step (ONE_PASS_STEPS steps, the last half decaying; it keeps the teacher's length
-# estimator), exported likewise; 6. the evaluator; 7. the metrics of the three methods at
+# estimator), then reflowed for sampling in a few steps (REFLOW_STEPS steps, the last REFLOW_DECAY
+# decaying), exported likewise; 6. the evaluator; 7. the metrics of the three methods at
 # the small budget, and of the default model against the velocity baseline at the full one, every
 # prompt generated whole, unsmoothed, on the uniform time grid (where the networks alone are compared);
 # 8. the sweeps of the default model, likewise; 9. the default model and the velocity baseline at the
@@ -26,10 +27,11 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 FLOWMOTION=(env PYTHONPATH="$ROOT/python" /usr/bin/python3 -m flowmotion)
 
 if [ "$MODE" = quick ]; then
-  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 ONE_PASS_STEPS=20
+  CLIPS=1500 TEXT_STEPS=40 SMALL_STEPS=30 STEPS=60 DECAY_STEPS=20 ONE_PASS_STEPS=20 REFLOW_STEPS=10 REFLOW_DECAY=5
   FINAL_REPLICATIONS=3 FID_SAMPLES=64 FID_REPLICATIONS=2 EVALUATOR_STEPS=20 STEPS_LIST=1,10 GUIDANCE_LIST=1,2.5
 else
-  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 ONE_PASS_STEPS=2000
+  CLIPS=12000 TEXT_STEPS=250 SMALL_STEPS=2000 STEPS=13000 DECAY_STEPS=5250 ONE_PASS_STEPS=2000 REFLOW_STEPS=2400
+  REFLOW_DECAY=1000
   FINAL_REPLICATIONS=10 FID_SAMPLES=256 FID_REPLICATIONS=5 EVALUATOR_STEPS=2000 STEPS_LIST=1,2,5,10,20,50,100
   GUIDANCE_LIST=0.5,1,1.5,2,2.5,3,3.5,4,4.5,5
 fi
@@ -73,7 +75,11 @@ cp "$OUT/target-words-$STEPS.pt" "$OUT/target.pt"
 stage "guidance in one pass: distilled from the default model, $ONE_PASS_STEPS steps"
 "${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/one-pass-training.pt" --guidance-teacher "$OUT/target.pt" \
   --steps "$ONE_PASS_STEPS" --decay-steps $((ONE_PASS_STEPS / 2)) --seed 0 "${GENERATOR[@]}" --learning-rate 1e-4 --threads 2
-"${FLOWMOTION[@]}" export "$OUT/one-pass-training.pt" --out "$OUT/one-pass.pt"  # with the teacher's length estimator
+"${FLOWMOTION[@]}" export "$OUT/one-pass-training.pt" --out "$OUT/one-pass-teacher.pt"  # with the teacher's length estimator
+stage "few steps: the one-pass model reflowed, $REFLOW_STEPS steps"
+"${FLOWMOTION[@]}" train "$OUT/corpus" --out "$OUT/reflow-training.pt" --reflow-teacher "$OUT/one-pass-teacher.pt" \
+  --steps "$REFLOW_STEPS" --decay-steps "$REFLOW_DECAY" --seed 0 "${GENERATOR[@]}" --learning-rate 1e-4 --threads 2
+"${FLOWMOTION[@]}" export "$OUT/reflow-training.pt" --out "$OUT/one-pass.pt"
 stage "evaluator: $EVALUATOR_STEPS steps"
 "${FLOWMOTION[@]}" train-evaluator "$OUT/corpus" --out "$OUT/evaluator.pt" --steps "$EVALUATOR_STEPS" --batch-size 64 \
   --threads 2 --json

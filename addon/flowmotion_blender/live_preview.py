@@ -2,8 +2,9 @@
 on, a timer (bpy.app.timers) takes a snapshot of what a preview depends on (the settings, the target
 rig's place, the path curve's points and, where the directing reads them, the rig's keys or pose), and
 once the snapshot rests a preview of it generates on a worker thread (jobs.GenerationJob) at
-PREVIEW_STEPS. The motion goes into one action, ACTION_NAME, on the preview skeleton (OBJECT_NAME, in a
-collection of its own, not rendered) or on the target rig when asked. What the preview writes is not in
+PREVIEW_STEPS (OWN_MODEL_PREVIEW_STEPS with a model file of the user's own). The motion goes into one
+action, ACTION_NAME, on the preview skeleton (OBJECT_NAME, in a collection of its own, not rendered) or
+on the target rig when asked. What the preview writes is not in
 the snapshot, so it never asks for another preview; nothing here pushes an undo step. Turning the
 preview off removes the skeleton, its collection and the action, and gives the rig its own action back.
 """
@@ -19,7 +20,7 @@ import numpy as np
 from mathutils import Matrix
 
 from . import api, directing, jobs, keyframes, operators, package, preferences, properties, timings
-from .preview_schedule import POLL_SECONDS, PREVIEW_STEPS, PreviewSchedule
+from .preview_schedule import OWN_MODEL_PREVIEW_STEPS, POLL_SECONDS, PREVIEW_STEPS, PreviewSchedule
 
 COLLECTION_NAME = "FlowMotion preview"
 OBJECT_NAME = "FlowMotion preview skeleton"
@@ -308,11 +309,17 @@ def _start(context, values) -> None:
         if not on_rig(context, values):
             give_rig_back()  # the plan reads the rig as it is, without the preview on it
     request, plan, _ = operators.directed_request(context, values, generator)
-    request = dataclasses.replace(request, steps=PREVIEW_STEPS, variations=1)
+    steps = OWN_MODEL_PREVIEW_STEPS if _previews_with_own_model(prefs) else PREVIEW_STEPS
+    request = dataclasses.replace(request, steps=steps, variations=1)
     job = operators.generation_job(context, generator, request, activity="preview").start()
     _SESSION.pending = (values, plan)
     _SESSION.schedule.started(job)
     _say(context, job.status_line())
+
+
+def _previews_with_own_model(prefs) -> bool:
+    """Whether the preview generates with Generate's model (a model file set in the preferences)."""
+    return preferences.model_key(prefs, preview=True) == preferences.model_key(prefs)
 
 
 def _finish(context, job) -> None:
@@ -320,14 +327,13 @@ def _finish(context, job) -> None:
     values, plan = _SESSION.pending
     obj = show(context, motion, values, plan)
     seconds = job.finished - job.started
-    prefs = preferences.get(context)
-    own_model = preferences.model_key(prefs, preview=True) == preferences.model_key(prefs)
+    own_model = _previews_with_own_model(preferences.get(context))
     if own_model:  # the run times estimate Generate's, which another model's say nothing of
         preferences.record_run(timings.Run(seconds=seconds, steps=job.request.steps * job.request.passes, motions=1,
                                            frames=motion.joints.shape[0], clauses=len(motion.clauses)))
     model = "" if own_model else ", one-pass model"
     _say(context, f"Preview: {motion.joints.shape[0] / motion.fps:.1f} s of motion in {seconds:.2f} s "
-                  f"({PREVIEW_STEPS} steps{model}) on {obj.name}; Generate for full quality")
+                  f"({job.request.steps} steps{model}) on {obj.name}; Generate for full quality")
 
 
 def update(context, now: float) -> None:
@@ -395,7 +401,7 @@ class FlowMotionPreviewState(bpy.types.PropertyGroup):
     """The live preview's switch and status, on the window manager (not saved, not undone)."""
     live: bpy.props.BoolProperty(
         name="Live preview", default=False, update=_toggled,
-        description=f"Generate a quick preview ({PREVIEW_STEPS} steps) whenever the prompt, duration, seed, path "
+        description="Generate a quick preview (a few solver steps) whenever the prompt, duration, seed, path "
                     "or directing settings change and then rest; Generate still makes the full-quality take")
     on_rig: bpy.props.BoolProperty(
         name="On target rig", default=False,

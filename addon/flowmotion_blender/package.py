@@ -1,8 +1,9 @@
 """Finding the flowmotion Python package with its compiled module, the default model and the preview's.
 
 The add-on zip carries a copy of the package under vendor/ and the bundled models under models/: the
-default model, and the one-pass model distilled from it (`flowmotion train --guidance-teacher`) that
-the live preview uses, one network pass a solver step instead of two. A folder set in the add-on
+default model, and the one-pass model distilled from it (`flowmotion train --guidance-teacher`, then
+`--reflow-teacher`) that the live preview uses: one network pass a solver step instead of two, and 2
+steps instead of 10. A folder set in the add-on
 preferences comes first, so a development build can be used in place of the bundled one. Run from the
 repository's addon/ folder (development), the bundled models are the repository's models/.
 """
@@ -20,7 +21,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 BUNDLED = os.path.join(HERE, "vendor")
 SKELETON_NAME = "humanml3d"
 DEFAULT_MODEL_NAME = "flowmotion-default.pt"
-PREVIEW_MODEL_NAME = "flowmotion-one-pass.pt"  # the default model's guidance distilled into one pass
+PREVIEW_MODEL_NAME = "flowmotion-one-pass.pt"  # the default model's guidance in one pass, reflowed for few steps
 # Where the bundled models are looked for: inside the installed add-on (the zip puts them there), and
 # when the add-on runs from the repository's addon/ folder, the repository's models/.
 BUNDLED_MODEL_FOLDERS = (os.path.join(HERE, "models"),) + (

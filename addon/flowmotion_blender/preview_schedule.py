@@ -12,9 +12,12 @@ from __future__ import annotations
 # An edit starts a preview once nothing has changed for this long (seconds): a dragged field or curve
 # point previews where it rests, not at every step of the drag.
 DEBOUNCE_SECONDS = 0.3
-# A preview's solver steps: half of Draft's time, its motion as near Draft's as Draft's is to Standard's
-# (addon/README.md, Live preview, has the figures).
-PREVIEW_STEPS = 5
+# A preview's solver steps with the bundled preview model, reflowed for few steps: it passes as many
+# label checks at 2 as at 10 (addon/README.md, Live preview, has the figures).
+PREVIEW_STEPS = 2
+# With a model file of the user's own, which previews with itself: at 5 steps the default model's motion
+# lies as near Draft's as Draft's does to Standard's.
+OWN_MODEL_PREVIEW_STEPS = 5
 # How often the interface looks at the edits and at the preview job (seconds).
 POLL_SECONDS = 0.1
 
