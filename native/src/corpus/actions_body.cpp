@@ -438,6 +438,27 @@ BuiltAction lie_down(Context& c) {
   return keyframed(c, label, k, up + uniform(c.rng, kStillAfter));
 }
 
+// Falling down and getting up: the knees give way and the body drops onto the seat in a fraction
+// of a second, whatever the tempo (gravity sets it), the hands thrown forward; it sits on the floor a
+// moment, then gets up at its own pace the way sit_down does.
+constexpr double kBuckleSeconds = 0.35, kDropSeconds = 0.3;
+constexpr Vec3 kFallingHands = {0.2, -0.1, 0.4};  // thrown forward and out
+constexpr Range kFallenSeconds = {0.6, 1.4};
+
+BuiltAction fall_down(Context& c) {
+  const ActionLabel label{"fall_down"};
+  const double s = c.slow();
+  Keyframer k(c.style);
+  const double buckle = uniform(c.rng, kStillBefore) + kBuckleSeconds, floor = buckle + kDropSeconds;
+  const double sat = floor + uniform(c.rng, kFallenSeconds), rise = sat + 0.9 * s, up = rise + 0.9 * s;
+  sitting_squat_keys(k, buckle);
+  for (double t : {floor, sat}) seated_keys(k, c.style, t);
+  sitting_squat_keys(k, rise);
+  for (int side : {kLeft, kRight}) k.hand(side, buckle, kFallingHands);
+  k.offset(kRootY, up, 0.0);
+  return keyframed(c, label, k, up + uniform(c.rng, kStillAfter));
+}
+
 // Stepping up onto a box and back down: the leading foot lifts over the box's edge onto it, the
 // pelvis rises and comes forward over it as the other foot joins it; standing up there a moment,
 // the other foot steps back down first, then the leading one.
@@ -538,11 +559,10 @@ BuiltAction climb_stairs(Context& c) {
 }  // namespace
 
 const std::vector<Family>& added_body_families() {
-  static const std::vector<Family> group = {{"kneel_both", kneel_both, false, kRepertoire},
-                                            {"tree_pose", tree_pose, false, kRepertoire},
-                                            {"step_up", step_up, false, kRepertoire},
-                                            {"lie_down", lie_down, false, kRepertoire},
-                                            {"climb_stairs", climb_stairs, true, kRepertoire}};
+  static const std::vector<Family> group = {
+      {"kneel_both", kneel_both, false, kRepertoire}, {"tree_pose", tree_pose, false, kRepertoire},
+      {"step_up", step_up, false, kRepertoire},       {"lie_down", lie_down, false, kRepertoire},
+      {"fall_down", fall_down, false, kRepertoire},   {"climb_stairs", climb_stairs, true, kRepertoire}};
   return group;
 }
 

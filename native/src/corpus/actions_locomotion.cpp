@@ -134,6 +134,14 @@ constexpr double kStepsTurning = 2.2;      // a walking turn takes a little over
 constexpr Range kStopSettle = {1.0, 1.8};  // seconds standing after the walk, so the stop shows
 constexpr Range kZigzagSpeed = {0.9, 1.3}, kZigzagDegrees = {30, 45}, kStepsPerZigzagLeg = {2.0, 3.0};
 
+// Backwards: land on the toes, lift the toes first.
+void step_backwards(GaitSpec& g) {
+  g.travel_angle = kPi;
+  g.heel_strike = kBackwardToeStrike;
+  g.toe_off = kBackwardToeLift;
+  g.travel_end = kBackwardTravelEnd;
+}
+
 BuiltAction build_walk(Context& c, double travel_angle, const char* direction, const std::vector<SpeedClass>& speeds, Gait gait) {
   const SpeedClass& speed = pick(c.rng, speeds);
   const double v = uniform(c.rng, speed.low, speed.high);
@@ -149,10 +157,8 @@ BuiltAction build_walk(Context& c, double travel_angle, const char* direction, c
     g.side_lean = std::sin(travel_angle) * kSideStepLean;
     g.lead_side = travel_angle > 0 ? kLeft : kRight;
   }
-  if (travel_angle == kPi) {  // backwards: land on the toes, lift the toes first
-    g.heel_strike = kBackwardToeStrike;
-    g.toe_off = kBackwardToeLift;
-    g.travel_end = kBackwardTravelEnd;
+  if (travel_angle == kPi) {
+    step_backwards(g);
     g.lean = kBackwardLean;
   }
   g.steps = steps_that_fit(g, c.max_seconds, 3, 12);
@@ -429,6 +435,59 @@ BuiltAction tiptoe(Context& c) {
   });
 }
 
+// The walk with both hands held at `hands` (chest frame) while it lasts, the arms not swinging:
+// they rise as it starts and come down as it ends, layered on the gait.
+constexpr double kHandsRaise = 0.6;  // seconds to lift the hands and to lower them
+
+BuiltAction holding_hands(Context& c, BuiltAction walk, const Vec3& hands) {
+  if (!walk.segment) return walk;
+  const double duration = walk.segment->duration();
+  Keyframer k(c.style);
+  for (int side : {kLeft, kRight})
+    for (double t : {kHandsRaise, duration - kHandsRaise}) k.hand(side, t, hands);
+  walk.segment = make_layered(std::move(walk.segment), make_keyframed(c.body, c.style, c.start, k.finish(duration)), 0.0);
+  return walk;
+}
+
+// Carrying something: a slow walk forward with both hands together in front of the belly (a box
+// between them).
+constexpr Range kCarrySpeed = {0.6, 0.95};
+constexpr Vec3 kCarryingHands = {-0.12, -0.3, 0.32};
+
+BuiltAction carry(Context& c) {
+  return holding_hands(c,
+                       forward_gait(c, "carry", "slow", kCarrySpeed, 4, 10,
+                                    [](Context&, GaitSpec& g) {
+                                      g.arm_swing = 0.0;
+                                      g.lean *= 0.5;
+                                    }),
+                       kCarryingHands);
+}
+
+// Pushing or pulling something heavy: short slow steps forward (pushing, the body leaning into it)
+// or backward (pulling, leaning back), the hands forward at chest height, shoulder width apart.
+constexpr Range kPushSpeed = {0.3, 0.55};
+// Chest frame: the pushing trunk leans forward, so its hands are keyed higher to stay at chest height.
+constexpr Vec3 kPushingHands = {0.0, 0.1, 0.45}, kPullingHands = {0.0, -0.08, 0.45};
+constexpr double kPushLean = 0.3, kPullLean = -0.15;  // trunk pitch, radians
+
+void pushing_gait(Context&, GaitSpec& g) {
+  g.arm_swing = 0.0;
+  g.lean = kPushLean;
+}
+void pulling_gait(Context&, GaitSpec& g) {
+  step_backwards(g);
+  g.arm_swing = 0.0;
+  g.lean = kPullLean;
+}
+
+BuiltAction push_pull(Context& c) {
+  const bool push = chance(c.rng, 0.5);
+  BuiltAction walk = forward_gait(c, "push_pull", "slow", kPushSpeed, 4, 10, push ? pushing_gait : pulling_gait);
+  walk.label.direction = push ? "forward" : "backward";
+  return holding_hands(c, std::move(walk), push ? kPushingHands : kPullingHands);
+}
+
 }  // namespace
 
 const std::vector<Family>& gait_families() {
@@ -438,7 +497,9 @@ const std::vector<Family>& gait_families() {
                                             {"run_in_place", run_in_place, false, kRepertoire},
                                             {"march_forward", march_forward, false, kRepertoire},
                                             {"tiptoe", tiptoe, false, kRepertoire},
-                                            {"spin", spin, false, kRepertoire}};
+                                            {"spin", spin, false, kRepertoire},
+                                            {"carry", carry, false, kRepertoire},
+                                            {"push_pull", push_pull, false, kRepertoire}};
   return group;
 }
 

@@ -120,7 +120,15 @@ Verb verb(const std::string& lemma) {
       {"play", {"plays", "playing"}},
       {"hit", {"hits", "hitting"}},
       {"climb", {"climbs", "climbing"}},
-      {"lie", {"lies", "lying"}}};
+      {"lie", {"lies", "lying"}},
+      {"fall", {"falls", "falling"}},
+      {"trip", {"trips", "tripping"}},
+      {"collapse", {"collapses", "collapsing"}},
+      {"carry", {"carries", "carrying"}},
+      {"push", {"pushes", "pushing"}},
+      {"pull", {"pulls", "pulling"}},
+      {"drag", {"drags", "dragging"}},
+      {"lean", {"leans", "leaning"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -971,6 +979,14 @@ Phrase and_gets_back_up() { return Builder().w("and", "CCONJ").v("get").w("back"
 // "on the floor"
 Phrase on_the(const std::string& noun) { return Builder().w("on", "ADP").w("the", "DET").w(noun, "NOUN").phrase; }
 
+// "with both hands", "in both hands"
+Phrase with_both_hands(const std::string& preposition) {
+  return Builder().w(preposition, "ADP").w("both", "DET").w("hands", "hand", "NOUN").phrase;
+}
+
+// "to the ground"
+Phrase to_the(const std::string& noun) { return Builder().w("to", "ADP").w("the", "DET").w(noun, "NOUN").phrase; }
+
 Phrase without(const std::string& gerund, const std::string& lemma) {
   return Builder().w("without", "ADP").w(gerund, lemma, "VERB").phrase;
 }
@@ -1430,6 +1446,91 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("then", "ADV")
               .v("step")
               .w("down", "ADV")
+              .phrase;
+        }}},
+      {"carry",
+       {[](const ActionLabel&, Rng&) { return Builder().v("carry").w("a", "DET").w("box", "NOUN").w("forward", "ADV").phrase; },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("walk").w("forward", "ADV").w("carrying", "carry", "VERB").w("something", "PRON").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("walk")
+              .w("ahead", "ADV")
+              .w("holding", "hold", "VERB")
+              .w("a", "DET")
+              .w("box", "NOUN")
+              .add(with_both_hands("in"))
+              .phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("carry").w("something", "PRON").w("in", "ADP").poss().w("arms", "arm", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("walk").w("slowly", "ADV").w("carrying", "carry", "VERB").w("a", "DET").w("package", "NOUN").phrase;
+        }}},
+      {"push_pull",
+       {[](const ActionLabel& a, Rng&) {
+          const bool push = a.direction == "forward";
+          return Builder()
+              .v(push ? "push" : "pull")
+              .w("something", "PRON")
+              .w("heavy", "ADJ")
+              .w(push ? "forward" : "backward", "ADV")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return a.direction == "forward"
+                     ? Builder().v("push").w("a", "DET").w("cart", "NOUN").w("ahead", "ADV").phrase
+                     : Builder().v("pull").w("a", "DET").w("rope", "NOUN").w("stepping", "step", "VERB").w("back", "ADV").phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return a.direction == "forward"
+                     ? Builder()
+                           .v("lean")
+                           .w("into", "ADP")
+                           .w("a", "DET")
+                           .w("heavy", "ADJ")
+                           .w("box", "NOUN")
+                           .w("and", "CCONJ")
+                           .v("push")
+                           .w("it", "PRON")
+                           .w("forward", "ADV")
+                           .phrase
+                     : Builder().v("drag").w("a", "DET").w("heavy", "ADJ").w("box", "NOUN").w("backward", "ADV").phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return a.direction == "forward"
+                     ? Builder().v("walk").w("forward", "ADV").w("pushing", "push", "VERB").w("something", "PRON").phrase
+                     : Builder().v("walk").w("backward", "ADV").w("pulling", "pull", "VERB").w("something", "PRON").phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v(a.direction == "forward" ? "push" : "pull")
+              .w("a", "DET")
+              .w("door", "NOUN")
+              .add(with_both_hands("with"))
+              .phrase;
+        }}},
+      {"fall_down",
+       {[](const ActionLabel&, Rng&) { return Builder().v("fall").w("down", "ADV").add(and_gets_back_up()).phrase; },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("fall").add(to_the("ground")).w("and", "CCONJ").v("stand").w("up", "ADP").w("again", "ADV").phrase;
+        },
+        [](const ActionLabel&, Rng&) {
+          return Builder().v("trip").w("and", "CCONJ").v("fall").add(on_the("floor")).add(and_gets_back_up()).phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("collapse").add(to_the("floor")).add(and_gets_back_up()).phrase; },
+        [](const ActionLabel&, Rng&) {
+          return Builder()
+              .v("fall")
+              .w("over", "ADV")
+              .w("and", "CCONJ")
+              .v("get")
+              .w("back", "ADV")
+              .w("on", "ADP")
+              .poss()
+              .w("feet", "foot", "NOUN")
               .phrase;
         }}},
       {"lie_down",

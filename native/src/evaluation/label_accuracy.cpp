@@ -12,9 +12,9 @@
 namespace flowmotion::metrics {
 namespace {
 
-const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",
-                                               "run",           "walk_and_stop", "zigzag",        "jump_forward",
-                                               "march_forward", "tiptoe",        "climb_stairs"};
+const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
+                                               "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe",
+                                               "climb_stairs",  "carry",         "push_pull"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle", "spin"};
 const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms",    "clap",          "stretch", "salute",      "point",
                                                    "drink", "talk_on_phone", "clap_overhead", "dance",   "tennis_swing"};
@@ -217,6 +217,20 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     const double head = min_of(joint_height(joints, humanml3d_joint("head")));
     checks.push_back(make_check(action_index, "lying", "<= " + metres(kLyingHead), metres(head), head <= kLyingHead));
   }
+  if (family == "push_pull") {
+    const double share = hands_forward_share(joints);
+    checks.push_back(make_check(action_index, "hands_forward", ">= " + formatted(kHandsForwardShare, "%.2f"),
+                                formatted(share, "%.2f"), share >= kHandsForwardShare));
+  }
+  if (family == "fall_down") {
+    const std::vector<double> pelvis = joint_height(joints, 0);
+    const double lowest = min_of(pelvis), drop = peak_descent_speed(joints, 0);
+    const double end_below = mean_of(head(pelvis, kEndFrames)) - mean_of(tail(pelvis, kEndFrames));
+    checks.push_back(make_check(action_index, "fall",
+                                "<= " + metres(kFallenPelvis) + ", >= " + formatted(kFallSpeed, "%.1f m/s") + ", back up",
+                                metres(lowest) + ", " + formatted(drop, "%.1f m/s") + ", " + metres(end_below) + " lower",
+                                lowest <= kFallenPelvis && drop >= kFallSpeed && end_below <= kGotUp));
+  }
   if (family == "step_up") {
     const double share = raised_share(joints);
     checks.push_back(make_check(action_index, "raised", ">= " + formatted(kRaisedShare, "%.2f"), formatted(share, "%.2f"),
@@ -229,7 +243,7 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
     checks.push_back(make_check(action_index, "swing", ">= " + formatted(kSwingSpeed, "%.1f m/s"), formatted(speed, "%.1f m/s"),
                                 speed >= kSwingSpeed));
   }
-  if (family == "golf_swing") {
+  if (family == "golf_swing" || family == "carry") {
     const double share = hands_together_share(joints);
     checks.push_back(make_check(action_index, "hands_together", ">= " + formatted(kHandsTogetherShare, "%.2f"),
                                 formatted(share, "%.2f"), share >= kHandsTogetherShare));

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "flowmotion/evaluation/label_accuracy.hpp"
 #include "synthetic_body.hpp"
 
@@ -223,6 +225,58 @@ TEST(LabelAccuracy, KneelingOnBothKneesAndTheTreePose) {
   });
   EXPECT_EQ(verdicts(tree, label("tree_pose", "left")), (Verdicts{{"side", true}, {"one_leg", true}}));
   EXPECT_EQ(verdicts(still, label("tree_pose", "left")), (Verdicts{{"side", false}, {"one_leg", false}}));
+}
+
+// The pelvis (0.95 m standing) goes 0.7 m down over `down_frames`, stays there 15 frames and comes
+// back up over 30 frames by `rise` of the 0.7 m.
+FloatArray drop_and_rise(int64_t down_frames, double rise) {
+  return ft::motion(down_frames + 55, [=](int64_t f) {
+    const double down = std::clamp(static_cast<double>(f - 5) / static_cast<double>(down_frames), 0.0, 1.0);
+    const double up = std::clamp(static_cast<double>(f - 20 - down_frames) / 30.0, 0.0, 1.0);
+    return ft::Placement{{0, -0.7 * (down - rise * up), 0}, 0.0};
+  });
+}
+
+TEST(LabelAccuracy, FallingMustDropFastToTheFloorAndGetBackUp) {
+  EXPECT_EQ(verdicts(drop_and_rise(6, 1.0), label("fall_down")), (Verdicts{{"fall", true}}));
+  EXPECT_EQ(verdicts(drop_and_rise(40, 1.0), label("fall_down")), (Verdicts{{"fall", false}}));  // sitting down
+  EXPECT_EQ(verdicts(drop_and_rise(6, 0.0), label("fall_down")), (Verdicts{{"fall", false}}));   // staying down
+  const FloatArray still = ft::motion(30, [](int64_t) { return ft::Placement{}; });
+  EXPECT_EQ(verdicts(still, label("fall_down")), (Verdicts{{"fall", false}}));
+}
+
+TEST(LabelAccuracy, CarryingMustWalkWithTheHandsTogether) {
+  const auto walking = [](double metres, bool hands_together) {
+    return ft::motion(40, [=](int64_t f) {
+      ft::Placement p{{0, 0, metres * f / 39.0}, 0.0};
+      if (hands_together)  // the wrists (0.4 m apart standing) 0.1 m apart
+        for (size_t wrist : {ft::kLeftWrist, ft::kRightWrist}) p.pose[wrist].x *= 0.25;
+      return p;
+    });
+  };
+  const ActionLabel carry = label("carry", "none", "forward");
+  EXPECT_EQ(verdicts(walking(2.0, true), carry), (Verdicts{{"direction", true}, {"hands_together", true}}));
+  EXPECT_EQ(verdicts(walking(2.0, false), carry), (Verdicts{{"direction", true}, {"hands_together", false}}));
+  EXPECT_EQ(verdicts(walking(0.0, true), carry), (Verdicts{{"direction", false}, {"hands_together", true}}));
+}
+
+TEST(LabelAccuracy, PushingAndPullingMustStepWithTheHandsForwardAtTheChest) {
+  const auto stepping = [](double metres, bool hands_forward) {
+    return ft::motion(40, [=](int64_t f) {
+      ft::Placement p{{0, 0, metres * f / 39.0}, 0.0};
+      if (hands_forward)  // the wrists from beside the thighs to 0.45 m ahead at 1.3 m
+        for (size_t wrist : {ft::kLeftWrist, ft::kRightWrist}) p.pose[wrist] = {p.pose[wrist].x, 1.3, 0.45};
+      return p;
+    });
+  };
+  EXPECT_EQ(verdicts(stepping(1.0, true), label("push_pull", "none", "forward")),
+            (Verdicts{{"direction", true}, {"hands_forward", true}}));
+  EXPECT_EQ(verdicts(stepping(-1.0, true), label("push_pull", "none", "backward")),
+            (Verdicts{{"direction", true}, {"hands_forward", true}}));
+  EXPECT_EQ(verdicts(stepping(1.0, false), label("push_pull", "none", "forward")),
+            (Verdicts{{"direction", true}, {"hands_forward", false}}));
+  EXPECT_EQ(verdicts(stepping(0.0, true), label("push_pull", "none", "forward")),
+            (Verdicts{{"direction", false}, {"hands_forward", true}}));
 }
 
 TEST(LabelAccuracy, ClipActionsAreCheckedOnTheirWindowsScaledToTheMotionsLength) {

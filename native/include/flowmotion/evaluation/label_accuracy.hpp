@@ -35,10 +35,15 @@
 //   kneeling             kneel_both: kneeling_height at most kKneelingKnees
 //   one_leg              tree_pose: one foot raised (one_leg_share) in kOneLegShare of the frames
 //   swing                golf_swing, tennis_swing: a wrist's peak speed at least kSwingSpeed
-//   hands_together       golf_swing: the wrists within kHandsApart in kHandsTogetherShare of the frames
+//   hands_together       golf_swing, carry: the wrists within kHandsApart in kHandsTogetherShare of the frames
 //   raised               step_up: both feet up on the box (raised_share) in kRaisedShare of the frames,
 //                        and its side is the foot that leaves the floor first
 //   lying                lie_down: the head comes down to kLyingHead
+//   hands_forward        push_pull: both wrists forward at chest height (hands_forward_share) in
+//                        kHandsForwardShare of the frames
+//   fall                 fall_down: the pelvis comes down to kFallenPelvis, dropping at kFallSpeed at
+//                        its fastest (sitting down is slower), and ends within kGotUp of its first height
+//                        (means over kEndFrames)
 //   climb                climb_stairs: the pelvis ends at least kMinClimb higher (means over kEndFrames
 //                        frames at each end); its side is the foot that leaves the floor first
 // Joints: [F, 22, 3] on the HumanML3D skeleton, metres, Y up, 20 frames a second.
@@ -69,12 +74,16 @@ constexpr double kHandsTogetherShare = 0.4;
 constexpr double kRaisedShare = 0.15;
 constexpr double kMinClimb = 0.3;   // metres the pelvis ends higher than it began, climbing stairs
 constexpr double kLyingHead = 0.4;  // metres: the head's lowest height, lying down (sitting keeps it near 0.9)
+constexpr double kHandsForwardShare = 0.4;
+constexpr double kFallenPelvis = 0.35;  // metres: the pelvis's lowest height, fallen onto the floor
+constexpr double kFallSpeed = 1.2;      // metres per second: the pelvis's fastest drop, falling (sitting down, squatting: <= 1.1)
+constexpr double kGotUp = 0.1;          // metres the pelvis may end below its first height, up again
 
 struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg", "swing", "hands_together", "raised", "lying", "climb"
+                          // "one_leg", "swing", "hands_together", "raised", "lying", "fall", "hands_forward", "climb"
   std::string expected;
   std::string measured;
   bool passed = false;

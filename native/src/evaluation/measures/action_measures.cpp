@@ -226,6 +226,14 @@ double peak_joint_speed(const FloatArray& joints, int joint) {
   return fastest * skeleton().fps;
 }
 
+double peak_descent_speed(const FloatArray& joints, int joint) {
+  require_joints(joints, 2);
+  const std::vector<double> height = joint_height(joints, joint);
+  double fastest = 0.0;
+  for (size_t f = 0; f + 1 < height.size(); ++f) fastest = std::max(fastest, height[f] - height[f + 1]);
+  return fastest * skeleton().fps;
+}
+
 double mean_joint_speed(const FloatArray& joints) {
   require_joints(joints, 2);
   double sum = 0.0;
@@ -309,6 +317,20 @@ double hands_together_share(const FloatArray& joints) {
   int64_t together = 0;
   for (double d : apart) together += d < kHandsApart;
   return static_cast<double>(together) / static_cast<double>(apart.size());
+}
+
+double hands_forward_share(const FloatArray& joints) {
+  const std::vector<double> left = forward_reach(joints, humanml3d_joint("left_wrist"));
+  const std::vector<double> right = forward_reach(joints, humanml3d_joint("right_wrist"));
+  int64_t forward = 0;
+  for (int64_t f = 0; f < joints.dim(0); ++f) {
+    const double pelvis = at(joints, f, 0).y;
+    const double lower =
+        std::min(at(joints, f, humanml3d_joint("left_wrist")).y, at(joints, f, humanml3d_joint("right_wrist")).y);
+    const size_t i = static_cast<size_t>(f);
+    forward += std::min(left[i], right[i]) >= kHandsForward && lower - pelvis >= kHandsAbovePelvis;
+  }
+  return static_cast<double>(forward) / static_cast<double>(joints.dim(0));
 }
 
 double near_head_share(const FloatArray& joints, int wrist) {

@@ -138,6 +138,10 @@ TEST(ActionMeasures, JointSpeeds) {
   });
   EXPECT_NEAR(mx::peak_joint_speed(flick, kRightWrist), 4.0, 1e-5);
   EXPECT_DOUBLE_EQ(mx::peak_joint_speed(flick, kLeftWrist), 0.0);
+  // The body 10 cm lower from frame 5 on, then back up 30 cm at frame 8: only the drop counts.
+  const FloatArray dip = motion(10, [](int64_t f) { return Placement{{0, f >= 8 ? 0.2 : f >= 5 ? -0.1 : 0.0, 0}}; });
+  EXPECT_NEAR(mx::peak_descent_speed(dip, 0), 2.0, 1e-5);
+  EXPECT_DOUBLE_EQ(mx::peak_descent_speed(flick, kRightWrist), 0.0);
   EXPECT_DOUBLE_EQ(mx::mean_joint_speed(motion(10, [](int64_t) { return Placement{}; })), 0.0);
   // 5 cm a frame at 20 fps.
   EXPECT_NEAR(mx::mean_joint_speed(motion(10, [](int64_t f) { return Placement{{0.05 * f, 0, 0}}; })), 1.0, 1e-5);

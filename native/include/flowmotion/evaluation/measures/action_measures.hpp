@@ -26,6 +26,8 @@ constexpr double kStepLift = 0.04;           // metres an ankle rises for a step
 constexpr double kNearHead = 0.25;           // metres between a wrist and the head joint: at the head
 constexpr double kOneFootRaised = 0.15;      // metres one ankle is above the other, standing on one leg
 constexpr double kHandsApart = 0.25;         // metres between the wrists holding one thing together
+constexpr double kHandsForward = 0.3;        // metres the wrists are ahead of the pelvis, pushing
+constexpr double kHandsAbovePelvis = 0.2;    // metres the wrists are above the pelvis, at chest height
 constexpr double kStandingRaised = 0.1;      // metres above the floor, both feet up on something
 
 // Index of a HumanML3D joint by its skeleton name ("left_wrist"); throws std::invalid_argument for
@@ -88,6 +90,10 @@ double jump_height(const FloatArray& joints);
 // The largest speed of one joint between consecutive frames, metres per second.
 double peak_joint_speed(const FloatArray& joints, int joint);
 
+// The largest drop of one joint's height between consecutive frames, metres per second (0 when it
+// never goes down).
+double peak_descent_speed(const FloatArray& joints, int joint);
+
 // Mean speed of the joints over frames and joints, metres per second.
 double mean_joint_speed(const FloatArray& joints);
 
@@ -118,6 +124,10 @@ double one_leg_share(const FloatArray& joints);
 double raised_share(const FloatArray& joints);
 // The foot whose ankle first rises kStepLift above where it began: "left", "right" or "none".
 std::string first_lifted_foot(const FloatArray& joints);
+
+// Share of the frames in which both wrists are at least kHandsForward ahead of the pelvis (along
+// the initial facing) and kHandsAbovePelvis above it: pushing or pulling at chest height.
+double hands_forward_share(const FloatArray& joints);
 
 // Share of the frames in which the two wrists are within kHandsApart of each other.
 double hands_together_share(const FloatArray& joints);
