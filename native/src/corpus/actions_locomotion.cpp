@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 namespace flowmotion::corpus::families {
 
@@ -389,7 +390,7 @@ BuiltAction spin(Context& c) {
 // A forward walk of `family` at a speed drawn from `speed`, its gait shaped by `shape` before its
 // steps are counted.
 BuiltAction forward_gait(Context& c, const char* family, const char* speed_class, const Range& speed, int fewest, int most,
-                         void (*shape)(Context&, GaitSpec&)) {
+                         const std::function<void(Context&, GaitSpec&)>& shape) {
   const double v = uniform(c.rng, speed);
   GaitSpec g = gait_for(c, Gait::kWalk, v);
   shape(c, g);
@@ -433,6 +434,21 @@ BuiltAction tiptoe(Context& c) {
     // The last landing lowers the heel over one stance.
     g.settle = std::max(g.settle, (2.0 - g.swing_steps) / g.step_frequency + 0.15);
   });
+}
+
+// Limping: a slow walk favouring the hurt leg: the sound foot lifts early after the hurt one lands,
+// so the steps come short and long in turn.
+constexpr Range kLimpSpeed = {0.5, 0.85}, kLimpShare = {0.2, 0.3};
+
+BuiltAction limp(Context& c) {
+  const int hurt = chance(c.rng, 0.5) ? kLeft : kRight;
+  const double share = uniform(c.rng, kLimpShare);
+  BuiltAction walk = forward_gait(c, "limp", "slow", kLimpSpeed, 5, 12, [=](Context&, GaitSpec& g) {
+    g.hurt_side = hurt;
+    g.limp = share;
+  });
+  walk.label.side = side_name(hurt);
+  return walk;
 }
 
 // The walk with both hands held at `hands` (chest frame) while it lasts, the arms not swinging:
@@ -499,7 +515,8 @@ const std::vector<Family>& gait_families() {
                                             {"tiptoe", tiptoe, false, kRepertoire},
                                             {"spin", spin, false, kRepertoire},
                                             {"carry", carry, false, kRepertoire},
-                                            {"push_pull", push_pull, false, kRepertoire}};
+                                            {"push_pull", push_pull, false, kRepertoire},
+                                            {"limp", limp, false, kRepertoire}};
   return group;
 }
 

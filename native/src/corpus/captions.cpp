@@ -128,7 +128,10 @@ Verb verb(const std::string& lemma) {
       {"push", {"pushes", "pushing"}},
       {"pull", {"pulls", "pulling"}},
       {"drag", {"drags", "dragging"}},
-      {"lean", {"leans", "leaning"}}};
+      {"lean", {"leans", "leaning"}},
+      {"limp", {"limps", "limping"}},
+      {"favour", {"favours", "favouring"}},
+      {"hobble", {"hobbles", "hobbling"}}};
   const auto it = irregular.find(lemma);
   if (it == irregular.end()) throw std::logic_error("caption grammar: no forms for verb " + lemma);
   return {lemma, it->second.first, it->second.second};
@@ -1510,6 +1513,34 @@ const Phrasebook& added_phrases(int repertoire) {
               .w("a", "DET")
               .w("door", "NOUN")
               .add(with_both_hands("with"))
+              .phrase;
+        }}},
+      {"limp",
+       {[](const ActionLabel&, Rng&) { return Builder().v("limp").w("forward", "ADV").phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("walk")
+              .w("forward", "ADV")
+              .w("favouring", "favour", "VERB")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("leg", "NOUN")
+              .phrase;
+        },
+        [](const ActionLabel& a, Rng&) {
+          return Builder().v("limp").w("on", "ADP").poss().w("hurt", "ADJ").w(a.side, "ADJ").w("leg", "NOUN").phrase;
+        },
+        [](const ActionLabel&, Rng&) { return Builder().v("hobble").w("ahead", "ADV").w("slowly", "ADV").phrase; },
+        [](const ActionLabel& a, Rng&) {
+          return Builder()
+              .v("walk")
+              .w("with", "ADP")
+              .w("a", "DET")
+              .w("limp", "NOUN")
+              .w("on", "ADP")
+              .poss()
+              .w(a.side, "ADJ")
+              .w("side", "NOUN")
               .phrase;
         }}},
       {"fall_down",

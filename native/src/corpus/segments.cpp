@@ -147,7 +147,7 @@ class LocomotionSegment : public Segment {
     const double stance = (2.0 - gait_.swing_steps) * step_time_;
     for (int j = 0; j < gait_.steps; ++j) {
       const int side = (gait_.lead_side + j) % 2;
-      const double lift = first_lift_ + j * step_time_;
+      const double lift = first_lift_ + j * step_time_ - (side == gait_.hurt_side ? 0.0 : gait_.limp * step_time_);
       const double land = lift + gait_.swing_steps * step_time_;
       // The last step of each foot brings it to the neutral stance of the final pose.
       const bool last = j >= gait_.steps - 2;

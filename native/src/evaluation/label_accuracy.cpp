@@ -14,7 +14,7 @@ namespace {
 
 const std::set<std::string> kTravelFamilies = {"walk_forward",  "walk_backward", "walk_sideways", "jog",           "run",
                                                "walk_and_stop", "zigzag",        "jump_forward",  "march_forward", "tiptoe",
-                                               "climb_stairs",  "carry",         "push_pull"};
+                                               "climb_stairs",  "carry",         "push_pull",     "limp"};
 const std::set<std::string> kTurnFamilies = {"turn_in_place", "walk_and_turn", "walk_circle", "spin"};
 const std::set<std::string> kMovingHandFamilies = {"wave",  "raise_arms",    "clap",          "stretch", "salute",      "point",
                                                    "drink", "talk_on_phone", "clap_overhead", "dance",   "tennis_swing"};
@@ -151,6 +151,15 @@ std::vector<LabelCheck> check_action(const FloatArray& joints, const corpus::Act
   if (family == "tree_pose") side = lower_side(joints, "ankle", mean_of);  // the lifted foot is the higher
   if (family == "step_up" || family == "climb_stairs") side = first_lifted_foot(joints);
   if (family == "hop") side = lower_side(joints, "ankle", mean_of);  // the free foot is tucked up
+  if (family == "limp") {
+    const StepRhythm rhythm = step_rhythm(joints);
+    const double shorter = std::min(rhythm.after_left, rhythm.after_right),
+                 longer = std::max(rhythm.after_left, rhythm.after_right);
+    const double ratio = shorter > 0.0 ? shorter / longer : 1.0;  // 1: too few steps to tell
+    checks.push_back(
+        make_check(action_index, "limp", "<= " + formatted(kLimpRatio, "%.2f"), formatted(ratio, "%.2f"), ratio <= kLimpRatio));
+    side = rhythm.after_left < rhythm.after_right ? "left" : "right";
+  }
   if (!side.empty()) checks.push_back(make_check(action_index, "side", action.side, side, side == action.side));
   std::vector<double> signal;
   double min_prominence = 0.0;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <vector>
 
 #include "flowmotion/evaluation/label_accuracy.hpp"
 #include "synthetic_body.hpp"
@@ -277,6 +278,31 @@ TEST(LabelAccuracy, PushingAndPullingMustStepWithTheHandsForwardAtTheChest) {
             (Verdicts{{"direction", true}, {"hands_forward", false}}));
   EXPECT_EQ(verdicts(stepping(0.0, true), label("push_pull", "none", "forward")),
             (Verdicts{{"direction", false}, {"hands_forward", true}}));
+}
+
+// A walk of 2 m in 81 frames whose ankles lift 10 cm in turn, a step every 10 frames, the right
+// ankle's lifts coming `early` frames before their time.
+FloatArray stepping_walk(int64_t early) {
+  return ft::motion(81, [=](int64_t f) {
+    ft::Placement p{{0, 0, 2.0 * f / 80.0}, 0.0};
+    for (int64_t peak = 5; peak < 81; peak += 10) {
+      const bool right = (peak / 10) % 2 == 1;
+      const int64_t at = right ? peak - early : peak;
+      const double lift = 0.1 * std::max(0.0, 1.0 - std::abs(static_cast<double>(f - at)) / 3.0);
+      for (size_t joint :
+           right ? std::vector<size_t>{ft::kRightAnkle, ft::kRightToe} : std::vector<size_t>{ft::kLeftAnkle, ft::kLeftToe})
+        p.pose[joint].y += lift;
+    }
+    return p;
+  });
+}
+
+TEST(LabelAccuracy, LimpingMustStepUnevenlyOffTheHurtLeg) {
+  const ActionLabel left_hurt = label("limp", "left", "forward");
+  EXPECT_EQ(verdicts(stepping_walk(4), left_hurt), (Verdicts{{"direction", true}, {"limp", true}, {"side", true}}));
+  EXPECT_EQ(verdicts(stepping_walk(4), label("limp", "right", "forward")),
+            (Verdicts{{"direction", true}, {"limp", true}, {"side", false}}));
+  EXPECT_EQ(verdicts(stepping_walk(0), left_hurt).at("limp"), false);  // an even walk
 }
 
 TEST(LabelAccuracy, ClipActionsAreCheckedOnTheirWindowsScaledToTheMotionsLength) {

@@ -91,6 +91,8 @@ struct GaitSpec {
   double lean = 0.05;           // forward trunk pitch while moving, radians
   double spine_lean = 0.0;      // extra spine pitch while moving
   double side_lean = 0.0;       // trunk roll while moving sideways
+  double limp = 0.0;            // share of a step by which the sound foot lifts early (limping)
+  int hurt_side = kLeft;        // the foot the body spends less time on, limping
 };
 
 // The segment's duration is set by the gait: start_delay + (steps - 1 + swing) / frequency + settle.

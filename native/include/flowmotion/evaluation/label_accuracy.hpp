@@ -41,6 +41,8 @@
 //   lying                lie_down: the head comes down to kLyingHead
 //   hands_forward        push_pull: both wrists forward at chest height (hands_forward_share) in
 //                        kHandsForwardShare of the frames
+//   limp                 limp: the shorter of step_rhythm's two intervals at most kLimpRatio of the
+//                        longer, and its side is the foot after whose steps the interval is shorter
 //   fall                 fall_down: the pelvis comes down to kFallenPelvis, dropping at kFallSpeed at
 //                        its fastest (sitting down is slower), and ends within kGotUp of its first height
 //                        (means over kEndFrames)
@@ -75,6 +77,7 @@ constexpr double kRaisedShare = 0.15;
 constexpr double kMinClimb = 0.3;   // metres the pelvis ends higher than it began, climbing stairs
 constexpr double kLyingHead = 0.4;  // metres: the head's lowest height, lying down (sitting keeps it near 0.9)
 constexpr double kHandsForwardShare = 0.4;
+constexpr double kLimpRatio = 0.8;
 constexpr double kFallenPelvis = 0.35;  // metres: the pelvis's lowest height, fallen onto the floor
 constexpr double kFallSpeed = 1.2;      // metres per second: the pelvis's fastest drop, falling (sitting down, squatting: <= 1.1)
 constexpr double kGotUp = 0.1;          // metres the pelvis may end below its first height, up again
@@ -83,7 +86,7 @@ struct LabelCheck {
   int action = 0;         // index of the action in its clip
   std::string attribute;  // "direction", "turn", "circle", "side", "count", "jump", "still", "in_place",
                           // "stepping", "knee_lift", "on_toes", "at_head", "overhead", "kneeling",
-                          // "one_leg", "swing", "hands_together", "raised", "lying", "fall", "hands_forward", "climb"
+                          // "one_leg", "swing", "hands_together", "raised", "lying", "fall", "hands_forward", "limp", "climb"
   std::string expected;
   std::string measured;
   bool passed = false;

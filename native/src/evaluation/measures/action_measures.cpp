@@ -255,6 +255,33 @@ int step_count(const FloatArray& joints) {
          count_repetitions(joint_height(joints, skeleton().right_foot[0]), kStepLift);
 }
 
+constexpr size_t kPeakFrames = 3;  // a swing peak is the highest within this many frames either side
+
+StepRhythm step_rhythm(const FloatArray& joints) {
+  require_joints(joints, 3);
+  std::vector<std::pair<int64_t, int>> peaks;  // (frame, side), sides 0 left and 1 right
+  const int ankles[2] = {skeleton().left_foot[0], skeleton().right_foot[0]};
+  for (int s = 0; s < 2; ++s) {
+    const std::vector<double> h = joint_height(joints, ankles[s]);
+    const double floor = *std::min_element(h.begin(), h.end());
+    for (size_t f = kPeakFrames; f + kPeakFrames < h.size(); ++f) {
+      const auto window = h.begin() + static_cast<std::ptrdiff_t>(f);
+      const bool highest = std::max_element(window - kPeakFrames, window + kPeakFrames + 1) == window;
+      if (highest && h[f] - floor >= kStepLift) peaks.emplace_back(static_cast<int64_t>(f), s);
+    }
+  }
+  std::sort(peaks.begin(), peaks.end());
+  double sum[2] = {0.0, 0.0};
+  int n[2] = {0, 0};
+  for (size_t i = 1; i + 2 < peaks.size(); ++i)  // not the first and last steps: from and to standing
+    if (peaks[i].second != peaks[i + 1].second) {
+      sum[peaks[i].second] += static_cast<double>(peaks[i + 1].first - peaks[i].first);
+      ++n[peaks[i].second];
+    }
+  const double fps = skeleton().fps;
+  return {n[0] ? sum[0] / n[0] / fps : 0.0, n[1] ? sum[1] / n[1] / fps : 0.0};
+}
+
 double knee_lift(const FloatArray& joints) {
   require_joints(joints, 1);
   const int hips[2] = {humanml3d_joint("left_hip"), humanml3d_joint("right_hip")};

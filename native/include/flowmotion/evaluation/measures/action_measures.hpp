@@ -101,6 +101,15 @@ double mean_joint_speed(const FloatArray& joints);
 // place stays within its sway; Travel measures only where the root ends).
 double root_excursion(const FloatArray& joints);
 
+// The rhythm of the steps: the mean time from a swing peak of the left ankle's height (prominence
+// kStepLift) to the next peak of the right one, and from a right peak to the next left, seconds
+// (0 when there is none), leaving out the first and the last step (from and to standing, they are
+// uneven in any walk). Limping makes them uneven: the step off the hurt leg comes early.
+struct StepRhythm {
+  double after_left = 0.0, after_right = 0.0;
+};
+StepRhythm step_rhythm(const FloatArray& joints);
+
 // Steps: the peaks of each ankle's height with a prominence of at least kStepLift, both ankles
 // together.
 int step_count(const FloatArray& joints);
