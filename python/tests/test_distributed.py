@@ -85,6 +85,17 @@ def test_two_ranks_resumed_train_the_weights_one_process_trains(data, tmp_path):
     assert not np.allclose(features(tmp_path / "half.pt"), features(tmp_path / "one.pt"), atol=1e-4)
 
 
+def test_two_ranks_reflow_as_one_process_does(data, tmp_path):
+    # A tiny one-pass teacher: trained, then its guidance distilled.
+    for out, teacher in (("teacher.pt", {}), ("one-pass.pt", {"guidance_teacher": str(tmp_path / "teacher.pt")})):
+        assert finish(start_rank(data, tmp_path / out, steps=2, batch_size=4, **teacher))[0] == 0
+    reflow = dict(steps=2, batch_size=4, seed=5, reflow_teacher=str(tmp_path / "one-pass.pt"), reflow_teacher_steps=3)
+    assert finish(start_rank(data, tmp_path / "one.pt", **reflow))[0] == 0
+    results = run_ranks(data, tmp_path / "two.pt", 2, **reflow)
+    assert [code for code, _ in results] == [0, 0], results
+    np.testing.assert_allclose(features(tmp_path / "two.pt"), features(tmp_path / "one.pt"), rtol=0, atol=1e-4)
+
+
 def test_ranks_with_different_seeds_refuse_to_start(data, tmp_path):
     results = run_ranks(data, tmp_path / "m.pt", 2, ranks_options=[{"seed": 0}, {"seed": 1}], steps=2, batch_size=4)
     for code, stderr in results:

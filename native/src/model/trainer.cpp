@@ -200,7 +200,8 @@ struct StepInputs {
 StepInputs rows_of(const StepInputs& global, const std::vector<int64_t>& lengths, std::pair<int64_t, int64_t> rows) {
   const int64_t first = rows.first, last = rows.second;  // named, not bound: clang 14 cannot capture structured bindings
   const int64_t frames = *std::max_element(lengths.begin() + first, lengths.begin() + last);
-  auto cut = [&](const torch::Tensor& t) { return t.slice(0, first, last).slice(1, 0, frames); };
+  // A reflow's target is undefined until each rank's teacher has run on its own rows.
+  auto cut = [&](const torch::Tensor& t) { return t.defined() ? t.slice(0, first, last).slice(1, 0, frames) : t; };
   return {cut(global.x_t),
           global.time.slice(0, first, last),
           cut(global.target),
